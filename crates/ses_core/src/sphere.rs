@@ -1,0 +1,1641 @@
+//! The Sensory Ego-Sphere itself: registration through the pre-filter, storage and retrieval,
+//! incremental salience, the focus of attention and event binding.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::sync::Arc;
+
+use rustc_hash::FxHashMap;
+use ses_dome::{Dome, Metric, NodeId, unit_from_az_el, wrap_az_deg};
+
+use crate::binding::{self, GateInput};
+use crate::dd::Dd;
+use crate::event::{self, Event, EventId, EventInput, Rejection};
+use crate::expiry::ExpiryWheel;
+use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder};
+use crate::tasks::{Task, TaskTable};
+
+/// Elevation band along which one-dimensional events spread (spec 5), degrees.
+const BAND_EL_DEG: (f64, f64) = (-45.0, 10.0);
+/// Rebase an exponential-decay class once its reference time is this many age limits old,
+/// long before `exp` could overflow.
+const EXP_REBASE_AGES: f64 = 32.0;
+/// Largest clock value accepted, seconds (about 31,700 years): keeps every accumulator term
+/// finite.
+pub const MAX_TIME_SECS: f64 = 1e12;
+/// Largest factor by which a habitual co-occurring event's incidence is boosted (eq 6.3's
+/// `1 / H`), so that one event cannot overflow the map when `b_H * S` is large.
+pub const MAX_HABIT_BOOST: f64 = 1e6;
+/// Neighbourhood tables larger than this many entries are not precomputed; spreads are then
+/// found by breadth-first search per registration.
+const MAX_TABLE_ENTRIES: usize = 24_000_000;
+
+/// The focus of attention at one scan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Focus {
+    /// Time of the scan, seconds.
+    pub t: f64,
+    /// The winning node.
+    pub node: NodeId,
+    /// The winning node's azimuth, degrees.
+    pub az_deg: f64,
+    /// The winning node's elevation, degrees.
+    pub el_deg: f64,
+    /// The winning node's salience.
+    pub salience: f64,
+    /// Every event that contributed to the winner, with its share of the salience, largest
+    /// share first (ties by id).
+    pub contributors: Vec<Contributor>,
+}
+
+/// One event's part in a node's salience.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contributor {
+    /// The event.
+    pub event: EventId,
+    /// Its share of the node's salience, in [0, 1].
+    pub share: f64,
+}
+
+/// A group of events bound as coming from one source, handed to higher-level processing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Binding {
+    /// The focus node the group was found at.
+    pub node: NodeId,
+    /// The bound events, in order of detection time.
+    pub events: Vec<EventId>,
+    /// Earliest detection time in the group, seconds.
+    pub t_first: f64,
+    /// Latest detection time in the group, seconds.
+    pub t_last: f64,
+}
+
+/// What one attention scan found.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scan {
+    /// The focus of attention, `None` when nothing is salient.
+    pub focus: Option<Focus>,
+    /// The bound group at the focus, `None` when no focus or nothing bound.
+    pub binding: Option<Binding>,
+}
+
+/// Per-node layers of the attention network, for display.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Layers {
+    /// Incidence after decay and habituation, per node.
+    pub incidence: Vec<f64>,
+    /// Task relevance after habituation, per node.
+    pub task_relevance: Vec<f64>,
+    /// Incidence-weighted mean habituation `H` of the events reaching each node (1 where none).
+    pub habituation: Vec<f64>,
+    /// Total salience per node.
+    pub salience: Vec<f64>,
+}
+
+/// A location for [`Query::near`]: the node nearest a direction plus `rings` rings around it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Near {
+    /// Azimuth, degrees.
+    pub az_deg: f64,
+    /// Elevation, degrees.
+    pub el_deg: f64,
+    /// Rings around the nearest node (0 = the node alone).
+    pub rings: u32,
+}
+
+/// A cone for [`Query::cone`]: events whose actual direction is within `half_angle_deg` of a
+/// direction (one-dimensional events are taken at el = 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cone {
+    /// Azimuth, degrees.
+    pub az_deg: f64,
+    /// Elevation, degrees.
+    pub el_deg: f64,
+    /// Half opening angle, degrees.
+    pub half_angle_deg: f64,
+}
+
+/// A retrieval query (the SES Manager's). Every field set narrows the result.
+///
+/// # Example
+/// ```
+/// use ses_core::{Query, Cone};
+/// // "Events within 10 deg of this direction in the last 2 s, from these sensors."
+/// let q = Query::default()
+///     .cone(Cone { az_deg: 20.0, el_deg: 0.0, half_angle_deg: 10.0 })
+///     .within_last(2.0)
+///     .sensors(&["sound", "visual"]);
+/// assert_eq!(q.sensors.len(), 2);
+/// ```
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Query<'a> {
+    /// Module name.
+    pub spm: Option<&'a str>,
+    /// Any of these modalities (empty = any).
+    pub sensors: Vec<&'a str>,
+    /// Identifier.
+    pub identifier: Option<&'a str>,
+    /// A tag word.
+    pub tag: Option<&'a str>,
+    /// Registration node.
+    pub node: Option<NodeId>,
+    /// Location neighbourhood.
+    pub near: Option<Near>,
+    /// Direction cone.
+    pub cone: Option<Cone>,
+    /// Earliest detection time, seconds.
+    pub t_from: Option<f64>,
+    /// Latest detection time, seconds.
+    pub t_to: Option<f64>,
+    /// Largest age `(now - t_detect) / L_e`.
+    pub max_age: Option<f64>,
+    /// Detected no longer than this many seconds ago.
+    pub last_secs: Option<f64>,
+}
+
+impl<'a> Query<'a> {
+    /// Events from this SPM.
+    #[must_use]
+    pub fn spm(mut self, spm: &'a str) -> Self {
+        self.spm = Some(spm);
+        self
+    }
+    /// Events from any of these modalities.
+    #[must_use]
+    pub fn sensors(mut self, sensors: &[&'a str]) -> Self {
+        self.sensors = sensors.to_vec();
+        self
+    }
+    /// Events of one modality.
+    #[must_use]
+    pub fn sensor(mut self, sensor: &'a str) -> Self {
+        self.sensors = vec![sensor];
+        self
+    }
+    /// Events with this identifier.
+    #[must_use]
+    pub fn identifier(mut self, identifier: &'a str) -> Self {
+        self.identifier = Some(identifier);
+        self
+    }
+    /// Events carrying this tag.
+    #[must_use]
+    pub fn tag(mut self, tag: &'a str) -> Self {
+        self.tag = Some(tag);
+        self
+    }
+    /// Events registered at this node.
+    #[must_use]
+    pub fn node(mut self, node: NodeId) -> Self {
+        self.node = Some(node);
+        self
+    }
+    /// Events registered within `rings` rings of the node nearest a direction.
+    #[must_use]
+    pub fn near(mut self, az_deg: f64, el_deg: f64, rings: u32) -> Self {
+        self.near = Some(Near { az_deg, el_deg, rings });
+        self
+    }
+    /// Events whose direction lies in a cone.
+    #[must_use]
+    pub fn cone(mut self, cone: Cone) -> Self {
+        self.cone = Some(cone);
+        self
+    }
+    /// Events detected in `[t_from, t_to]`.
+    #[must_use]
+    pub fn between(mut self, t_from: f64, t_to: f64) -> Self {
+        self.t_from = Some(t_from);
+        self.t_to = Some(t_to);
+        self
+    }
+    /// Events no older than this age.
+    #[must_use]
+    pub fn max_age(mut self, age: f64) -> Self {
+        self.max_age = Some(age);
+        self
+    }
+    /// Events detected within the last `secs` seconds.
+    #[must_use]
+    pub fn within_last(mut self, secs: f64) -> Self {
+        self.last_secs = Some(secs);
+        self
+    }
+}
+
+/// One node reached by an event's spread, with the spatial kernel `g(E) exp(-D^2 / a_I)`.
+#[derive(Debug, Clone, Copy)]
+struct KernelEntry {
+    node: u32,
+    /// Position of this event's entry in the node's contributor list.
+    pos: u32,
+    weight: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Contrib {
+    slot: u32,
+    kernel_index: u32,
+}
+
+#[derive(Debug, Clone)]
+struct Record {
+    event: Event,
+    kernel: Vec<KernelEntry>,
+    /// Position in the registration node's event list.
+    node_pos: u32,
+    /// Multiplier of incidence: `H`, or `1 / H` once boosted (eq 6.3).
+    alpha: f64,
+    /// Current task weight `a_TR` (max over current matching tasks).
+    a_tr: f64,
+    boosted: bool,
+    jitter_secs: f64,
+    /// Bit i set once age rule i has changed this event's age limit.
+    applied_age_rules: u64,
+}
+
+/// Terms an event adds to its nodes' accumulators (per unit of kernel weight).
+#[derive(Debug, Clone, Copy)]
+struct Terms {
+    /// Linear decay: `alpha * (t_detect / L + 1)`.
+    v: Dd,
+    /// Linear decay: `alpha / L`.
+    u: Dd,
+    /// Exponential decay: `alpha * exp((t_detect - t_ref) / L)`.
+    w: f64,
+    /// Constant part (task relevance).
+    beta: f64,
+}
+
+#[derive(Debug, Clone)]
+struct ExpClass {
+    age_limit_bits: u64,
+    age_limit_secs: f64,
+    t_ref: f64,
+    hi: Vec<f64>,
+    lo: Vec<f64>,
+    live: usize,
+}
+
+/// Double-double accumulators in struct-of-arrays form, so the focus scan streams through
+/// plain `f64` arrays.
+#[derive(Debug, Clone, Default)]
+struct DdArray {
+    hi: Vec<f64>,
+    lo: Vec<f64>,
+}
+
+impl DdArray {
+    fn new(n: usize) -> Self {
+        Self { hi: vec![0.0; n], lo: vec![0.0; n] }
+    }
+    #[inline]
+    fn get(&self, k: usize) -> Dd {
+        Dd { hi: self.hi[k], lo: self.lo[k] }
+    }
+    #[inline]
+    fn add(&mut self, k: usize, x: Dd) {
+        let s = self.get(k).add(x);
+        self.hi[k] = s.hi;
+        self.lo[k] = s.lo;
+    }
+    #[inline]
+    fn clear(&mut self, k: usize) {
+        self.hi[k] = 0.0;
+        self.lo[k] = 0.0;
+    }
+}
+
+#[derive(Debug, Clone)]
+struct History {
+    node: NodeId,
+    identifier: Option<String>,
+    band: i64,
+    t_detect: f64,
+    t_posted: f64,
+    count: u32,
+}
+
+/// Ids indexed under one key, appended in id order; dead ids are dropped lazily.
+#[derive(Debug, Clone, Default)]
+struct IdList {
+    ids: Vec<EventId>,
+    compact_at: usize,
+}
+
+/// Precomputed spreads: for each node, the nodes within `max_edges` with hops and distance.
+#[derive(Debug, Clone)]
+struct Neighbourhoods {
+    offsets: Vec<u32>,
+    nodes: Vec<u32>,
+    hops: Vec<u8>,
+    dist2_deg2: Vec<f64>,
+    /// Kernel weights per distinct `a_I`, aligned with `nodes`.
+    kernels: Vec<(u64, Vec<f64>)>,
+}
+
+#[derive(Debug, Clone)]
+struct InhibitedRegion {
+    until: f64,
+    nodes: Vec<u32>,
+}
+
+/// The Sensory Ego-Sphere: a robot's short-term memory on a geodesic dome, with its
+/// attention network and event binder. Time is always an argument; it must not go backwards.
+///
+/// # Example
+/// ```
+/// use ses_core::{EventInput, Ses, SesOptions, BindingOptions};
+/// let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).unwrap();
+/// ses.post(EventInput::new("ir_motion", "ir", 30.0, Some(0.0)).with_latency(0.2), 1.0).unwrap();
+/// ses.post(EventInput::new("sound_localization", "sound", 32.0, None).with_latency(0.2), 1.1).unwrap();
+/// let scan = ses.scan(1.2).unwrap();
+/// let focus = scan.focus.expect("something is salient");
+/// assert!((focus.az_deg - 30.0).abs() < 10.0);
+/// assert_eq!(scan.binding.expect("bound").events.len(), 2);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Ses {
+    dome: Arc<Dome>,
+    options: SesOptions,
+    binding_options: BindingOptions,
+    now: f64,
+    next_id: u64,
+
+    records: Vec<Option<Record>>,
+    free_slots: Vec<u32>,
+    /// `slot_of[id - first_id]`, `u32::MAX` once the event is gone.
+    slot_of: VecDeque<u32>,
+    first_id: u64,
+    live: usize,
+
+    by_spm: FxHashMap<String, IdList>,
+    by_sensor: FxHashMap<String, IdList>,
+    by_identifier: FxHashMap<String, IdList>,
+    by_tag: FxHashMap<String, IdList>,
+    by_node: Vec<Vec<u32>>,
+
+    contributors: Vec<Vec<Contrib>>,
+    linear_p: DdArray,
+    linear_q: DdArray,
+    constant: DdArray,
+    exp_classes: Vec<ExpClass>,
+    scratch: Vec<f64>,
+
+    neighbourhoods: Option<Neighbourhoods>,
+    expiry: ExpiryWheel,
+    history: FxHashMap<String, History>,
+    tasks: TaskTable,
+    rejected: BTreeMap<&'static str, u64>,
+    purged: Vec<EventId>,
+
+    inhibition_factor: Vec<f64>,
+    inhibited: Vec<InhibitedRegion>,
+    dwell: Option<(NodeId, f64)>,
+}
+
+impl Ses {
+    /// A new, empty SES with its own dome.
+    ///
+    /// # Errors
+    /// An [`OptionError`] naming the first option out of range.
+    pub fn new(options: SesOptions, binding_options: BindingOptions) -> Result<Self, OptionError> {
+        options.validate()?;
+        let dome = Dome::new(options.frequency).map_err(|e| OptionError {
+            field: "ses.frequency".into(),
+            value: e.to_string(),
+            expected: "an integer in 1..=256",
+        })?;
+        Self::with_dome(Arc::new(dome), options, binding_options)
+    }
+
+    /// A new, empty SES on a dome already built (shared between many runs, say).
+    ///
+    /// # Errors
+    /// An [`OptionError`] naming the first option out of range, or a dome whose frequency is
+    /// not `options.frequency`.
+    pub fn with_dome(
+        dome: Arc<Dome>,
+        options: SesOptions,
+        binding_options: BindingOptions,
+    ) -> Result<Self, OptionError> {
+        options.validate()?;
+        binding_options.validate()?;
+        if dome.frequency() != options.frequency {
+            return Err(OptionError {
+                field: "ses.frequency".into(),
+                value: options.frequency.to_string(),
+                expected: "the frequency of the dome supplied",
+            });
+        }
+        let n = dome.node_count();
+        let neighbourhoods = build_neighbourhoods(&dome, options.max_edges, options.metric);
+        Ok(Self {
+            options,
+            binding_options,
+            now: f64::NEG_INFINITY,
+            next_id: 0,
+            records: Vec::new(),
+            free_slots: Vec::new(),
+            slot_of: VecDeque::new(),
+            first_id: 0,
+            live: 0,
+            by_spm: FxHashMap::default(),
+            by_sensor: FxHashMap::default(),
+            by_identifier: FxHashMap::default(),
+            by_tag: FxHashMap::default(),
+            by_node: vec![Vec::new(); n],
+            contributors: vec![Vec::new(); n],
+            linear_p: DdArray::new(n),
+            linear_q: DdArray::new(n),
+            constant: DdArray::new(n),
+            exp_classes: Vec::new(),
+            scratch: vec![0.0; n],
+            neighbourhoods,
+            expiry: ExpiryWheel::default(),
+            history: FxHashMap::default(),
+            tasks: TaskTable::default(),
+            rejected: BTreeMap::new(),
+            purged: Vec::new(),
+            inhibition_factor: vec![1.0; n],
+            inhibited: Vec::new(),
+            dwell: None,
+            dome,
+        })
+    }
+
+    /// The dome.
+    #[must_use]
+    pub fn dome(&self) -> &Dome {
+        &self.dome
+    }
+
+    /// The shared dome.
+    #[must_use]
+    pub fn dome_arc(&self) -> Arc<Dome> {
+        Arc::clone(&self.dome)
+    }
+
+    /// The attention options.
+    #[must_use]
+    pub fn options(&self) -> &SesOptions {
+        &self.options
+    }
+
+    /// The binding options.
+    #[must_use]
+    pub fn binding_options(&self) -> &BindingOptions {
+        &self.binding_options
+    }
+
+    /// The SES's clock: the latest time it was given, seconds.
+    #[must_use]
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// Number of live events.
+    #[must_use]
+    pub fn live_count(&self) -> usize {
+        self.live
+    }
+
+    /// Refused inputs so far, counted by [`Rejection::kind`].
+    #[must_use]
+    pub fn rejected(&self) -> &BTreeMap<&'static str, u64> {
+        &self.rejected
+    }
+
+    fn reject<T>(&mut self, rejection: Rejection) -> Result<T, Rejection> {
+        *self.rejected.entry(rejection.kind()).or_insert(0) += 1;
+        Err(rejection)
+    }
+
+    fn check_clock(&mut self, t: f64) -> Result<(), Rejection> {
+        if !t.is_finite() {
+            return self.reject(Rejection::NotFinite { field: "t", value: t.to_string() });
+        }
+        if t.abs() > MAX_TIME_SECS {
+            return self.reject(Rejection::OutOfRange { field: "t", value: t, expected: "seconds within +-1e12" });
+        }
+        if t < self.now {
+            let now = self.now;
+            return self.reject(Rejection::ClockBackwards { t, now });
+        }
+        Ok(())
+    }
+
+    // ----- registration -------------------------------------------------------------------
+
+    /// Registers an event posted at time `t_posted`: validation, the pre-filter
+    /// (habituation), the registration node, the spread of incidence and task relevance, and
+    /// storage. Expired events are purged first, as the clock moves to `t_posted`.
+    ///
+    /// # Errors
+    /// A [`Rejection`] (counted; nothing stored changes) for non-finite or out-of-range
+    /// fields, an event from the future or already expired, or a clock going backwards.
+    pub fn post(&mut self, input: EventInput, t_posted: f64) -> Result<EventId, Rejection> {
+        self.check_clock(t_posted)?;
+        if let Err(rejection) = event::validate(&input, t_posted) {
+            return self.reject(rejection);
+        }
+        self.advance_unchecked(t_posted);
+
+        let az_deg = wrap_az_deg(input.az_deg);
+        let one_d = input.el_deg.is_none();
+        let node = self.dome.nearest_az_el(az_deg, input.el_deg.unwrap_or(0.0), self.options.metric);
+        let t_detect = t_posted - input.latency_secs;
+        let mut tags = input.tags;
+        tags.sort_unstable();
+        tags.dedup();
+        let id = EventId(self.next_id);
+        self.next_id += 1;
+        let mut event = Event {
+            id,
+            spm: input.spm,
+            sensor: input.sensor,
+            identifier: input.identifier,
+            tags,
+            az_deg,
+            el_deg: input.el_deg,
+            range_m: input.range_m,
+            verge_deg: input.verge_deg,
+            confidence: input.confidence,
+            t_detect,
+            t_posted,
+            age_limit_secs: input.age_limit_secs,
+            node,
+            attributes: input.attributes,
+            source: input.source,
+            habituation_count: 0,
+            habituation: 1.0,
+        };
+        let a_tr = self.task_weight(&event);
+        let count = self.prefilter(&event);
+        let habituation = self.habituation_value(count);
+        event.habituation_count = count;
+        event.habituation = habituation;
+
+        let spm_options = self.options.spm.get(&event.spm);
+        let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
+        let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
+        let kernel = if one_d && self.options.one_d == OneD::Band {
+            self.band_kernel(az_deg, a_i / 2.0)
+        } else {
+            self.point_kernel(node, a_i)
+        };
+
+        let slot = self.free_slots.pop().unwrap_or_else(|| {
+            self.records.push(None);
+            (self.records.len() - 1) as u32
+        });
+        let node_list = &mut self.by_node[node.index()];
+        let node_pos = node_list.len() as u32;
+        node_list.push(slot);
+        self.slot_of.push_back(slot);
+        let live = Liveness { slot_of: &self.slot_of, first_id: self.first_id };
+        for (map, key) in [
+            (&mut self.by_spm, Some(&event.spm)),
+            (&mut self.by_sensor, Some(&event.sensor)),
+            (&mut self.by_identifier, event.identifier.as_ref()),
+        ] {
+            if let Some(key) = key {
+                push_id(map, key, id, &live);
+            }
+        }
+        for tag in &event.tags {
+            push_id(&mut self.by_tag, tag, id, &live);
+        }
+        self.expiry.insert(id, t_detect + event.age_limit_secs);
+        self.live += 1;
+        self.records[slot as usize] = Some(Record {
+            event,
+            kernel,
+            node_pos,
+            alpha: habituation,
+            a_tr,
+            boosted: false,
+            jitter_secs,
+            applied_age_rules: 0,
+        });
+        self.link_contributions(slot);
+        Ok(id)
+    }
+
+    /// The pre-filter (the History table): the habituation count `S` for this event, updating
+    /// the SPM's last event.
+    fn prefilter(&mut self, event: &Event) -> u32 {
+        let band = (event.confidence / self.options.habituation.confidence_band).floor() as i64;
+        let window = self.options.habituation.window;
+        let previous = self.history.get(&event.spm);
+        let count = match previous {
+            Some(h)
+                if h.node == event.node
+                    && h.identifier == event.identifier
+                    && h.band == band
+                    && event.t_detect - h.t_detect <= window
+                    && event.t_detect >= h.t_detect - window
+                    && !self.task_became_current_since(event, h.t_posted) =>
+            {
+                h.count.saturating_add(1)
+            }
+            _ => 0,
+        };
+        let entry = History {
+            node: event.node,
+            identifier: event.identifier.clone(),
+            band,
+            t_detect: event.t_detect,
+            t_posted: event.t_posted,
+            count,
+        };
+        match self.history.get_mut(&event.spm) {
+            Some(h) => *h = entry,
+            None => {
+                self.history.insert(event.spm.clone(), entry);
+            }
+        }
+        count
+    }
+
+    fn habituation_value(&self, count: u32) -> f64 {
+        let h = &self.options.habituation;
+        if !h.on {
+            return 1.0;
+        }
+        let effective = count.saturating_sub(h.min_repeats);
+        (-h.b_h * f64::from(effective)).exp()
+    }
+
+    fn task_became_current_since(&self, event: &Event, since: f64) -> bool {
+        self.tasks
+            .tasks()
+            .iter()
+            .any(|task| task.value > 0.0 && task.changed_at > since && task.words.iter().any(|w| event.has_word(w)))
+    }
+
+    /// `a_TR` of an event: the largest value among current tasks it matches (0 if none).
+    fn task_weight(&self, event: &Event) -> f64 {
+        self.tasks
+            .tasks()
+            .iter()
+            .filter(|task| task.value > 0.0 && task.words.iter().any(|w| event.has_word(w)))
+            .map(|task| task.value)
+            .fold(0.0, f64::max)
+    }
+
+    fn kernel_weight(&self, hops: u32, dist2_deg2: f64, a_i: f64) -> f64 {
+        let g = if hops == 0 || !self.options.edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
+        g * (-dist2_deg2 / a_i).exp()
+    }
+
+    /// Spread of a two-dimensional event from its registration node (eq 4.1, 4.2).
+    fn point_kernel(&mut self, node: NodeId, a_i: f64) -> Vec<KernelEntry> {
+        let edge_factor = self.options.edge_factor;
+        if let Some(hood) = &mut self.neighbourhoods {
+            let start = hood.offsets[node.index()] as usize;
+            let end = hood.offsets[node.index() + 1] as usize;
+            let bits = a_i.to_bits();
+            let table = match hood.kernels.iter().position(|(b, _)| *b == bits) {
+                Some(i) => i,
+                None => {
+                    let weights = hood
+                        .hops
+                        .iter()
+                        .zip(&hood.dist2_deg2)
+                        .map(|(&hops, &d2)| {
+                            let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
+                            g * (-d2 / a_i).exp()
+                        })
+                        .collect();
+                    hood.kernels.push((bits, weights));
+                    hood.kernels.len() - 1
+                }
+            };
+            let weights = &hood.kernels[table].1;
+            return (start..end).map(|i| KernelEntry { node: hood.nodes[i], pos: 0, weight: weights[i] }).collect();
+        }
+        let metric = self.options.metric;
+        self.dome
+            .ring_neighbourhood(node, self.options.max_edges)
+            .iter()
+            .map(|r| {
+                let d = self.dome.distance_deg(node, r.node, metric);
+                KernelEntry { node: r.node.0, pos: 0, weight: self.kernel_weight(r.hops, d * d, a_i) }
+            })
+            .collect()
+    }
+
+    /// Spread of a one-dimensional event: from every distinct nearest node along the band
+    /// at its azimuth, summed per node (a node can be reached from several band nodes).
+    fn band_kernel(&mut self, az_deg: f64, a_i: f64) -> Vec<KernelEntry> {
+        let metric = self.options.metric;
+        let spacing_deg = 63.434_948_822_922 / f64::from(self.options.frequency);
+        let step_deg = spacing_deg / 8.0;
+        let steps = ((BAND_EL_DEG.1 - BAND_EL_DEG.0) / step_deg).ceil() as u32;
+        let mut band_nodes: Vec<NodeId> = Vec::new();
+        for s in 0..=steps {
+            let el = (BAND_EL_DEG.0 + f64::from(s) * step_deg).min(BAND_EL_DEG.1);
+            let node = self.dome.nearest_az_el(az_deg, el, metric);
+            if !band_nodes.contains(&node) {
+                band_nodes.push(node);
+            }
+        }
+        let mut entries: Vec<KernelEntry> = Vec::new();
+        for node in band_nodes {
+            entries.extend(self.point_kernel(node, a_i));
+        }
+        entries.sort_by_key(|e| e.node);
+        let mut merged: Vec<KernelEntry> = Vec::with_capacity(entries.len());
+        for e in entries {
+            match merged.last_mut() {
+                Some(last) if last.node == e.node => last.weight += e.weight,
+                _ => merged.push(e),
+            }
+        }
+        merged
+    }
+
+    fn exp_class_index(&mut self, age_limit_secs: f64, t: f64) -> usize {
+        let bits = age_limit_secs.to_bits();
+        if let Some(i) = self.exp_classes.iter().position(|c| c.age_limit_bits == bits) {
+            return i;
+        }
+        let n = self.dome.node_count();
+        self.exp_classes.push(ExpClass {
+            age_limit_bits: bits,
+            age_limit_secs,
+            t_ref: t,
+            hi: vec![0.0; n],
+            lo: vec![0.0; n],
+            live: 0,
+        });
+        self.exp_classes.len() - 1
+    }
+
+    fn terms(&self, record: &Record) -> Terms {
+        let e = &record.event;
+        let l = e.age_limit_secs;
+        let beta = match self.options.salience {
+            SalienceForm::Paper => record.a_tr * e.habituation,
+            SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
+        };
+        match self.options.decay {
+            Decay::Linear => {
+                let v = Dd::from_f64(e.t_detect).div_f64(l).add(Dd::from_f64(1.0)).mul_f64(record.alpha);
+                let u = Dd::from_f64(record.alpha).div_f64(l);
+                Terms { v, u, w: 0.0, beta }
+            }
+            Decay::Exponential => {
+                let bits = l.to_bits();
+                let t_ref = self.exp_classes.iter().find(|c| c.age_limit_bits == bits).map_or(e.t_detect, |c| c.t_ref);
+                let w = record.alpha * ((e.t_detect - t_ref) / l).exp();
+                Terms { v: Dd::ZERO, u: Dd::ZERO, w, beta }
+            }
+        }
+    }
+
+    /// Adds (`sign = 1`) or removes (`sign = -1`) a record's terms at every node it reaches.
+    fn apply_terms(&mut self, slot: u32, sign: f64) {
+        let Some(record) = self.records[slot as usize].as_ref() else { return };
+        let terms = self.terms(record);
+        let class = match self.options.decay {
+            Decay::Exponential => {
+                let bits = record.event.age_limit_secs.to_bits();
+                self.exp_classes.iter().position(|c| c.age_limit_bits == bits)
+            }
+            Decay::Linear => None,
+        };
+        for entry in &record.kernel {
+            let k = entry.node as usize;
+            let weight = entry.weight;
+            match self.options.decay {
+                Decay::Linear => {
+                    let mut p = terms.v.mul_f64(weight);
+                    let mut q = terms.u.mul_f64(weight);
+                    if sign < 0.0 {
+                        p = Dd::ZERO.sub(p);
+                        q = Dd::ZERO.sub(q);
+                    }
+                    self.linear_p.add(k, p);
+                    self.linear_q.add(k, q);
+                }
+                Decay::Exponential => {
+                    if let Some(c) = class {
+                        let r = Dd::prod(weight, terms.w * sign);
+                        let class = &mut self.exp_classes[c];
+                        let s = Dd { hi: class.hi[k], lo: class.lo[k] }.add(r);
+                        class.hi[k] = s.hi;
+                        class.lo[k] = s.lo;
+                    }
+                }
+            }
+            if terms.beta != 0.0 {
+                self.constant.add(k, Dd::prod(weight, terms.beta * sign));
+            }
+        }
+    }
+
+    /// Links a freshly stored record into the contributor lists and accumulators.
+    fn link_contributions(&mut self, slot: u32) {
+        if self.options.decay == Decay::Exponential {
+            let (l, t_detect) = {
+                let Some(r) = self.records[slot as usize].as_ref() else { return };
+                (r.event.age_limit_secs, r.event.t_detect)
+            };
+            let c = self.exp_class_index(l, t_detect);
+            self.exp_classes[c].live += 1;
+            self.maybe_rebase(c, t_detect.max(self.now));
+        }
+        let Some(record) = self.records[slot as usize].as_mut() else { return };
+        for (i, entry) in record.kernel.iter_mut().enumerate() {
+            let list = &mut self.contributors[entry.node as usize];
+            entry.pos = list.len() as u32;
+            list.push(Contrib { slot, kernel_index: i as u32 });
+        }
+        self.apply_terms(slot, 1.0);
+    }
+
+    /// Removes a record's contributions; nodes left without contributors are reset to an
+    /// exact zero, so no rounding residue outlives the events that caused it.
+    fn unlink_contributions(&mut self, slot: u32) {
+        self.apply_terms(slot, -1.0);
+        let Some(record) = self.records[slot as usize].take() else { return };
+        for entry in &record.kernel {
+            let k = entry.node as usize;
+            let list = &mut self.contributors[k];
+            let pos = entry.pos as usize;
+            list.swap_remove(pos);
+            if let Some(moved) = list.get(pos).copied()
+                && let Some(other) = self.records[moved.slot as usize].as_mut()
+            {
+                other.kernel[moved.kernel_index as usize].pos = pos as u32;
+            }
+            if list.is_empty() {
+                self.linear_p.clear(k);
+                self.linear_q.clear(k);
+                self.constant.clear(k);
+                for class in &mut self.exp_classes {
+                    class.hi[k] = 0.0;
+                    class.lo[k] = 0.0;
+                }
+            }
+        }
+        if self.options.decay == Decay::Exponential {
+            let bits = record.event.age_limit_secs.to_bits();
+            if let Some(c) = self.exp_classes.iter().position(|c| c.age_limit_bits == bits) {
+                self.exp_classes[c].live -= 1;
+                if self.exp_classes[c].live == 0 {
+                    self.exp_classes.swap_remove(c);
+                }
+            }
+        }
+        self.records[slot as usize] = Some(record);
+    }
+
+    /// Moves an exponential class's reference time forward before `exp` can overflow.
+    fn maybe_rebase(&mut self, c: usize, t: f64) {
+        let class = &mut self.exp_classes[c];
+        let ages = (t - class.t_ref) / class.age_limit_secs;
+        if ages <= EXP_REBASE_AGES {
+            return;
+        }
+        let factor = (-(t - class.t_ref) / class.age_limit_secs).exp();
+        for k in 0..class.hi.len() {
+            let s = Dd { hi: class.hi[k], lo: class.lo[k] }.mul_f64(factor);
+            class.hi[k] = s.hi;
+            class.lo[k] = s.lo;
+        }
+        class.t_ref = t;
+    }
+
+    // ----- time and decay -----------------------------------------------------------------
+
+    /// Moves the clock to `t` and purges every event whose age has reached 1, with all the
+    /// salience it contributed.
+    ///
+    /// # Errors
+    /// [`Rejection::ClockBackwards`] or [`Rejection::NotFinite`] (counted; nothing changes).
+    pub fn advance(&mut self, t: f64) -> Result<(), Rejection> {
+        self.check_clock(t)?;
+        self.advance_unchecked(t);
+        Ok(())
+    }
+
+    fn advance_unchecked(&mut self, t: f64) {
+        self.now = t;
+        let mut expired = Vec::new();
+        let records = &self.records;
+        let slot_of = &self.slot_of;
+        let first_id = self.first_id;
+        self.expiry.advance(t, |id| {
+            let slot = id.0.checked_sub(first_id).and_then(|i| slot_of.get(i as usize)).copied()?;
+            let record = records.get(slot as usize)?.as_ref()?;
+            if record.event.id != id {
+                return None;
+            }
+            if record.event.age(t) >= 1.0 {
+                expired.push(slot);
+                None
+            } else {
+                Some(record.event.t_detect + record.event.age_limit_secs)
+            }
+        });
+        expired.sort_unstable_by_key(|&slot| self.records[slot as usize].as_ref().map(|r| r.event.id));
+        for slot in expired {
+            self.remove_slot(slot);
+        }
+        if self.options.decay == Decay::Exponential {
+            for c in 0..self.exp_classes.len() {
+                self.maybe_rebase(c, t);
+            }
+        }
+    }
+
+    fn remove_slot(&mut self, slot: u32) {
+        self.unlink_contributions(slot);
+        let Some(record) = self.records[slot as usize].take() else { return };
+        let id = record.event.id;
+        let node = record.event.node.index();
+        let list = &mut self.by_node[node];
+        let pos = record.node_pos as usize;
+        list.swap_remove(pos);
+        if let Some(&moved) = list.get(pos)
+            && let Some(other) = self.records[moved as usize].as_mut()
+        {
+            other.node_pos = pos as u32;
+        }
+        if let Some(s) = self.slot_of.get_mut((id.0 - self.first_id) as usize) {
+            *s = u32::MAX;
+        }
+        while self.slot_of.front() == Some(&u32::MAX) {
+            self.slot_of.pop_front();
+            self.first_id += 1;
+        }
+        self.free_slots.push(slot);
+        self.live -= 1;
+        self.purged.push(id);
+    }
+
+    /// Ids purged since the last call, in purge order (by id within one clock step).
+    pub fn take_purged(&mut self) -> Vec<EventId> {
+        std::mem::take(&mut self.purged)
+    }
+
+    fn slot(&self, id: EventId) -> Option<u32> {
+        let i = id.0.checked_sub(self.first_id)?;
+        let slot = *self.slot_of.get(usize::try_from(i).ok()?)?;
+        (slot != u32::MAX).then_some(slot)
+    }
+
+    fn record(&self, id: EventId) -> Option<&Record> {
+        self.records.get(self.slot(id)? as usize)?.as_ref()
+    }
+
+    /// A live event.
+    #[must_use]
+    pub fn event(&self, id: EventId) -> Option<&Event> {
+        self.record(id).map(|r| &r.event)
+    }
+
+    /// All live events in id order.
+    pub fn events(&self) -> impl Iterator<Item = &Event> + '_ {
+        self.slot_of
+            .iter()
+            .filter(|&&s| s != u32::MAX)
+            .filter_map(|&s| self.records[s as usize].as_ref().map(|r| &r.event))
+    }
+
+    /// Changes a live event's age limit (binding rules use this), moving its decay and its
+    /// expiry; an event whose age reaches 1 under the new limit is purged now.
+    ///
+    /// # Errors
+    /// [`Rejection::UnknownEvent`] or [`Rejection::OutOfRange`] for a limit that is not
+    /// positive and finite.
+    pub fn set_age_limit(&mut self, id: EventId, age_limit_secs: f64) -> Result<(), Rejection> {
+        if !(event::MIN_AGE_LIMIT_SECS..=event::MAX_AGE_LIMIT_SECS).contains(&age_limit_secs) {
+            return self.reject(Rejection::OutOfRange {
+                field: "age_limit",
+                value: age_limit_secs,
+                expected: "seconds in [1e-6, 1e12]",
+            });
+        }
+        let Some(slot) = self.slot(id) else { return self.reject(Rejection::UnknownEvent(id)) };
+        self.reweight(slot, |r| r.event.age_limit_secs = age_limit_secs);
+        let now = self.now;
+        if let Some(record) = self.records[slot as usize].as_ref() {
+            if record.event.age(now) >= 1.0 {
+                self.remove_slot(slot);
+            } else {
+                self.expiry.insert(id, record.event.t_detect + record.event.age_limit_secs);
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes a record's terms out, changes it, and puts its terms back.
+    fn reweight(&mut self, slot: u32, change: impl FnOnce(&mut Record)) {
+        self.unlink_contributions(slot);
+        if let Some(record) = self.records[slot as usize].as_mut() {
+            change(record);
+        }
+        self.link_contributions(slot);
+    }
+
+    // ----- tasks --------------------------------------------------------------------------
+
+    /// Adds a task (not current: value 0) or replaces the match words of an existing one.
+    pub fn define_task(&mut self, name: &str, words: &[&str]) {
+        let words = words.iter().map(|w| (*w).to_owned()).collect();
+        let i = self.tasks.define(name, words);
+        let value = self.tasks.get(i).value;
+        if value > 0.0 {
+            self.refresh_task_relevance(i);
+        }
+    }
+
+    /// The task table.
+    #[must_use]
+    pub fn tasks(&self) -> &[Task] {
+        self.tasks.tasks()
+    }
+
+    /// Sets a task's value `a_TR` at time `t` (0 stops it). Every live matching event's task
+    /// relevance changes at once, and the task counts as having just become current for
+    /// habituation.
+    ///
+    /// # Errors
+    /// [`Rejection::UnknownTask`], a value that is negative or not finite, or a clock going
+    /// backwards (all counted; nothing changes).
+    pub fn set_task_value(&mut self, name: &str, value: f64, t: f64) -> Result<(), Rejection> {
+        self.check_clock(t)?;
+        let Some(i) = self.tasks.index(name) else {
+            return self.reject(Rejection::UnknownTask { name: name.to_owned() });
+        };
+        if !(value.is_finite() && value >= 0.0) {
+            return self.reject(Rejection::OutOfRange { field: "value", value, expected: "a task weight >= 0" });
+        }
+        self.advance_unchecked(t);
+        self.tasks.set_value(i, value, t);
+        self.refresh_task_relevance(i);
+        Ok(())
+    }
+
+    fn refresh_task_relevance(&mut self, task: usize) {
+        let mut slots: Vec<u32> = Vec::new();
+        for word in &self.tasks.get(task).words {
+            for map in [&self.by_spm, &self.by_sensor, &self.by_identifier, &self.by_tag] {
+                if let Some(list) = map.get(word) {
+                    slots.extend(list.ids.iter().filter_map(|&id| self.slot(id)));
+                }
+            }
+        }
+        slots.sort_unstable();
+        slots.dedup();
+        for slot in slots {
+            let Some(record) = self.records[slot as usize].as_ref() else { continue };
+            let a_tr = self.task_weight(&record.event);
+            if a_tr != record.a_tr {
+                self.reweight(slot, |r| r.a_tr = a_tr);
+            }
+        }
+    }
+
+    // ----- salience and focus -------------------------------------------------------------
+
+    /// Exact incremental salience of node `k` at the current time.
+    fn exact_salience(&self, k: usize) -> f64 {
+        if self.contributors[k].is_empty() {
+            return 0.0;
+        }
+        let t = self.now;
+        let mut s = self.constant.get(k);
+        match self.options.decay {
+            Decay::Linear => {
+                s = s.add(self.linear_p.get(k)).sub(self.linear_q.get(k).mul_f64(t));
+            }
+            Decay::Exponential => {
+                for class in &self.exp_classes {
+                    let f = (-(t - class.t_ref) / class.age_limit_secs).exp();
+                    s = s.add(Dd { hi: class.hi[k], lo: class.lo[k] }.mul_f64(f));
+                }
+            }
+        }
+        s.value().max(0.0)
+    }
+
+    /// Salience of one node at the SES's current time, from the incremental accumulators.
+    #[must_use]
+    pub fn node_salience(&self, node: NodeId) -> f64 {
+        self.exact_salience(node.index()) * self.inhibition_factor[node.index()]
+    }
+
+    /// Salience of every node at the SES's current time, from the incremental accumulators
+    /// (inhibition of return not applied).
+    #[must_use]
+    pub fn salience(&self) -> Vec<f64> {
+        (0..self.dome.node_count()).map(|k| self.exact_salience(k)).collect()
+    }
+
+    /// Salience of one event at one node at time `t` (eq 4.9), given the kernel weight.
+    fn event_salience(&self, record: &Record, weight: f64, t: f64) -> f64 {
+        let age = record.event.age(t);
+        let decay = match self.options.decay {
+            Decay::Linear => 1.0 - age,
+            Decay::Exponential => (-age).exp(),
+        };
+        let beta = match self.options.salience {
+            SalienceForm::Paper => record.a_tr * record.event.habituation,
+            SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
+        };
+        weight * (record.alpha * decay + beta)
+    }
+
+    /// Reference implementation of [`Ses::salience`]: recomputes every node from every live
+    /// event, with none of the incremental machinery.
+    #[must_use]
+    pub fn salience_from_scratch(&self) -> Vec<f64> {
+        self.layers().salience
+    }
+
+    /// Incidence, task relevance, habituation and salience per node at the current time,
+    /// computed from the live events.
+    #[must_use]
+    pub fn layers(&self) -> Layers {
+        let n = self.dome.node_count();
+        let t = self.now;
+        let mut layers = Layers {
+            incidence: vec![0.0; n],
+            task_relevance: vec![0.0; n],
+            habituation: vec![0.0; n],
+            salience: vec![0.0; n],
+        };
+        let mut weight_sum = vec![0.0; n];
+        for record in self.records.iter().flatten() {
+            let age = record.event.age(t);
+            let decay = match self.options.decay {
+                Decay::Linear => 1.0 - age,
+                Decay::Exponential => (-age).exp(),
+            };
+            let beta = match self.options.salience {
+                SalienceForm::Paper => record.a_tr * record.event.habituation,
+                SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
+            };
+            for entry in &record.kernel {
+                let k = entry.node as usize;
+                let incidence = entry.weight * record.alpha * decay;
+                layers.incidence[k] += incidence;
+                layers.task_relevance[k] += entry.weight * beta;
+                layers.salience[k] += entry.weight * (record.alpha * decay + beta);
+                layers.habituation[k] += entry.weight * decay * record.event.habituation;
+                weight_sum[k] += entry.weight * decay;
+            }
+        }
+        for k in 0..n {
+            layers.habituation[k] = if weight_sum[k] > 0.0 { layers.habituation[k] / weight_sum[k] } else { 1.0 };
+        }
+        layers
+    }
+
+    /// The node of highest salience at time `t` (ties: lowest id), after purging what has
+    /// expired by then; `None` when the highest salience is 0.
+    ///
+    /// # Errors
+    /// A clock going backwards or a non-finite time (counted).
+    pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
+        self.check_clock(t)?;
+        self.advance_unchecked(t);
+        self.expire_inhibition(t);
+        let Some((k, salience)) = self.winner() else { return Ok(None) };
+        let node = NodeId(k as u32);
+        let contributors = self.contributors_of(k, self.exact_salience(k));
+        let n = self.dome.node(node);
+        Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
+    }
+
+    /// Finds the winning node: a streaming pass over the `f64` leading parts, then exact
+    /// double-double evaluation of every node within the pass's error bound of the best.
+    fn winner(&mut self) -> Option<(usize, f64)> {
+        let t = self.now;
+        let n = self.dome.node_count();
+        let mut best = f64::NEG_INFINITY;
+        let mut magnitude = 0.0_f64;
+        {
+            let scratch = &mut self.scratch[..n];
+            match self.options.decay {
+                Decay::Linear => {
+                    let (p, q, c) = (&self.linear_p.hi[..n], &self.linear_q.hi[..n], &self.constant.hi[..n]);
+                    for k in 0..n {
+                        let s = p[k] - t * q[k] + c[k];
+                        scratch[k] = s;
+                        best = best.max(s);
+                        magnitude = magnitude.max(p[k].abs() + (t * q[k]).abs() + c[k].abs());
+                    }
+                }
+                Decay::Exponential => {
+                    scratch.copy_from_slice(&self.constant.hi[..n]);
+                    for class in &self.exp_classes {
+                        let f = (-(t - class.t_ref) / class.age_limit_secs).exp();
+                        for (s, r) in scratch.iter_mut().zip(&class.hi) {
+                            *s += r * f;
+                        }
+                    }
+                    for &s in scratch.iter() {
+                        best = best.max(s);
+                        magnitude = magnitude.max(s.abs());
+                    }
+                    magnitude *= 1.0 + 1e-6;
+                }
+            }
+            if self.options.inhibition.on {
+                best = f64::NEG_INFINITY;
+                for (s, f) in scratch.iter_mut().zip(&self.inhibition_factor) {
+                    *s *= f;
+                    best = best.max(*s);
+                }
+            }
+        }
+        // The leading parts differ from the exact sums by at most a few ulps of the largest
+        // term; every node that close to the best is a candidate and is evaluated exactly.
+        let tolerance = 16.0 * f64::EPSILON * magnitude.max(best.abs());
+        let threshold = best - tolerance;
+        let mut winner: Option<(usize, f64)> = None;
+        for k in 0..n {
+            if self.scratch[k] < threshold || self.contributors[k].is_empty() {
+                continue;
+            }
+            let s = self.exact_salience(k) * self.inhibition_factor[k];
+            if winner.is_none_or(|(_, w)| s > w) {
+                winner = Some((k, s));
+            }
+        }
+        winner.filter(|&(_, s)| s > 0.0)
+    }
+
+    fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
+        let t = self.now;
+        let mut out: Vec<Contributor> = self.contributors[k]
+            .iter()
+            .filter_map(|c| {
+                let record = self.records[c.slot as usize].as_ref()?;
+                let weight = record.kernel[c.kernel_index as usize].weight;
+                let s = self.event_salience(record, weight, t);
+                Some(Contributor { event: record.event.id, share: if total > 0.0 { s / total } else { 0.0 } })
+            })
+            .collect();
+        out.sort_by(|a, b| b.share.total_cmp(&a.share).then(a.event.cmp(&b.event)));
+        out
+    }
+
+    fn expire_inhibition(&mut self, t: f64) {
+        if !self.options.inhibition.on || self.inhibited.is_empty() {
+            return;
+        }
+        let before = self.inhibited.len();
+        self.inhibited.retain(|r| r.until > t);
+        if self.inhibited.len() != before {
+            self.inhibition_factor.iter_mut().for_each(|f| *f = 1.0);
+            let factor = 1.0 - self.options.inhibition.strength;
+            for region in &self.inhibited {
+                for &k in &region.nodes {
+                    self.inhibition_factor[k as usize] = factor;
+                }
+            }
+        }
+    }
+
+    fn track_dwell(&mut self, focus: Option<&Focus>, t: f64) {
+        if !self.options.inhibition.on {
+            return;
+        }
+        let Some(focus) = focus else {
+            self.dwell = None;
+            return;
+        };
+        match self.dwell {
+            Some((node, since)) if node == focus.node => {
+                if t - since >= self.options.inhibition.dwell {
+                    let nodes: Vec<u32> = self
+                        .dome
+                        .ring_neighbourhood(node, self.options.inhibition.radius_edges)
+                        .iter()
+                        .map(|r| r.node.0)
+                        .collect();
+                    let factor = 1.0 - self.options.inhibition.strength;
+                    for &k in &nodes {
+                        self.inhibition_factor[k as usize] = factor;
+                    }
+                    self.inhibited.push(InhibitedRegion { until: t + self.options.inhibition.duration, nodes });
+                    self.dwell = None;
+                }
+            }
+            _ => self.dwell = Some((focus.node, t)),
+        }
+    }
+
+    // ----- binding ------------------------------------------------------------------------
+
+    /// One attention scan at time `t`: purge, the focus of attention, spatial binding (the
+    /// focus's contributors, less those below `min_share`), temporal binding, the context
+    /// evaluator, then the effects of what was bound (age rules, habituation boost).
+    ///
+    /// # Errors
+    /// A clock going backwards or a non-finite time (counted).
+    pub fn scan(&mut self, t: f64) -> Result<Scan, Rejection> {
+        let focus = self.focus(t)?;
+        self.track_dwell(focus.as_ref(), t);
+        let Some(focus) = focus else { return Ok(Scan::default()) };
+        let binding = self.bind(&focus);
+        if let Some(binding) = &binding {
+            self.apply_binding_effects(binding);
+        }
+        Ok(Scan { focus: Some(focus), binding })
+    }
+
+    fn bind(&self, focus: &Focus) -> Option<Binding> {
+        let options = &self.binding_options;
+        let spatial: Vec<(&Record, f64)> = focus
+            .contributors
+            .iter()
+            .filter(|c| c.share >= options.min_share)
+            .filter_map(|c| self.record(c.event).map(|r| (r, c.share)))
+            .collect();
+        let chosen: Vec<usize> = match options.temporal {
+            TemporalBinder::Dissertation => {
+                let ts: Vec<f64> = spatial.iter().map(|(r, _)| r.event.t_detect).collect();
+                binding::dissertation(&ts, options.t_b)
+            }
+            TemporalBinder::Gated => {
+                let inputs: Vec<GateInput> = spatial
+                    .iter()
+                    .map(|(r, share)| GateInput {
+                        t_detect: r.event.t_detect,
+                        jitter_secs: r.jitter_secs,
+                        share: *share,
+                    })
+                    .collect();
+                binding::gated(&inputs, options.t_b, options.gate_sigmas)
+            }
+            TemporalBinder::None => {
+                let mut all: Vec<usize> = (0..spatial.len()).collect();
+                all.sort_by(|&a, &b| spatial[a].0.event.t_detect.total_cmp(&spatial[b].0.event.t_detect));
+                all
+            }
+        };
+        let mut group: Vec<(&Record, f64)> = chosen.iter().map(|&i| spatial[i]).collect();
+        // The context evaluator: of two kinds that cannot share a source, the side carrying
+        // less of the focus's salience leaves the group.
+        for rule in &options.context {
+            let share_of = |word: &str, group: &[(&Record, f64)]| -> f64 {
+                group.iter().filter(|(r, _)| r.event.has_word(word)).map(|(_, s)| s).sum()
+            };
+            let (sa, sb) = (share_of(&rule.a, &group), share_of(&rule.b, &group));
+            if sa > 0.0 && sb > 0.0 {
+                let drop = if sa >= sb { &rule.b } else { &rule.a };
+                group.retain(|(r, _)| !r.event.has_word(drop));
+            }
+        }
+        let first = group.first()?;
+        let last = group.last()?;
+        Some(Binding {
+            node: focus.node,
+            t_first: first.0.event.t_detect,
+            t_last: last.0.event.t_detect,
+            events: group.iter().map(|(r, _)| r.event.id).collect(),
+        })
+    }
+
+    fn apply_binding_effects(&mut self, binding: &Binding) {
+        let rules = self.binding_options.age_rules.clone();
+        for (i, rule) in rules.iter().enumerate().take(64) {
+            let matches = rule.when.iter().all(|word| {
+                binding
+                    .events
+                    .iter()
+                    .filter_map(|&id| self.record(id))
+                    .any(|r| if word == "task" { r.a_tr > 0.0 } else { r.event.has_word(word) })
+            });
+            if !matches {
+                continue;
+            }
+            for &id in &binding.events {
+                let Some(record) = self.record(id) else { continue };
+                if record.applied_age_rules & (1 << i) != 0 {
+                    continue;
+                }
+                let new_limit = record.event.age_limit_secs * rule.factor;
+                if let Some(r) = self.slot(id).and_then(|slot| self.records[slot as usize].as_mut()) {
+                    r.applied_age_rules |= 1 << i;
+                }
+                // Cannot fail: the event is live and the limit positive and finite.
+                let _ = self.set_age_limit(id, new_limit);
+            }
+        }
+        if self.options.salience == SalienceForm::HabitBoost && binding.events.len() >= 2 {
+            for &id in &binding.events {
+                let Some(slot) = self.slot(id) else { continue };
+                let Some(record) = self.records[slot as usize].as_ref() else { continue };
+                if record.boosted || record.event.habituation_count == 0 || record.event.habituation <= 0.0 {
+                    continue;
+                }
+                let alpha = (1.0 / record.event.habituation).min(MAX_HABIT_BOOST);
+                self.reweight(slot, |r| {
+                    r.boosted = true;
+                    r.alpha = alpha;
+                });
+            }
+        }
+    }
+
+    // ----- retrieval ----------------------------------------------------------------------
+
+    /// Live events matching every condition of `query`, in id order. A location query costs
+    /// the same however many events the SES holds elsewhere.
+    #[must_use]
+    pub fn query(&self, query: &Query<'_>) -> Vec<&Event> {
+        let mut out: Vec<&Event> = Vec::new();
+        self.query_with(query, |e| out.push(e));
+        out.sort_unstable_by_key(|e| e.id);
+        out
+    }
+
+    /// Ids of the events registered within `rings` rings of the node nearest a direction, in
+    /// id order, written into `out` (cleared first): the allocation-free location query.
+    pub fn events_near(&self, az_deg: f64, el_deg: f64, rings: u32, out: &mut Vec<EventId>) {
+        out.clear();
+        let centre = self.dome.nearest_az_el(az_deg, el_deg, self.options.metric);
+        self.for_each_ring_node(centre, rings, |k| {
+            for &slot in &self.by_node[k] {
+                if let Some(r) = self.records[slot as usize].as_ref() {
+                    out.push(r.event.id);
+                }
+            }
+        });
+        out.sort_unstable();
+    }
+
+    fn for_each_ring_node(&self, centre: NodeId, rings: u32, mut f: impl FnMut(usize)) {
+        if let Some(hood) = &self.neighbourhoods
+            && rings <= self.options.max_edges
+        {
+            let start = hood.offsets[centre.index()] as usize;
+            let end = hood.offsets[centre.index() + 1] as usize;
+            for i in start..end {
+                if u32::from(hood.hops[i]) > rings {
+                    break;
+                }
+                f(hood.nodes[i] as usize);
+            }
+            return;
+        }
+        for r in self.dome.ring_neighbourhood(centre, rings) {
+            f(r.node.index());
+        }
+    }
+
+    fn query_with<'s>(&'s self, q: &Query<'_>, mut emit: impl FnMut(&'s Event)) {
+        let t = self.now;
+        let cone_unit = q.cone.map(|c| (unit_from_az_el(c.az_deg, c.el_deg), c.half_angle_deg.to_radians().cos()));
+        let accept = |e: &Event| -> bool {
+            q.spm.is_none_or(|s| e.spm == s)
+                && (q.sensors.is_empty() || q.sensors.contains(&e.sensor.as_str()))
+                && q.identifier.is_none_or(|i| e.identifier.as_deref() == Some(i))
+                && q.tag.is_none_or(|w| e.tags.binary_search_by(|t| t.as_str().cmp(w)).is_ok())
+                && q.node.is_none_or(|n| e.node == n)
+                && q.t_from.is_none_or(|a| e.t_detect >= a)
+                && q.t_to.is_none_or(|b| e.t_detect <= b)
+                && q.max_age.is_none_or(|a| e.age(t) <= a)
+                && q.last_secs.is_none_or(|s| t - e.t_detect <= s)
+                && cone_unit.is_none_or(|(axis, cos_half)| {
+                    unit_from_az_el(e.az_deg, e.el_deg.unwrap_or(0.0)).dot(&axis) >= cos_half
+                })
+        };
+        let mut by_slot = |slot: u32| {
+            if let Some(r) = self.records[slot as usize].as_ref()
+                && accept(&r.event)
+            {
+                emit(&r.event);
+            }
+        };
+        if let Some(near) = q.near {
+            let centre = self.dome.nearest_az_el(near.az_deg, near.el_deg, self.options.metric);
+            self.for_each_ring_node(centre, near.rings, |k| self.by_node[k].iter().for_each(|&s| by_slot(s)));
+            return;
+        }
+        if let Some(node) = q.node {
+            if let Some(list) = self.by_node.get(node.index()) {
+                list.iter().for_each(|&s| by_slot(s));
+            }
+            return;
+        }
+        if let Some(cone) = q.cone
+            && cone.half_angle_deg.is_finite()
+            && cone.half_angle_deg < 60.0
+        {
+            // Nodes whose cells can hold a direction inside the cone: those within the cone's
+            // angle plus one edge of its axis, found ring by ring.
+            let centre = self.dome.nearest_az_el(cone.az_deg, cone.el_deg, Metric::Sphere);
+            let edge_deg = 63.434_948_822_922 / f64::from(self.options.frequency) / 1.6;
+            let rings = ((cone.half_angle_deg.max(0.0) / edge_deg).ceil() as u32).saturating_add(2);
+            for r in self.dome.ring_neighbourhood(centre, rings) {
+                self.by_node[r.node.index()].iter().for_each(|&s| by_slot(s));
+            }
+            return;
+        }
+        let list = q
+            .identifier
+            .and_then(|i| self.by_identifier.get(i))
+            .or_else(|| q.spm.and_then(|s| self.by_spm.get(s)))
+            .or_else(|| q.tag.and_then(|w| self.by_tag.get(w)));
+        if let Some(list) = list {
+            for &id in &list.ids {
+                if let Some(slot) = self.slot(id) {
+                    by_slot(slot);
+                }
+            }
+            return;
+        }
+        if q.identifier.is_some() || q.spm.is_some() || q.tag.is_some() {
+            return;
+        }
+        for &slot in &self.slot_of {
+            if slot != u32::MAX {
+                by_slot(slot);
+            }
+        }
+    }
+
+    /// Approximate heap bytes held per live event (records, spreads, contributor entries,
+    /// indices, schedule), for reporting memory per event.
+    #[must_use]
+    pub fn memory_per_event_bytes(&self) -> f64 {
+        if self.live == 0 {
+            return 0.0;
+        }
+        let mut bytes = 0usize;
+        for record in self.records.iter().flatten() {
+            let e = &record.event;
+            bytes += std::mem::size_of::<Option<Record>>();
+            bytes += record.kernel.capacity() * std::mem::size_of::<KernelEntry>();
+            bytes += record.kernel.len() * std::mem::size_of::<Contrib>();
+            bytes += e.spm.capacity() + e.sensor.capacity() + e.identifier.as_ref().map_or(0, String::capacity);
+            bytes += e.tags.iter().map(|t| t.capacity() + std::mem::size_of::<String>()).sum::<usize>();
+            bytes += (3 + e.tags.len()) * std::mem::size_of::<EventId>();
+            bytes += std::mem::size_of::<u32>() * 2;
+        }
+        bytes += self.expiry.len() * std::mem::size_of::<EventId>();
+        bytes as f64 / self.live as f64
+    }
+}
+
+/// Which ids are live, borrowed apart from the index maps.
+struct Liveness<'a> {
+    slot_of: &'a VecDeque<u32>,
+    first_id: u64,
+}
+
+impl Liveness<'_> {
+    fn is_live(&self, id: EventId) -> bool {
+        id.0.checked_sub(self.first_id).and_then(|i| self.slot_of.get(i as usize)).is_some_and(|&s| s != u32::MAX)
+    }
+}
+
+fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &Liveness<'_>) {
+    let list = match map.get_mut(key) {
+        Some(list) => list,
+        None => map.entry(key.to_owned()).or_default(),
+    };
+    list.ids.push(id);
+    if list.ids.len() > list.compact_at.max(64) {
+        // Dead ids are dropped whenever the list has doubled since the last compaction, so it
+        // holds at most about twice its live ids and compaction costs O(1) amortised a push.
+        list.ids.retain(|&i| live.is_live(i));
+        list.compact_at = list.ids.len() * 2;
+    }
+}
+
+fn build_neighbourhoods(dome: &Dome, max_edges: u32, metric: Metric) -> Option<Neighbourhoods> {
+    let n = dome.node_count();
+    let ring_size = 1 + 3 * max_edges as usize * (max_edges as usize + 1);
+    if n.saturating_mul(ring_size) > MAX_TABLE_ENTRIES || max_edges > 255 {
+        return None;
+    }
+    let mut hood = Neighbourhoods {
+        offsets: Vec::with_capacity(n + 1),
+        nodes: Vec::with_capacity(n * ring_size),
+        hops: Vec::with_capacity(n * ring_size),
+        dist2_deg2: Vec::with_capacity(n * ring_size),
+        kernels: Vec::new(),
+    };
+    hood.offsets.push(0);
+    for j in 0..n {
+        let centre = NodeId(j as u32);
+        for r in dome.ring_neighbourhood(centre, max_edges) {
+            let d = dome.distance_deg(centre, r.node, metric);
+            hood.nodes.push(r.node.0);
+            hood.hops.push(r.hops as u8);
+            hood.dist2_deg2.push(d * d);
+        }
+        hood.offsets.push(hood.nodes.len() as u32);
+    }
+    Some(hood)
+}

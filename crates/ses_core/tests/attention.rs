@@ -1,0 +1,255 @@
+//! The attention network's behaviour against the spec's equations (section 5).
+
+use ses_core::{
+    BindingOptions, Decay, EventInput, InhibitionOptions, NodeId, OneD, SalienceForm, Ses, SesOptions, TemporalBinder,
+};
+
+fn ses(options: SesOptions) -> Ses {
+    Ses::new(options, BindingOptions::default()).expect("valid options")
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs().max(1e-300)
+}
+
+#[test]
+fn a_single_event_spreads_incidence_by_the_radial_basis_function() {
+    let mut ses = ses(SesOptions::default());
+    let id = ses.post(EventInput::new("ir_motion", "ir", 0.0, Some(0.0)), 1.0).unwrap();
+    let node = ses.event(id).unwrap().node;
+    assert!(close(ses.node_salience(node), 1.0, 1e-12));
+    for ring in ses.dome().ring_neighbourhood(node, 3) {
+        let s = ses.node_salience(ring.node);
+        if ring.hops == 0 {
+            continue;
+        }
+        if ring.hops > 2 {
+            assert_eq!(s, 0.0, "max_edges = 2 stops the spread");
+            continue;
+        }
+        let d = ses.dome().distance_deg(node, ring.node, ses_core::Metric::Sphere);
+        let expected = (-d * d / 200.0).exp() / f64::from(ring.hops);
+        assert!(close(s, expected, 1e-12), "hops {} d {d}: {s} vs {expected}", ring.hops);
+    }
+}
+
+#[test]
+fn without_the_edge_factor_incidence_is_not_divided_by_hops() {
+    let mut ses = ses(SesOptions { edge_factor: false, ..SesOptions::default() });
+    let id = ses.post(EventInput::new("ir_motion", "ir", 0.0, Some(0.0)), 1.0).unwrap();
+    let node = ses.event(id).unwrap().node;
+    let far = ses.dome().ring_neighbourhood(node, 2).into_iter().find(|r| r.hops == 2).unwrap();
+    let d = ses.dome().distance_deg(node, far.node, ses_core::Metric::Sphere);
+    assert!(close(ses.node_salience(far.node), (-d * d / 200.0).exp(), 1e-12));
+}
+
+#[test]
+fn incidence_decays_linearly_or_exponentially_with_age() {
+    for (decay, expected) in [(Decay::Linear, 0.5), (Decay::Exponential, (-0.5_f64).exp())] {
+        let mut ses = ses(SesOptions { decay, ..SesOptions::default() });
+        let input = EventInput::new("ir_motion", "ir", 40.0, Some(10.0)).with_latency(0.2).with_age_limit(30.0);
+        let id = ses.post(input, 10.2).unwrap();
+        let node = ses.event(id).unwrap().node;
+        assert_eq!(ses.event(id).unwrap().t_detect, 10.0);
+        ses.advance(25.0).unwrap();
+        assert!(close(ses.node_salience(node), expected, 1e-12), "{decay:?}");
+        ses.advance(40.0).unwrap();
+        assert!(ses.event(id).is_none(), "purged at Age = 1");
+        assert_eq!(ses.node_salience(node), 0.0);
+        assert_eq!(ses.take_purged(), vec![id]);
+    }
+}
+
+#[test]
+fn task_relevance_follows_the_task_table_at_once_and_does_not_decay() {
+    let mut ses = ses(SesOptions::default());
+    ses.define_task("look at person", &["person"]);
+    let id = ses.post(EventInput::new("face", "visual", 10.0, Some(0.0)).with_tags(["person"]), 1.0).unwrap();
+    let node = ses.event(id).unwrap().node;
+    assert!(close(ses.node_salience(node), 1.0, 1e-12));
+    ses.set_task_value("look at person", 3.0, 2.0).unwrap();
+    let decay = 1.0 - 1.0 / 30.0;
+    assert!(close(ses.node_salience(node), decay + 3.0, 1e-12));
+    ses.advance(16.0).unwrap();
+    assert!(close(ses.node_salience(node), 0.5 + 3.0, 1e-12));
+    ses.set_task_value("look at person", 0.0, 17.0).unwrap();
+    assert!(close(ses.node_salience(node), 1.0 - 16.0 / 30.0, 1e-12));
+    assert!(ses.set_task_value("no such task", 1.0, 18.0).is_err());
+    assert!(ses.set_task_value("look at person", f64::NAN, 18.0).is_err());
+    assert_eq!(ses.rejected().get("unknown_task"), Some(&1));
+}
+
+#[test]
+fn habituation_counts_repeats_and_resets_by_the_rules() {
+    let mut ses = ses(SesOptions::default());
+    let post = |ses: &mut Ses, t: f64, az: f64, id: Option<&str>| {
+        let mut e = EventInput::new("ir_motion", "ir", az, Some(0.0));
+        if let Some(i) = id {
+            e = e.with_identifier(i);
+        }
+        let id = ses.post(e, t).unwrap();
+        ses.event(id).unwrap().habituation_count
+    };
+    assert_eq!(post(&mut ses, 1.0, 0.0, None), 0, "novel");
+    assert_eq!(post(&mut ses, 2.0, 0.0, None), 1);
+    assert_eq!(post(&mut ses, 3.0, 0.0, None), 2);
+    assert_eq!(post(&mut ses, 4.0, 30.0, None), 0, "new location");
+    assert_eq!(post(&mut ses, 5.0, 30.0, None), 1);
+    assert_eq!(post(&mut ses, 6.0, 30.0, Some("kim")), 0, "new identifier");
+    assert_eq!(post(&mut ses, 9.0, 30.0, Some("kim")), 0, "window passed");
+    assert_eq!(post(&mut ses, 10.0, 30.0, Some("kim")), 1);
+    ses.define_task("kim", &["kim"]);
+    ses.set_task_value("kim", 2.0, 10.5).unwrap();
+    assert_eq!(post(&mut ses, 11.0, 30.0, Some("kim")), 0, "task just became current");
+    assert_eq!(post(&mut ses, 12.0, 30.0, Some("kim")), 1);
+    let id = ses.post(EventInput::new("ir_motion", "ir", 30.0, Some(0.0)).with_identifier("kim"), 13.0).unwrap();
+    let e = ses.event(id).unwrap();
+    assert_eq!(e.habituation_count, 2);
+    assert!(close(e.habituation, (-2.0_f64).exp(), 1e-15));
+    // A change of confidence band resets.
+    let id = ses
+        .post(EventInput::new("ir_motion", "ir", 30.0, Some(0.0)).with_identifier("kim").with_confidence(0.1), 14.0)
+        .unwrap();
+    assert_eq!(ses.event(id).unwrap().habituation_count, 0);
+}
+
+#[test]
+fn habituation_options_off_and_min_repeats() {
+    let mut off = ses(SesOptions {
+        habituation: ses_core::HabituationOptions { on: false, ..Default::default() },
+        ..SesOptions::default()
+    });
+    let mut late = ses(SesOptions {
+        habituation: ses_core::HabituationOptions { min_repeats: 2, ..Default::default() },
+        ..SesOptions::default()
+    });
+    let mut hs = Vec::new();
+    for t in 1..=4 {
+        let a = off.post(EventInput::new("ir", "ir", 0.0, Some(0.0)), f64::from(t)).unwrap();
+        let b = late.post(EventInput::new("ir", "ir", 0.0, Some(0.0)), f64::from(t)).unwrap();
+        hs.push((off.event(a).unwrap().habituation, late.event(b).unwrap().habituation));
+    }
+    assert!(hs.iter().all(|(a, _)| *a == 1.0));
+    assert_eq!(hs[0].1, 1.0);
+    assert_eq!(hs[1].1, 1.0);
+    assert_eq!(hs[2].1, 1.0);
+    assert!(close(hs[3].1, (-1.0_f64).exp(), 1e-15));
+}
+
+#[test]
+fn the_three_salience_forms() {
+    // One habitual (S = 1) task-relevant event: paper (I + TR) H, tr_immune I H + TR,
+    // habit_boost I / H + TR once binding found it co-occurring.
+    let forms = [SalienceForm::Paper, SalienceForm::TrImmune, SalienceForm::HabitBoost];
+    let h = (-1.0_f64).exp();
+    let mut results = Vec::new();
+    for salience in forms {
+        let mut ses = Ses::new(
+            SesOptions { salience, ..SesOptions::default() },
+            BindingOptions { temporal: TemporalBinder::None, ..BindingOptions::default() },
+        )
+        .unwrap();
+        ses.define_task("t", &["wave"]);
+        ses.set_task_value("t", 2.0, 0.0).unwrap();
+        ses.post(EventInput::new("ir", "ir", 0.0, Some(0.0)).with_tags(["wave"]), 1.0).unwrap();
+        let id = ses.post(EventInput::new("ir", "ir", 0.0, Some(0.0)).with_tags(["wave"]), 1.0).unwrap();
+        assert_eq!(ses.event(id).unwrap().habituation_count, 1);
+        let node = ses.event(id).unwrap().node;
+        let before = ses.node_salience(node);
+        ses.scan(1.0).unwrap();
+        results.push((before, ses.node_salience(node)));
+    }
+    // Two events at the same node: the first novel (H = 1), the second habitual.
+    assert!(close(results[0].0, (1.0 + 2.0) + (1.0 + 2.0) * h, 1e-12));
+    assert!(close(results[1].0, (1.0 + 2.0) + (h + 2.0), 1e-12));
+    assert!(close(results[2].0, results[1].0, 1e-12), "before binding, habit_boost is tr_immune");
+    assert!(close(results[2].1, (1.0 + 2.0) + (1.0 / h + 2.0), 1e-12), "after binding: I / H + TR");
+}
+
+#[test]
+fn focus_is_the_most_salient_node_with_contributor_shares() {
+    let mut ses = ses(SesOptions::default());
+    assert_eq!(ses.focus(0.5).unwrap(), None, "nothing salient: no winner");
+    let a = ses.post(EventInput::new("ir", "ir", 30.0, Some(0.0)), 1.0).unwrap();
+    let b = ses.post(EventInput::new("sound", "sound", 31.0, Some(0.0)), 1.0).unwrap();
+    ses.post(EventInput::new("colour", "visual", -60.0, Some(0.0)), 1.0).unwrap();
+    let focus = ses.focus(1.5).unwrap().expect("a winner");
+    let salience = ses.salience();
+    let (best, best_s) =
+        salience.iter().enumerate().fold((0, f64::MIN), |acc, (k, &s)| if s > acc.1 { (k, s) } else { acc });
+    assert_eq!(focus.node, NodeId(best as u32));
+    assert!(close(focus.salience, best_s, 1e-12));
+    let ids: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
+    assert!(ids.contains(&a) && ids.contains(&b) && ids.len() == 2);
+    let total: f64 = focus.contributors.iter().map(|c| c.share).sum();
+    assert!(close(total, 1.0, 1e-12));
+}
+
+#[test]
+fn ties_go_to_the_lowest_node_id() {
+    let mut ses = ses(SesOptions::default());
+    // The same event at two nodes far apart: equal salience.
+    let n1 = ses.dome().node(NodeId(100)).clone();
+    let n2 = ses.dome().node(NodeId(900)).clone();
+    ses.post(EventInput::new("a", "ir", n2.az_deg, Some(n2.el_deg)), 1.0).unwrap();
+    ses.post(EventInput::new("b", "ir", n1.az_deg, Some(n1.el_deg)), 1.0).unwrap();
+    let focus = ses.focus(1.0).unwrap().unwrap();
+    assert_eq!(focus.node, NodeId(100));
+}
+
+#[test]
+fn one_dimensional_events_spread_along_the_band_or_the_horizon() {
+    let mut band = ses(SesOptions::default());
+    let mut horizon = ses(SesOptions { one_d: OneD::Horizon, ..SesOptions::default() });
+    let a = band.post(EventInput::new("sound", "sound", 45.0, None), 1.0).unwrap();
+    let b = horizon.post(EventInput::new("sound", "sound", 45.0, None), 1.0).unwrap();
+    let node = band.event(a).unwrap().node;
+    assert_eq!(node, horizon.event(b).unwrap().node, "registered once at el = 0");
+    assert!(band.dome().node(node).el_deg.abs() < 3.0);
+    let low = band.dome().nearest_az_el(45.0, -40.0, ses_core::Metric::Sphere);
+    assert!(band.node_salience(low) > 0.5, "the band reaches el = -40");
+    assert_eq!(horizon.node_salience(low), 0.0, "the horizon spread does not");
+    assert_eq!(band.event(a).unwrap().el_deg, None);
+}
+
+#[test]
+fn inhibition_of_return_moves_the_focus_on() {
+    let options = SesOptions {
+        inhibition: InhibitionOptions { on: true, dwell: 1.0, duration: 5.0, ..InhibitionOptions::default() },
+        ..SesOptions::default()
+    };
+    let mut ses = ses(options);
+    ses.post(EventInput::new("a", "ir", 0.0, Some(0.0)).with_age_limit(100.0), 1.0).unwrap();
+    ses.post(EventInput::new("b", "ir", 90.0, Some(0.0)).with_age_limit(100.0).with_confidence(0.5), 1.0).unwrap();
+    // Make b weaker: a is the focus first.
+    ses.post(EventInput::new("a2", "ir", 0.0, Some(0.0)).with_age_limit(100.0), 1.0).unwrap();
+    let first = ses.scan(1.0).unwrap().focus.unwrap();
+    assert!(first.az_deg.abs() < 5.0);
+    let mut moved = None;
+    for i in 1..30 {
+        let t = 1.0 + f64::from(i) * 0.1;
+        let focus = ses.scan(t).unwrap().focus.unwrap();
+        if (focus.az_deg - 90.0).abs() < 5.0 {
+            moved = Some(t);
+            break;
+        }
+    }
+    let moved = moved.expect("inhibition of return moves the focus to the other source");
+    assert!(moved >= 2.0 && moved < 2.3, "after a dwell of 1 s: {moved}");
+}
+
+#[test]
+fn expired_events_and_their_salience_are_purged() {
+    let mut ses = ses(SesOptions::default());
+    for i in 0..100 {
+        let t = f64::from(i) * 0.5;
+        ses.post(EventInput::new("ir", "ir", f64::from(i % 7) * 20.0, Some(0.0)).with_age_limit(5.0), t).unwrap();
+        for e in ses.events() {
+            assert!(e.age(t) < 1.0);
+        }
+    }
+    assert_eq!(ses.live_count(), 10);
+    ses.advance(1000.0).unwrap();
+    assert_eq!(ses.live_count(), 0);
+    assert!(ses.salience().iter().all(|&s| s == 0.0));
+}
