@@ -1,1 +1,122 @@
-fn main() {}
+//! The SES's hot operations at N = 14 and N = 128 with 10,000 live events (issue 2's targets),
+//! each beside a brute-force reference measured in the same run.
+//!
+//! `cargo bench -p ses_core --bench ses`; medians are what the closing notes report.
+
+use std::collections::HashSet;
+use std::hint::black_box;
+
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use ses_core::{BindingOptions, EventInput, Metric, Ses, SesOptions};
+
+const LIVE_EVENTS: usize = 10_000;
+
+fn random_input(rng: &mut StdRng, age_limit_secs: f64) -> EventInput {
+    let spm = ["ir_motion", "sound_localization", "face_detection", "colour_segmentation"][rng.random_range(0..4)];
+    EventInput::new(spm, "visual", rng.random_range(-180.0..180.0), Some(rng.random_range(-60.0..60.0)))
+        .with_latency(0.2)
+        .with_age_limit(age_limit_secs)
+        .with_tags(["person"])
+}
+
+/// An SES holding `LIVE_EVENTS` events that will not expire during the benchmark.
+fn filled(frequency: u32) -> (Ses, f64, StdRng) {
+    let mut rng = StdRng::seed_from_u64(1);
+    let options = SesOptions { frequency, ..SesOptions::default() };
+    let mut ses = Ses::new(options, BindingOptions::default()).expect("valid options");
+    let mut t = 1.0;
+    for _ in 0..LIVE_EVENTS {
+        t += 1e-4;
+        ses.post(random_input(&mut rng, 1e6), t).expect("valid event");
+    }
+    (ses, t, rng)
+}
+
+fn bench_frequency(c: &mut Criterion, frequency: u32) {
+    let mut group = c.benchmark_group(format!("ses_n{frequency}"));
+
+    // Registration at a steady state of 10,000 live events: one post every 1 ms with a 10 s
+    // age limit, so each post also pays for one purge on average (amortised purge included).
+    {
+        let mut rng = StdRng::seed_from_u64(2);
+        let mut ses = Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default())
+            .expect("valid options");
+        let mut t = 0.0;
+        for _ in 0..LIVE_EVENTS {
+            t += 1e-3;
+            ses.post(random_input(&mut rng, 10.0), t).expect("valid event");
+        }
+        let inputs: Vec<EventInput> = (0..4096).map(|_| random_input(&mut rng, 10.0)).collect();
+        let mut i = 0;
+        group.bench_function("register_and_purge", |b| {
+            b.iter_batched(
+                || {
+                    i = (i + 1) % inputs.len();
+                    inputs[i].clone()
+                },
+                |input| {
+                    t += 1e-3;
+                    black_box(ses.post(input, t).expect("valid event"))
+                },
+                BatchSize::SmallInput,
+            );
+        });
+        // Events live for their age limit less their latency: 9.8 s at one post a millisecond.
+        assert!(ses.live_count().abs_diff(9_800) < 50, "steady state held: {}", ses.live_count());
+        // What registration costs without incremental salience: recompute the map.
+        group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses.salience_from_scratch())));
+    }
+
+    let (mut ses, mut t, mut rng) = filled(frequency);
+    group.bench_function("focus", |b| {
+        b.iter(|| {
+            t += 1e-6;
+            black_box(ses.focus(t).expect("time moves forward"))
+        });
+    });
+    group.bench_function("reference_focus_from_scratch", |b| {
+        b.iter(|| {
+            let s = ses.salience_from_scratch();
+            black_box(s.iter().enumerate().fold((0, 0.0), |best, (k, &v)| if v > best.1 { (k, v) } else { best }))
+        });
+    });
+
+    let directions: Vec<(f64, f64)> =
+        (0..1024).map(|_| (rng.random_range(-180.0..180.0), rng.random_range(-60.0..60.0))).collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    group.bench_function(BenchmarkId::new("location_query", "k1"), |b| {
+        b.iter(|| {
+            i = (i + 1) % directions.len();
+            let (az, el) = directions[i];
+            ses.events_near(az, el, 1, &mut out);
+            black_box(out.len())
+        });
+    });
+    group.bench_function(BenchmarkId::new("reference_location_scan", "k1"), |b| {
+        b.iter(|| {
+            i = (i + 1) % directions.len();
+            let (az, el) = directions[i];
+            let dome = ses.dome();
+            let centre = dome.nearest_az_el(az, el, Metric::Sphere);
+            let ring: HashSet<_> = dome.ring_neighbourhood(centre, 1).iter().map(|r| r.node).collect();
+            black_box(ses.events().filter(|e| ring.contains(&e.node)).count())
+        });
+    });
+    group.finish();
+    eprintln!("N={frequency}: {:.0} bytes per live event", ses.memory_per_event_bytes());
+}
+
+fn benches(c: &mut Criterion) {
+    bench_frequency(c, 14);
+    bench_frequency(c, 128);
+}
+
+criterion_group! {
+    name = ses;
+    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = benches
+}
+criterion_main!(ses);

@@ -19,7 +19,7 @@ pub struct Dd {
 
 /// `a + b = s + e` exactly (Knuth's two-sum).
 #[inline]
-fn two_sum(a: f64, b: f64) -> (f64, f64) {
+pub(crate) fn two_sum(a: f64, b: f64) -> (f64, f64) {
     let s = a + b;
     let bb = s - a;
     let e = (a - (s - bb)) + (b - bb);
@@ -46,20 +46,19 @@ fn two_prod(a: f64, b: f64) -> (f64, f64) {
 }
 
 impl Dd {
-    /// Exact zero.
-    pub const ZERO: Self = Self { hi: 0.0, lo: 0.0 };
-
-    /// A double-double equal to `x`.
-    #[must_use]
-    pub const fn from_f64(x: f64) -> Self {
-        Self { hi: x, lo: 0.0 }
-    }
-
     /// The nearest `f64`.
     #[must_use]
     #[inline]
     pub fn value(self) -> f64 {
         self.hi + self.lo
+    }
+
+    /// The same value with `|lo| <= ulp(hi) / 2` (accumulators let `lo` grow unnormalised).
+    #[must_use]
+    #[inline]
+    pub fn normalized(self) -> Self {
+        let (hi, lo) = two_sum(self.hi, self.lo);
+        Self { hi, lo }
     }
 
     /// `self + other`.
@@ -88,26 +87,6 @@ impl Dd {
         let (hi, lo) = two_sum(p, e);
         Self { hi, lo }
     }
-
-    /// `a * b` carried to double-double precision.
-    #[must_use]
-    #[inline]
-    pub fn prod(a: f64, b: f64) -> Self {
-        let (hi, lo) = two_prod(a, b);
-        Self { hi, lo }
-    }
-
-    /// `self / x` to double-double precision (one Newton correction).
-    #[must_use]
-    pub fn div_f64(self, x: f64) -> Self {
-        let q1 = self.hi / x;
-        let r = self.sub(Self::prod(q1, x));
-        let q2 = r.hi / x;
-        let r = r.sub(Self::prod(q2, x));
-        let q3 = r.hi / x;
-        let (hi, lo) = two_sum(q1, q2);
-        Self { hi, lo }.add(Self::from_f64(q3))
-    }
 }
 
 #[cfg(test)]
@@ -116,26 +95,28 @@ mod tests {
 
     #[test]
     fn adding_and_removing_many_terms_returns_to_the_remainder() {
-        let mut acc = Dd::ZERO;
+        let mut acc = Dd::default();
         let terms: Vec<f64> = (0..100_000).map(|i| 1.0 / f64::from(i + 1) * 2880.123).collect();
         for &t in &terms {
-            acc = acc.add(Dd::from_f64(t));
+            let (s, e) = two_sum(acc.hi, t);
+            acc = Dd { hi: s, lo: acc.lo + e };
         }
-        acc = acc.add(Dd::from_f64(1e-9));
+        acc = acc.add(Dd { hi: 1e-9, lo: 0.0 });
         for &t in terms.iter().rev() {
-            acc = acc.sub(Dd::from_f64(t));
+            let (s, e) = two_sum(acc.hi, -t);
+            acc = Dd { hi: s, lo: acc.lo + e };
         }
         assert!((acc.value() - 1e-9).abs() < 1e-22, "{acc:?}");
     }
 
     #[test]
-    fn products_and_quotients_are_exact_to_dd_precision() {
-        let p = Dd::prod(1.0 + f64::EPSILON, 1.0 + f64::EPSILON);
-        assert_eq!(p.hi, 1.0 + 2.0 * f64::EPSILON);
-        assert_eq!(p.lo, f64::EPSILON * f64::EPSILON);
-        let third = Dd::from_f64(1.0).div_f64(3.0);
-        let back = third.mul_f64(3.0);
-        assert!((back.hi - 1.0).abs() + back.lo.abs() < 1e-30);
-        assert_eq!(Dd::from_f64(7.5).mul_f64(2.0).value(), 15.0);
+    fn products_are_exact_to_dd_precision() {
+        let (p, e) = two_prod(1.0 + f64::EPSILON, 1.0 + f64::EPSILON);
+        assert_eq!(p, 1.0 + 2.0 * f64::EPSILON);
+        assert_eq!(e, f64::EPSILON * f64::EPSILON);
+        let x = Dd { hi: 7.5, lo: 0.0 }.mul_f64(2.0);
+        assert_eq!(x.value(), 15.0);
+        let n = Dd { hi: 1.0, lo: 3.0 }.normalized();
+        assert_eq!((n.hi, n.lo), (4.0, 0.0));
     }
 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use ses_dome::NodeId;
 
 /// Identifier of a registered event. Ids increase in posting order and are never reused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct EventId(pub u64);
 

@@ -1,10 +1,14 @@
 //! The decay manager's schedule: which events expire when.
 //!
-//! A timing wheel of fixed-width buckets keyed by expiry time gives amortised O(1) insertion
-//! and purge per event (a heap would cost O(log n) each). Expiry times far beyond the wheel's
-//! horizon wait in an ordered overflow map and move into the wheel as time reaches them. The
-//! wheel only proposes candidates: the SES decides expiry with the one definition of age,
-//! so rounding in bucket arithmetic can never purge a live event or keep a dead one.
+//! A timing wheel of fixed-width buckets keyed by expiry time: insertion appends to a bucket,
+//! and a bucket is sorted once, when time reaches it, then consumed from its earliest expiry.
+//! Purging costs amortised O(1) per event plus one sort per bucket (a heap would cost
+//! O(log n) for every insertion and removal). Expiry times beyond the wheel's horizon wait in
+//! an ordered overflow map and move into the wheel as time reaches them.
+//!
+//! The wheel only proposes candidates: the SES decides with the one definition of age, so
+//! rounding in `t_detect + L` can never purge a live event or keep a dead one. Candidates are
+//! taken a hair early (a relative margin of 1e-12) for the same reason.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -15,83 +19,182 @@ const BUCKET_SECS: f64 = 0.1;
 /// Buckets the wheel holds before later expiries go to the overflow map (about 27 minutes).
 const HORIZON_BUCKETS: i64 = 16_384;
 
+type Entry = (f64, EventId);
+
 #[derive(Debug, Default, Clone)]
 pub(crate) struct ExpiryWheel {
     /// Bucket index of `buckets[0]`.
     base: i64,
-    buckets: VecDeque<Vec<EventId>>,
-    overflow: BTreeMap<i64, Vec<EventId>>,
+    buckets: VecDeque<Vec<Entry>>,
+    /// Whether `buckets[0]` is sorted (descending expiry, so the earliest pops off the end).
+    front_sorted: bool,
+    overflow: BTreeMap<i64, Vec<Entry>>,
+    len: usize,
 }
 
 fn bucket_of(t: f64) -> i64 {
-    // One bucket early, so an expiry rounded up by the division is still seen in time. The
-    // saturating float-to-int cast keeps absurd times from wrapping.
-    ((t / BUCKET_SECS).floor() as i64).saturating_sub(1)
+    // The saturating float-to-int cast keeps absurd times from wrapping.
+    (t / BUCKET_SECS).floor() as i64
+}
+
+fn margin(t: f64) -> f64 {
+    1e-12 * (1.0 + t.abs())
 }
 
 impl ExpiryWheel {
     /// Schedules `id` for a check at about `t_expiry`.
     pub(crate) fn insert(&mut self, id: EventId, t_expiry: f64) {
+        self.len += 1;
         let bucket = bucket_of(t_expiry).max(self.base);
         let offset = bucket.saturating_sub(self.base);
         if offset >= HORIZON_BUCKETS {
-            self.overflow.entry(bucket).or_default().push(id);
+            self.overflow.entry(bucket).or_default().push((t_expiry, id));
             return;
         }
-        let offset = offset as usize;
+        self.push(offset as usize, (t_expiry, id));
+    }
+
+    fn push(&mut self, offset: usize, entry: Entry) {
         if self.buckets.len() <= offset {
             self.buckets.resize_with(offset + 1, Vec::new);
         }
-        self.buckets[offset].push(id);
+        let bucket = &mut self.buckets[offset];
+        if offset == 0 && self.front_sorted {
+            let at = bucket.partition_point(|e| e.0 > entry.0);
+            bucket.insert(at, entry);
+        } else {
+            bucket.push(entry);
+        }
     }
 
-    /// Hands every id whose bucket has begun by time `t` to `check`, which returns whether the
-    /// event is settled (purged, or gone already) or must be checked again later (with its
-    /// current expiry time). Buckets wholly in the past are emptied.
+    /// Hands every id whose expiry may have come by time `t` to `check`, which purges it and
+    /// returns `None`, or returns its current expiry time to be scheduled again.
     pub(crate) fn advance(&mut self, t: f64, mut check: impl FnMut(EventId) -> Option<f64>) {
-        let now_bucket = (t / BUCKET_SECS).floor() as i64;
-        let mut again = Vec::new();
-        // Overflow entries that the wheel's horizon now covers move into the wheel.
+        let limit = t + margin(t);
+        let now_bucket = bucket_of(limit);
+        let mut again: Vec<Entry> = Vec::new();
         while let Some(entry) = self.overflow.first_entry() {
-            if entry.key().saturating_sub(self.base) >= HORIZON_BUCKETS && *entry.key() > now_bucket {
+            let due = *entry.key() < now_bucket;
+            if !due && entry.key().saturating_sub(self.base) >= HORIZON_BUCKETS {
                 break;
             }
-            let (bucket, ids) = entry.remove_entry();
-            for id in ids {
-                let offset = bucket.max(self.base).saturating_sub(self.base) as usize;
-                if self.buckets.len() <= offset {
-                    self.buckets.resize_with(offset + 1, Vec::new);
+            let (bucket, entries) = entry.remove_entry();
+            if due {
+                // Time jumped past it: a candidate now, without walking the wheel out to it.
+                for (_, id) in entries {
+                    self.len -= 1;
+                    if let Some(t_expiry) = check(id) {
+                        again.push((t_expiry, id));
+                    }
                 }
-                self.buckets[offset].push(id);
+                continue;
+            }
+            let offset = bucket.max(self.base).saturating_sub(self.base) as usize;
+            for e in entries {
+                self.push(offset, e);
             }
         }
         while self.base <= now_bucket {
             let Some(front) = self.buckets.front_mut() else {
                 self.base = now_bucket;
+                self.front_sorted = false;
                 break;
             };
-            let mut ids = std::mem::take(front);
-            ids.retain(|&id| match check(id) {
-                None => false,
-                Some(t_expiry) => {
-                    again.push((id, t_expiry));
-                    false
-                }
-            });
             if self.base < now_bucket {
+                // The whole bucket lies before `t`: every entry is a candidate.
+                for (_, id) in front.drain(..) {
+                    self.len -= 1;
+                    if let Some(t_expiry) = check(id) {
+                        again.push((t_expiry, id));
+                    }
+                }
                 self.buckets.pop_front();
                 self.base += 1;
-            } else {
-                break;
+                self.front_sorted = false;
+                continue;
             }
+            if !self.front_sorted {
+                front.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
+                self.front_sorted = true;
+            }
+            while let Some(&(t_expiry, id)) = front.last() {
+                if t_expiry > limit {
+                    break;
+                }
+                front.pop();
+                self.len -= 1;
+                if let Some(t_expiry) = check(id) {
+                    again.push((t_expiry, id));
+                }
+            }
+            break;
         }
-        for (id, t_expiry) in again {
-            self.insert(id, t_expiry);
+        for (t_expiry, id) in again {
+            // Not yet expired by the exact test (rounding, or an age limit that changed):
+            // scheduled again; if it is still due, it waits for the next advance.
+            self.insert(id, t_expiry.max(limit + margin(limit)));
         }
     }
 
     /// Number of scheduled checks (for memory accounting).
     pub(crate) fn len(&self) -> usize {
-        self.buckets.iter().map(Vec::len).sum::<usize>() + self.overflow.values().map(Vec::len).sum::<usize>()
+        self.len
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn candidates_come_in_expiry_order_and_only_when_due() {
+        let mut wheel = ExpiryWheel::default();
+        for (i, t) in [5.0, 0.35, 0.31, 2000.0, 0.33].into_iter().enumerate() {
+            wheel.insert(EventId(i as u64), t);
+        }
+        let mut seen = Vec::new();
+        wheel.advance(0.34, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen, [2, 4]);
+        wheel.advance(10.0, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen, [2, 4, 1, 0]);
+        wheel.advance(1999.0, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen.len(), 4, "the overflow entry is not due yet");
+        wheel.advance(2000.5, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen, [2, 4, 1, 0, 3]);
+        assert_eq!(wheel.len(), 0);
+    }
+
+    #[test]
+    fn entries_not_yet_expired_are_scheduled_again() {
+        let mut wheel = ExpiryWheel::default();
+        wheel.insert(EventId(1), 1.0);
+        let mut calls = 0;
+        wheel.advance(1.0, |_| {
+            calls += 1;
+            Some(3.0)
+        });
+        assert_eq!(calls, 1);
+        wheel.advance(2.0, |_| {
+            calls += 1;
+            None
+        });
+        assert_eq!(calls, 1, "moved to its new expiry");
+        wheel.advance(3.0, |_| {
+            calls += 1;
+            None
+        });
+        assert_eq!(calls, 2);
     }
 }

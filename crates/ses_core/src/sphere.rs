@@ -25,6 +25,10 @@ pub const MAX_TIME_SECS: f64 = 1e12;
 /// Largest factor by which a habitual co-occurring event's incidence is boosted (eq 6.3's
 /// `1 / H`), so that one event cannot overflow the map when `b_H * S` is large.
 pub const MAX_HABIT_BOOST: f64 = 1e6;
+/// Nodes per block of the focus search's upper bounds.
+const BLOCK: usize = 64;
+/// The linear-decay epoch moves once it is this many seconds old.
+const EPOCH_SECS: f64 = 8.0;
 /// Neighbourhood tables larger than this many entries are not precomputed; spreads are then
 /// found by breadth-first search per registration.
 const MAX_TABLE_ENTRIES: usize = 24_000_000;
@@ -222,32 +226,43 @@ impl<'a> Query<'a> {
     }
 }
 
-/// One node reached by an event's spread, with the spatial kernel `g(E) exp(-D^2 / a_I)`.
-#[derive(Debug, Clone, Copy)]
-struct KernelEntry {
-    node: u32,
-    /// Position of this event's entry in the node's contributor list.
-    pos: u32,
-    weight: f64,
+/// The nodes an event's spread reaches, with the spatial kernel `g(E) exp(-D^2 / a_I)`.
+#[derive(Debug, Clone)]
+enum Spread {
+    /// The registration node's row of the neighbourhood table, with kernel table `table`
+    /// (one per distinct `a_I`): nothing stored per event.
+    Table(u16),
+    /// Nodes and weights, sorted by node (one-dimensional band events, or domes too large
+    /// for a table).
+    Explicit(Vec<(u32, f64)>),
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Contrib {
-    slot: u32,
-    kernel_index: u32,
+/// What the attention network reads of an event, kept apart from the event's text fields
+/// so that scans and purges touch a few dense cache lines.
+#[derive(Debug, Clone, Copy, Default)]
+struct Hot {
+    id: EventId,
+    t_detect: f64,
+    age_limit_secs: f64,
+    /// Multiplier of incidence: `H`, or `1 / H` once boosted (eq 6.3).
+    alpha: f64,
+    /// Multiplier of the spread in the constant (task relevance) part.
+    beta: f64,
+    /// Position in the registration node's event list.
+    node_pos: u32,
+    /// Kernel table of a table spread; `None` for an explicit spread.
+    table: Option<u16>,
 }
 
 #[derive(Debug, Clone)]
 struct Record {
     event: Event,
-    kernel: Vec<KernelEntry>,
-    /// Position in the registration node's event list.
-    node_pos: u32,
-    /// Multiplier of incidence: `H`, or `1 / H` once boosted (eq 6.3).
-    alpha: f64,
+    spread: Spread,
     /// Current task weight `a_TR` (max over current matching tasks).
     a_tr: f64,
     boosted: bool,
+    /// Multiplier of incidence (mirrored in `Hot`).
+    alpha: f64,
     jitter_secs: f64,
     /// Bit i set once age rule i has changed this event's age limit.
     applied_age_rules: u64,
@@ -256,10 +271,10 @@ struct Record {
 /// Terms an event adds to its nodes' accumulators (per unit of kernel weight).
 #[derive(Debug, Clone, Copy)]
 struct Terms {
-    /// Linear decay: `alpha * (t_detect / L + 1)`.
-    v: Dd,
+    /// Linear decay: `alpha * ((t_detect - epoch) / L + 1)`.
+    v: f64,
     /// Linear decay: `alpha / L`.
-    u: Dd,
+    u: f64,
     /// Exponential decay: `alpha * exp((t_detect - t_ref) / L)`.
     w: f64,
     /// Constant part (task relevance).
@@ -276,8 +291,10 @@ struct ExpClass {
     live: usize,
 }
 
-/// Double-double accumulators in struct-of-arrays form, so the focus scan streams through
-/// plain `f64` arrays.
+/// Compensated accumulators in struct-of-arrays form, so the focus scan streams through
+/// plain `f64` arrays. Every term is added with an error-free two-sum, its rounding error
+/// kept in `lo`: a term later subtracted with the same bits cancels to within ~1e-32 of the
+/// largest sum the node has held, however many events came and went.
 #[derive(Debug, Clone, Default)]
 struct DdArray {
     hi: Vec<f64>,
@@ -293,10 +310,15 @@ impl DdArray {
         Dd { hi: self.hi[k], lo: self.lo[k] }
     }
     #[inline]
-    fn add(&mut self, k: usize, x: Dd) {
-        let s = self.get(k).add(x);
-        self.hi[k] = s.hi;
-        self.lo[k] = s.lo;
+    fn add(&mut self, k: usize, x: f64) {
+        let (s, e) = crate::dd::two_sum(self.hi[k], x);
+        self.hi[k] = s;
+        self.lo[k] += e;
+    }
+    #[inline]
+    fn set(&mut self, k: usize, x: Dd) {
+        self.hi[k] = x.hi;
+        self.lo[k] = x.lo;
     }
     #[inline]
     fn clear(&mut self, k: usize) {
@@ -374,9 +396,19 @@ pub struct Ses {
     by_tag: FxHashMap<String, IdList>,
     by_node: Vec<Vec<u32>>,
 
-    contributors: Vec<Vec<Contrib>>,
+    hot: Vec<Hot>,
+    /// Live events whose spread reaches each node.
+    reach_count: Vec<u32>,
+    /// Slots of live events with an explicit spread.
+    explicit_slots: Vec<u32>,
+    /// Upper bound on the salience of each block of [`BLOCK`] nodes.
+    block_bound: Vec<f64>,
+    /// Reused buffer of (node, weight) pairs while terms are applied.
+    touched: Vec<(usize, f64)>,
     linear_p: DdArray,
     linear_q: DdArray,
+    /// Time origin of the linear-decay terms, seconds.
+    epoch: f64,
     constant: DdArray,
     exp_classes: Vec<ExpClass>,
     scratch: Vec<f64>,
@@ -444,9 +476,14 @@ impl Ses {
             by_identifier: FxHashMap::default(),
             by_tag: FxHashMap::default(),
             by_node: vec![Vec::new(); n],
-            contributors: vec![Vec::new(); n],
+            hot: Vec::new(),
+            reach_count: vec![0; n],
+            explicit_slots: Vec::new(),
+            block_bound: vec![0.0; n.div_ceil(BLOCK)],
+            touched: Vec::new(),
             linear_p: DdArray::new(n),
             linear_q: DdArray::new(n),
+            epoch: 0.0,
             constant: DdArray::new(n),
             exp_classes: Vec::new(),
             scratch: vec![0.0; n],
@@ -578,19 +615,23 @@ impl Ses {
         let spm_options = self.options.spm.get(&event.spm);
         let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
         let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
-        let kernel = if one_d && self.options.one_d == OneD::Band {
-            self.band_kernel(az_deg, a_i / 2.0)
+        let spread = if one_d && self.options.one_d == OneD::Band {
+            Spread::Explicit(self.band_kernel(az_deg, a_i / 2.0))
         } else {
-            self.point_kernel(node, a_i)
+            self.point_spread(node, a_i)
         };
 
         let slot = self.free_slots.pop().unwrap_or_else(|| {
             self.records.push(None);
+            self.hot.push(Hot::default());
             (self.records.len() - 1) as u32
         });
         let node_list = &mut self.by_node[node.index()];
         let node_pos = node_list.len() as u32;
         node_list.push(slot);
+        if matches!(spread, Spread::Explicit(_)) {
+            self.explicit_slots.push(slot);
+        }
         self.slot_of.push_back(slot);
         let live = Liveness { slot_of: &self.slot_of, first_id: self.first_id };
         for (map, key) in [
@@ -607,16 +648,20 @@ impl Ses {
         }
         self.expiry.insert(id, t_detect + event.age_limit_secs);
         self.live += 1;
-        self.records[slot as usize] = Some(Record {
-            event,
-            kernel,
-            node_pos,
+        self.hot[slot as usize] = Hot {
+            id,
+            t_detect,
+            age_limit_secs: event.age_limit_secs,
             alpha: habituation,
-            a_tr,
-            boosted: false,
-            jitter_secs,
-            applied_age_rules: 0,
-        });
+            beta: 0.0,
+            node_pos,
+            table: match spread {
+                Spread::Table(table) => Some(table),
+                Spread::Explicit(_) => None,
+            },
+        };
+        self.records[slot as usize] =
+            Some(Record { event, spread, alpha: habituation, a_tr, boosted: false, jitter_secs, applied_age_rules: 0 });
         self.link_contributions(slot);
         Ok(id)
     }
@@ -688,46 +733,64 @@ impl Ses {
         g * (-dist2_deg2 / a_i).exp()
     }
 
-    /// Spread of a two-dimensional event from its registration node (eq 4.1, 4.2).
-    fn point_kernel(&mut self, node: NodeId, a_i: f64) -> Vec<KernelEntry> {
+    /// Index of the kernel table for `a_i`, computed on first use.
+    fn kernel_table(&mut self, a_i: f64) -> Option<u16> {
         let edge_factor = self.options.edge_factor;
-        if let Some(hood) = &mut self.neighbourhoods {
-            let start = hood.offsets[node.index()] as usize;
-            let end = hood.offsets[node.index() + 1] as usize;
-            let bits = a_i.to_bits();
-            let table = match hood.kernels.iter().position(|(b, _)| *b == bits) {
-                Some(i) => i,
-                None => {
-                    let weights = hood
-                        .hops
-                        .iter()
-                        .zip(&hood.dist2_deg2)
-                        .map(|(&hops, &d2)| {
-                            let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
-                            g * (-d2 / a_i).exp()
-                        })
-                        .collect();
-                    hood.kernels.push((bits, weights));
-                    hood.kernels.len() - 1
-                }
-            };
-            let weights = &hood.kernels[table].1;
-            return (start..end).map(|i| KernelEntry { node: hood.nodes[i], pos: 0, weight: weights[i] }).collect();
+        let hood = self.neighbourhoods.as_mut()?;
+        let bits = a_i.to_bits();
+        if let Some(i) = hood.kernels.iter().position(|(b, _)| *b == bits) {
+            return u16::try_from(i).ok();
         }
-        let metric = self.options.metric;
-        self.dome
-            .ring_neighbourhood(node, self.options.max_edges)
+        let i = u16::try_from(hood.kernels.len()).ok()?;
+        let weights = hood
+            .hops
             .iter()
-            .map(|r| {
-                let d = self.dome.distance_deg(node, r.node, metric);
-                KernelEntry { node: r.node.0, pos: 0, weight: self.kernel_weight(r.hops, d * d, a_i) }
+            .zip(&hood.dist2_deg2)
+            .map(|(&hops, &d2)| {
+                let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
+                g * (-d2 / a_i).exp()
             })
-            .collect()
+            .collect();
+        hood.kernels.push((bits, weights));
+        Some(i)
+    }
+
+    /// Spread of a two-dimensional event from its registration node (eq 4.1, 4.2).
+    fn point_spread(&mut self, node: NodeId, a_i: f64) -> Spread {
+        match self.kernel_table(a_i) {
+            Some(table) => Spread::Table(table),
+            None => Spread::Explicit(self.point_kernel(node, a_i)),
+        }
+    }
+
+    /// The spread of a point event as explicit (node, weight) pairs, sorted by node.
+    fn point_kernel(&mut self, node: NodeId, a_i: f64) -> Vec<(u32, f64)> {
+        let mut out: Vec<(u32, f64)> = match self.kernel_table(a_i) {
+            Some(table) => {
+                let hood = self.neighbourhoods.as_ref().map(|h| (h, &h.kernels[usize::from(table)].1));
+                let Some((hood, weights)) = hood else { return Vec::new() };
+                let (start, end) = (hood.offsets[node.index()] as usize, hood.offsets[node.index() + 1] as usize);
+                (start..end).map(|i| (hood.nodes[i], weights[i])).collect()
+            }
+            None => {
+                let metric = self.options.metric;
+                self.dome
+                    .ring_neighbourhood(node, self.options.max_edges)
+                    .iter()
+                    .map(|r| {
+                        let d = self.dome.distance_deg(node, r.node, metric);
+                        (r.node.0, self.kernel_weight(r.hops, d * d, a_i))
+                    })
+                    .collect()
+            }
+        };
+        out.sort_unstable_by_key(|e| e.0);
+        out
     }
 
     /// Spread of a one-dimensional event: from every distinct nearest node along the band
     /// at its azimuth, summed per node (a node can be reached from several band nodes).
-    fn band_kernel(&mut self, az_deg: f64, a_i: f64) -> Vec<KernelEntry> {
+    fn band_kernel(&mut self, az_deg: f64, a_i: f64) -> Vec<(u32, f64)> {
         let metric = self.options.metric;
         let spacing_deg = 63.434_948_822_922 / f64::from(self.options.frequency);
         let step_deg = spacing_deg / 8.0;
@@ -740,19 +803,36 @@ impl Ses {
                 band_nodes.push(node);
             }
         }
-        let mut entries: Vec<KernelEntry> = Vec::new();
+        let mut entries: Vec<(u32, f64)> = Vec::new();
         for node in band_nodes {
             entries.extend(self.point_kernel(node, a_i));
         }
-        entries.sort_by_key(|e| e.node);
-        let mut merged: Vec<KernelEntry> = Vec::with_capacity(entries.len());
+        entries.sort_by_key(|e| e.0);
+        let mut merged: Vec<(u32, f64)> = Vec::with_capacity(entries.len());
         for e in entries {
             match merged.last_mut() {
-                Some(last) if last.node == e.node => last.weight += e.weight,
+                Some(last) if last.0 == e.0 => last.1 += e.1,
                 _ => merged.push(e),
             }
         }
         merged
+    }
+
+    /// Calls `f(node, weight)` for every node a record's spread reaches.
+    #[inline]
+    fn for_each_reach(&self, spread: &Spread, node: u32, mut f: impl FnMut(usize, f64)) {
+        match spread {
+            Spread::Table(table) => {
+                if let Some(hood) = &self.neighbourhoods {
+                    let weights = &hood.kernels[usize::from(*table)].1;
+                    let (start, end) = (hood.offsets[node as usize] as usize, hood.offsets[node as usize + 1] as usize);
+                    for i in start..end {
+                        f(hood.nodes[i] as usize, weights[i]);
+                    }
+                }
+            }
+            Spread::Explicit(entries) => entries.iter().for_each(|&(k, w)| f(k as usize, w)),
+        }
     }
 
     fn exp_class_index(&mut self, age_limit_secs: f64, t: f64) -> usize {
@@ -781,21 +861,25 @@ impl Ses {
         };
         match self.options.decay {
             Decay::Linear => {
-                let v = Dd::from_f64(e.t_detect).div_f64(l).add(Dd::from_f64(1.0)).mul_f64(record.alpha);
-                let u = Dd::from_f64(record.alpha).div_f64(l);
+                let v = record.alpha * ((e.t_detect - self.epoch) / l + 1.0);
+                let u = record.alpha / l;
                 Terms { v, u, w: 0.0, beta }
             }
             Decay::Exponential => {
                 let bits = l.to_bits();
                 let t_ref = self.exp_classes.iter().find(|c| c.age_limit_bits == bits).map_or(e.t_detect, |c| c.t_ref);
                 let w = record.alpha * ((e.t_detect - t_ref) / l).exp();
-                Terms { v: Dd::ZERO, u: Dd::ZERO, w, beta }
+                Terms { v: 0.0, u: 0.0, w, beta }
             }
         }
     }
 
-    /// Adds (`sign = 1`) or removes (`sign = -1`) a record's terms at every node it reaches.
+    /// Adds (`sign = 1`) or removes (`sign = -1`) a record's terms at every node it reaches;
+    /// nodes left with nothing reaching them are reset to an exact zero, so no rounding
+    /// residue outlives the events that caused it.
     fn apply_terms(&mut self, slot: u32, sign: f64) {
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.clear();
         let Some(record) = self.records[slot as usize].as_ref() else { return };
         let terms = self.terms(record);
         let class = match self.options.decay {
@@ -805,37 +889,82 @@ impl Ses {
             }
             Decay::Linear => None,
         };
-        for entry in &record.kernel {
-            let k = entry.node as usize;
-            let weight = entry.weight;
-            match self.options.decay {
+        self.for_each_reach(&record.spread, record.event.node.0, |k, w| touched.push((k, w)));
+        let hot = Hot {
+            alpha: record.alpha,
+            beta: terms.beta,
+            t_detect: record.event.t_detect,
+            age_limit_secs: record.event.age_limit_secs,
+            ..self.hot[slot as usize]
+        };
+        self.hot[slot as usize] = hot;
+        let decay = self.options.decay;
+        for &(k, weight) in &touched {
+            match decay {
                 Decay::Linear => {
-                    let mut p = terms.v.mul_f64(weight);
-                    let mut q = terms.u.mul_f64(weight);
-                    if sign < 0.0 {
-                        p = Dd::ZERO.sub(p);
-                        q = Dd::ZERO.sub(q);
-                    }
-                    self.linear_p.add(k, p);
-                    self.linear_q.add(k, q);
+                    // The same bits are subtracted as were added: `sign` only flips the sign.
+                    self.linear_p.add(k, sign * (weight * terms.v));
+                    self.linear_q.add(k, sign * (weight * terms.u));
                 }
                 Decay::Exponential => {
                     if let Some(c) = class {
-                        let r = Dd::prod(weight, terms.w * sign);
                         let class = &mut self.exp_classes[c];
-                        let s = Dd { hi: class.hi[k], lo: class.lo[k] }.add(r);
-                        class.hi[k] = s.hi;
-                        class.lo[k] = s.lo;
+                        let (s, e) = crate::dd::two_sum(class.hi[k], sign * (weight * terms.w));
+                        class.hi[k] = s;
+                        class.lo[k] += e;
                     }
                 }
             }
             if terms.beta != 0.0 {
-                self.constant.add(k, Dd::prod(weight, terms.beta * sign));
+                self.constant.add(k, sign * (weight * terms.beta));
+            }
+            if sign > 0.0 {
+                self.reach_count[k] += 1;
+                let mut bound = self.linear_p.hi[k] + self.constant.hi[k];
+                for class in &self.exp_classes {
+                    // Exponential terms only shrink from their value at the class's reference
+                    // time, and the reference time is never in the future.
+                    bound += class.hi[k];
+                }
+                let block = &mut self.block_bound[k / BLOCK];
+                let bound = bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+                if bound > *block {
+                    *block = bound;
+                }
+            } else {
+                self.reach_count[k] -= 1;
+                if self.reach_count[k] == 0 {
+                    self.linear_p.clear(k);
+                    self.linear_q.clear(k);
+                    self.constant.clear(k);
+                    for class in &mut self.exp_classes {
+                        class.hi[k] = 0.0;
+                        class.lo[k] = 0.0;
+                    }
+                }
             }
         }
+        self.touched = touched;
     }
 
-    /// Links a freshly stored record into the contributor lists and accumulators.
+    /// Moves the linear-decay epoch to `t`, rewriting `P` as `P - (t - epoch) Q`, so that
+    /// `P`'s terms stay near the salience they stand for instead of growing with the clock
+    /// (which would cost their last digits to the cancellation in `P - t Q`).
+    fn maybe_move_epoch(&mut self, t: f64) {
+        if self.options.decay != Decay::Linear || t - self.epoch <= EPOCH_SECS {
+            return;
+        }
+        let shift = t - self.epoch;
+        for k in 0..self.reach_count.len() {
+            if self.reach_count[k] != 0 {
+                let p = self.linear_p.get(k).sub(self.linear_q.get(k).mul_f64(shift));
+                self.linear_p.set(k, p);
+            }
+        }
+        self.epoch = t;
+    }
+
+    /// Adds a stored record's terms to the accumulators.
     fn link_contributions(&mut self, slot: u32) {
         if self.options.decay == Decay::Exponential {
             let (l, t_detect) = {
@@ -846,41 +975,15 @@ impl Ses {
             self.exp_classes[c].live += 1;
             self.maybe_rebase(c, t_detect.max(self.now));
         }
-        let Some(record) = self.records[slot as usize].as_mut() else { return };
-        for (i, entry) in record.kernel.iter_mut().enumerate() {
-            let list = &mut self.contributors[entry.node as usize];
-            entry.pos = list.len() as u32;
-            list.push(Contrib { slot, kernel_index: i as u32 });
-        }
         self.apply_terms(slot, 1.0);
     }
 
-    /// Removes a record's contributions; nodes left without contributors are reset to an
-    /// exact zero, so no rounding residue outlives the events that caused it.
+    /// Takes a record's terms out of the accumulators.
     fn unlink_contributions(&mut self, slot: u32) {
         self.apply_terms(slot, -1.0);
-        let Some(record) = self.records[slot as usize].take() else { return };
-        for entry in &record.kernel {
-            let k = entry.node as usize;
-            let list = &mut self.contributors[k];
-            let pos = entry.pos as usize;
-            list.swap_remove(pos);
-            if let Some(moved) = list.get(pos).copied()
-                && let Some(other) = self.records[moved.slot as usize].as_mut()
-            {
-                other.kernel[moved.kernel_index as usize].pos = pos as u32;
-            }
-            if list.is_empty() {
-                self.linear_p.clear(k);
-                self.linear_q.clear(k);
-                self.constant.clear(k);
-                for class in &mut self.exp_classes {
-                    class.hi[k] = 0.0;
-                    class.lo[k] = 0.0;
-                }
-            }
-        }
-        if self.options.decay == Decay::Exponential {
+        if self.options.decay == Decay::Exponential
+            && let Some(record) = self.records[slot as usize].as_ref()
+        {
             let bits = record.event.age_limit_secs.to_bits();
             if let Some(c) = self.exp_classes.iter().position(|c| c.age_limit_bits == bits) {
                 self.exp_classes[c].live -= 1;
@@ -889,7 +992,6 @@ impl Ses {
                 }
             }
         }
-        self.records[slot as usize] = Some(record);
     }
 
     /// Moves an exponential class's reference time forward before `exp` can overflow.
@@ -901,7 +1003,7 @@ impl Ses {
         }
         let factor = (-(t - class.t_ref) / class.age_limit_secs).exp();
         for k in 0..class.hi.len() {
-            let s = Dd { hi: class.hi[k], lo: class.lo[k] }.mul_f64(factor);
+            let s = Dd { hi: class.hi[k], lo: class.lo[k] }.mul_f64(factor).normalized();
             class.hi[k] = s.hi;
             class.lo[k] = s.lo;
         }
@@ -923,6 +1025,7 @@ impl Ses {
 
     fn advance_unchecked(&mut self, t: f64) {
         self.now = t;
+        self.maybe_move_epoch(t);
         let mut expired = Vec::new();
         let records = &self.records;
         let slot_of = &self.slot_of;
@@ -957,12 +1060,15 @@ impl Ses {
         let id = record.event.id;
         let node = record.event.node.index();
         let list = &mut self.by_node[node];
-        let pos = record.node_pos as usize;
+        let pos = self.hot[slot as usize].node_pos as usize;
         list.swap_remove(pos);
-        if let Some(&moved) = list.get(pos)
-            && let Some(other) = self.records[moved as usize].as_mut()
+        if let Some(&moved) = list.get(pos) {
+            self.hot[moved as usize].node_pos = pos as u32;
+        }
+        if let Spread::Explicit(_) = record.spread
+            && let Some(i) = self.explicit_slots.iter().position(|&x| x == slot)
         {
-            other.node_pos = pos as u32;
+            self.explicit_slots.swap_remove(i);
         }
         if let Some(s) = self.slot_of.get_mut((id.0 - self.first_id) as usize) {
             *s = u32::MAX;
@@ -1104,14 +1210,14 @@ impl Ses {
 
     /// Exact incremental salience of node `k` at the current time.
     fn exact_salience(&self, k: usize) -> f64 {
-        if self.contributors[k].is_empty() {
+        if self.reach_count[k] == 0 {
             return 0.0;
         }
         let t = self.now;
         let mut s = self.constant.get(k);
         match self.options.decay {
             Decay::Linear => {
-                s = s.add(self.linear_p.get(k)).sub(self.linear_q.get(k).mul_f64(t));
+                s = s.add(self.linear_p.get(k)).sub(self.linear_q.get(k).mul_f64(t - self.epoch));
             }
             Decay::Exponential => {
                 for class in &self.exp_classes {
@@ -1134,20 +1240,6 @@ impl Ses {
     #[must_use]
     pub fn salience(&self) -> Vec<f64> {
         (0..self.dome.node_count()).map(|k| self.exact_salience(k)).collect()
-    }
-
-    /// Salience of one event at one node at time `t` (eq 4.9), given the kernel weight.
-    fn event_salience(&self, record: &Record, weight: f64, t: f64) -> f64 {
-        let age = record.event.age(t);
-        let decay = match self.options.decay {
-            Decay::Linear => 1.0 - age,
-            Decay::Exponential => (-age).exp(),
-        };
-        let beta = match self.options.salience {
-            SalienceForm::Paper => record.a_tr * record.event.habituation,
-            SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
-        };
-        weight * (record.alpha * decay + beta)
     }
 
     /// Reference implementation of [`Ses::salience`]: recomputes every node from every live
@@ -1180,15 +1272,13 @@ impl Ses {
                 SalienceForm::Paper => record.a_tr * record.event.habituation,
                 SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
             };
-            for entry in &record.kernel {
-                let k = entry.node as usize;
-                let incidence = entry.weight * record.alpha * decay;
-                layers.incidence[k] += incidence;
-                layers.task_relevance[k] += entry.weight * beta;
-                layers.salience[k] += entry.weight * (record.alpha * decay + beta);
-                layers.habituation[k] += entry.weight * decay * record.event.habituation;
-                weight_sum[k] += entry.weight * decay;
-            }
+            self.for_each_reach(&record.spread, record.event.node.0, |k, weight| {
+                layers.incidence[k] += weight * record.alpha * decay;
+                layers.task_relevance[k] += weight * beta;
+                layers.salience[k] += weight * (record.alpha * decay + beta);
+                layers.habituation[k] += weight * decay * record.event.habituation;
+                weight_sum[k] += weight * decay;
+            });
         }
         for k in 0..n {
             layers.habituation[k] = if weight_sum[k] > 0.0 { layers.habituation[k] / weight_sum[k] } else { 1.0 };
@@ -1212,76 +1302,135 @@ impl Ses {
         Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
     }
 
-    /// Finds the winning node: a streaming pass over the `f64` leading parts, then exact
-    /// double-double evaluation of every node within the pass's error bound of the best.
+    /// Finds the winning node. Nodes come in blocks of [`BLOCK`], each with an upper bound
+    /// on its salience (`P + C`: incidence only decays, and the bound is raised on every
+    /// registration and tightened whenever the block is scanned). Blocks whose bound is below
+    /// the best salience found so far are skipped; the others are scanned through the `f64`
+    /// leading parts, and every node within the scan's error bound of the best is evaluated
+    /// exactly in double-double.
     fn winner(&mut self) -> Option<(usize, f64)> {
         let t = self.now;
         let n = self.dome.node_count();
+        let blocks = self.block_bound.len();
+        // Start from the block with the highest bound: its best usually prunes the rest.
+        let mut first = 0;
+        for b in 0..blocks {
+            if self.block_bound[b] > self.block_bound[first] {
+                first = b;
+            }
+        }
+        let factors: Vec<f64> = match self.options.decay {
+            Decay::Linear => Vec::new(),
+            Decay::Exponential => self.exp_classes.iter().map(|c| (-(t - c.t_ref) / c.age_limit_secs).exp()).collect(),
+        };
         let mut best = f64::NEG_INFINITY;
         let mut magnitude = 0.0_f64;
-        {
-            let scratch = &mut self.scratch[..n];
-            match self.options.decay {
-                Decay::Linear => {
-                    let (p, q, c) = (&self.linear_p.hi[..n], &self.linear_q.hi[..n], &self.constant.hi[..n]);
-                    for k in 0..n {
-                        let s = p[k] - t * q[k] + c[k];
-                        scratch[k] = s;
-                        best = best.max(s);
-                        magnitude = magnitude.max(p[k].abs() + (t * q[k]).abs() + c[k].abs());
-                    }
-                }
-                Decay::Exponential => {
-                    scratch.copy_from_slice(&self.constant.hi[..n]);
-                    for class in &self.exp_classes {
-                        let f = (-(t - class.t_ref) / class.age_limit_secs).exp();
-                        for (s, r) in scratch.iter_mut().zip(&class.hi) {
-                            *s += r * f;
-                        }
-                    }
-                    for &s in scratch.iter() {
-                        best = best.max(s);
-                        magnitude = magnitude.max(s.abs());
-                    }
-                    magnitude *= 1.0 + 1e-6;
-                }
+        let mut scanned: Vec<usize> = Vec::new();
+        for b in std::iter::once(first).chain((0..blocks).filter(|&b| b != first)) {
+            if self.block_bound[b] <= 0.0 || self.block_bound[b] < best * (1.0 - 1e-9) {
+                continue;
             }
-            if self.options.inhibition.on {
-                best = f64::NEG_INFINITY;
-                for (s, f) in scratch.iter_mut().zip(&self.inhibition_factor) {
-                    *s *= f;
-                    best = best.max(*s);
-                }
-            }
+            let range = b * BLOCK..((b + 1) * BLOCK).min(n);
+            let (block_best, block_magnitude, bound) = self.scan_block(range, t, &factors);
+            self.block_bound[b] = bound;
+            best = best.max(block_best);
+            magnitude = magnitude.max(block_magnitude);
+            scanned.push(b);
         }
         // The leading parts differ from the exact sums by at most a few ulps of the largest
         // term; every node that close to the best is a candidate and is evaluated exactly.
         let tolerance = 16.0 * f64::EPSILON * magnitude.max(best.abs());
         let threshold = best - tolerance;
         let mut winner: Option<(usize, f64)> = None;
-        for k in 0..n {
-            if self.scratch[k] < threshold || self.contributors[k].is_empty() {
-                continue;
-            }
-            let s = self.exact_salience(k) * self.inhibition_factor[k];
-            if winner.is_none_or(|(_, w)| s > w) {
-                winner = Some((k, s));
+        scanned.sort_unstable();
+        for b in scanned {
+            for k in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                if self.scratch[k] < threshold || self.reach_count[k] == 0 {
+                    continue;
+                }
+                let s = self.exact_salience(k) * self.inhibition_factor[k];
+                if winner.is_none_or(|(_, w)| s > w) {
+                    winner = Some((k, s));
+                }
             }
         }
         winner.filter(|&(_, s)| s > 0.0)
     }
 
+    /// Approximate salience of the nodes in `range` into `scratch`; returns the block's best,
+    /// a bound on the magnitude of its terms, and its new upper bound.
+    fn scan_block(&mut self, range: std::ops::Range<usize>, t: f64, factors: &[f64]) -> (f64, f64, f64) {
+        let scratch = &mut self.scratch[range.clone()];
+        let c = &self.constant.hi[range.clone()];
+        let (magnitude, bound) = match self.options.decay {
+            Decay::Linear => {
+                let p = &self.linear_p.hi[range.clone()];
+                let q = &self.linear_q.hi[range.clone()];
+                let dt = t - self.epoch;
+                for (k, s) in scratch.iter_mut().enumerate() {
+                    *s = p[k] - dt * q[k] + c[k];
+                }
+                // The sums are non-negative up to rounding, so this bounds every node's terms
+                // (the trailing parts, dropped here, are below an ulp of each).
+                let magnitude = max_lanes(p).abs() + (dt * max_lanes(q)).abs() + max_lanes(c).abs();
+                let bound = p.iter().zip(c).map(|(p, c)| p + c).fold(0.0, f64::max);
+                (magnitude, bound)
+            }
+            Decay::Exponential => {
+                scratch.copy_from_slice(c);
+                let mut bound_terms = c.to_vec();
+                for (class, f) in self.exp_classes.iter().zip(factors) {
+                    for (i, r) in class.hi[range.clone()].iter().enumerate() {
+                        scratch[i] += r * f;
+                        bound_terms[i] += r * f;
+                    }
+                }
+                let best = max_lanes(scratch);
+                (best.abs() * (1.0 + 1e-6), max_lanes(&bound_terms).max(0.0))
+            }
+        };
+        if self.options.inhibition.on {
+            for (s, f) in scratch.iter_mut().zip(&self.inhibition_factor[range]) {
+                *s *= f;
+            }
+        }
+        let bound = bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        (max_lanes(scratch), magnitude, bound)
+    }
+
+    /// Every live event whose spread reaches node `k`, with its share of `total`. Table
+    /// spreads are symmetric (hops and distances are), so the events reaching `k` are those
+    /// registered within `max_edges` of it, and the weight of `j -> k` is that of `k -> j`.
     fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
         let t = self.now;
-        let mut out: Vec<Contributor> = self.contributors[k]
-            .iter()
-            .filter_map(|c| {
-                let record = self.records[c.slot as usize].as_ref()?;
-                let weight = record.kernel[c.kernel_index as usize].weight;
-                let s = self.event_salience(record, weight, t);
-                Some(Contributor { event: record.event.id, share: if total > 0.0 { s / total } else { 0.0 } })
-            })
-            .collect();
+        let mut out: Vec<Contributor> = Vec::new();
+        let mut emit = |hot: &Hot, weight: f64| {
+            let age = event::age(t, hot.t_detect, hot.age_limit_secs);
+            let decay = match self.options.decay {
+                Decay::Linear => 1.0 - age,
+                Decay::Exponential => (-age).exp(),
+            };
+            let s = weight * (hot.alpha * decay + hot.beta);
+            out.push(Contributor { event: hot.id, share: if total > 0.0 { s / total } else { 0.0 } });
+        };
+        if let Some(hood) = &self.neighbourhoods {
+            let (start, end) = (hood.offsets[k] as usize, hood.offsets[k + 1] as usize);
+            for i in start..end {
+                for &slot in &self.by_node[hood.nodes[i] as usize] {
+                    let hot = &self.hot[slot as usize];
+                    if let Some(table) = hot.table {
+                        emit(hot, hood.kernels[usize::from(table)].1[i]);
+                    }
+                }
+            }
+        }
+        for &slot in &self.explicit_slots {
+            if let Some(Spread::Explicit(entries)) = self.records[slot as usize].as_ref().map(|r| &r.spread)
+                && let Ok(i) = entries.binary_search_by_key(&(k as u32), |e| e.0)
+            {
+                emit(&self.hot[slot as usize], entries[i].1);
+            }
+        }
         out.sort_by(|a, b| b.share.total_cmp(&a.share).then(a.event.cmp(&b.event)));
         out
     }
@@ -1464,11 +1613,7 @@ impl Ses {
         out.clear();
         let centre = self.dome.nearest_az_el(az_deg, el_deg, self.options.metric);
         self.for_each_ring_node(centre, rings, |k| {
-            for &slot in &self.by_node[k] {
-                if let Some(r) = self.records[slot as usize].as_ref() {
-                    out.push(r.event.id);
-                }
-            }
+            out.extend(self.by_node[k].iter().map(|&slot| self.hot[slot as usize].id));
         });
         out.sort_unstable();
     }
@@ -1575,8 +1720,10 @@ impl Ses {
         for record in self.records.iter().flatten() {
             let e = &record.event;
             bytes += std::mem::size_of::<Option<Record>>();
-            bytes += record.kernel.capacity() * std::mem::size_of::<KernelEntry>();
-            bytes += record.kernel.len() * std::mem::size_of::<Contrib>();
+            bytes += std::mem::size_of::<Hot>();
+            if let Spread::Explicit(entries) = &record.spread {
+                bytes += entries.capacity() * std::mem::size_of::<(u32, f64)>();
+            }
             bytes += e.spm.capacity() + e.sensor.capacity() + e.identifier.as_ref().map_or(0, String::capacity);
             bytes += e.tags.iter().map(|t| t.capacity() + std::mem::size_of::<String>()).sum::<usize>();
             bytes += (3 + e.tags.len()) * std::mem::size_of::<EventId>();
@@ -1585,6 +1732,23 @@ impl Ses {
         bytes += self.expiry.len() * std::mem::size_of::<EventId>();
         bytes as f64 / self.live as f64
     }
+}
+
+/// The largest value of a slice, in four independent lanes so the compiler can vectorise it
+/// (`f64::max` in one chain cannot be). `-inf` for an empty slice.
+fn max_lanes(xs: &[f64]) -> f64 {
+    let mut lanes = [f64::NEG_INFINITY; 4];
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &x) in lanes.iter_mut().zip(chunk) {
+            *lane = if x > *lane { x } else { *lane };
+        }
+    }
+    for &x in rest {
+        lanes[0] = if x > lanes[0] { x } else { lanes[0] };
+    }
+    lanes.iter().copied().fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a })
 }
 
 /// Which ids are live, borrowed apart from the index maps.
