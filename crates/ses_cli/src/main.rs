@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dome;
+mod scenario_cmds;
 
 /// The Sensory Ego-Sphere testbed.
 #[derive(Debug, Parser)]
@@ -19,6 +20,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run one scenario headlessly, faster than real time.
+    Run(scenario_cmds::RunArgs),
+    /// Validate scenario files without running them.
+    Check(scenario_cmds::CheckArgs),
+    /// Run one scenario over many seeds in parallel, with a summary of outcome statistics.
+    Batch(scenario_cmds::BatchArgs),
     /// Node, edge and spacing statistics of a dome.
     Dome(dome::DomeArgs),
 }
@@ -34,6 +41,9 @@ enum Failure {
 
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
+        Command::Run(args) => scenario_cmds::run(&args),
+        Command::Check(args) => scenario_cmds::check(&args),
+        Command::Batch(args) => scenario_cmds::batch(&args),
         Command::Dome(args) => dome::run(&args),
     }
 }

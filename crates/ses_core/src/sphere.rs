@@ -826,8 +826,8 @@ impl Ses {
                 if let Some(hood) = &self.neighbourhoods {
                     let weights = &hood.kernels[usize::from(*table)].1;
                     let (start, end) = (hood.offsets[node as usize] as usize, hood.offsets[node as usize + 1] as usize);
-                    for i in start..end {
-                        f(hood.nodes[i] as usize, weights[i]);
+                    for (&k, &w) in hood.nodes[start..end].iter().zip(&weights[start..end]) {
+                        f(k as usize, w);
                     }
                 }
             }
@@ -1280,8 +1280,8 @@ impl Ses {
                 weight_sum[k] += weight * decay;
             });
         }
-        for k in 0..n {
-            layers.habituation[k] = if weight_sum[k] > 0.0 { layers.habituation[k] / weight_sum[k] } else { 1.0 };
+        for (h, &w) in layers.habituation.iter_mut().zip(&weight_sum) {
+            *h = if w > 0.0 { *h / w } else { 1.0 };
         }
         layers
     }

@@ -1,0 +1,358 @@
+//! `ses run`, `ses check` and `ses batch`.
+
+use std::fs::File;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use anyhow::{Context, anyhow};
+use ses_core::{Dome, EventInput};
+use ses_sim::runner::{self, NoObserver, Observer, RunSummary};
+use ses_sim::scenario::Scenario;
+
+use crate::Failure;
+
+/// Arguments of `ses run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Seed of every random stream (default: the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Write the results stream (JSON Lines) here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write every event the SPMs posted as `[[event]]` entries here, for replay.
+    #[arg(long)]
+    record_events: Option<PathBuf>,
+    /// No progress bar and no summary.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Arguments of `ses check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Scenario files to validate.
+    #[arg(required = true)]
+    scenarios: Vec<PathBuf>,
+}
+
+/// Arguments of `ses batch`.
+#[derive(Debug, clap::Args)]
+pub struct BatchArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Seeds as `A..B` (B excluded) or `A..=B`.
+    #[arg(long)]
+    seeds: String,
+    /// Runs at once (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Write `seed-N.jsonl` for every seed into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn load(path: &Path) -> Result<Scenario, Failure> {
+    Scenario::load(path).map_err(|e| Failure::BadInput(e.into()))
+}
+
+/// A file written beside its final name and renamed into place only on success, so a
+/// failed run leaves nothing half-written under the requested name.
+pub struct AtomicFile {
+    temp: PathBuf,
+    target: PathBuf,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file.
+    pub fn create(target: &Path) -> Result<(Self, File), Failure> {
+        let name =
+            target.file_name().ok_or_else(|| Failure::BadInput(anyhow!("{}: not a file name", target.display())))?;
+        let mut temp_name = std::ffi::OsString::from(".");
+        temp_name.push(name);
+        temp_name.push(format!(".{}.partial", std::process::id()));
+        let temp = target.with_file_name(temp_name);
+        let file = File::create(&temp)
+            .with_context(|| format!("{}: cannot create the output", target.display()))
+            .map_err(Failure::BadInput)?;
+        Ok((Self { temp, target: target.to_owned() }, file))
+    }
+
+    /// Renames the finished file into place.
+    pub fn commit(self) -> Result<(), Failure> {
+        std::fs::rename(&self.temp, &self.target)
+            .with_context(|| format!("{}: cannot move the output into place", self.target.display()))
+            .map_err(Failure::Run)?;
+        std::mem::forget(self);
+        Ok(())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.temp);
+    }
+}
+
+/// Progress on a terminal, and the inputs for `--record-events`.
+struct CliObserver {
+    bar: Option<indicatif::ProgressBar>,
+    recorded: Option<Vec<(f64, EventInput)>>,
+}
+
+impl Observer for CliObserver {
+    fn input(&mut self, t: f64, input: &EventInput) {
+        if let Some(recorded) = &mut self.recorded {
+            recorded.push((t, input.clone()));
+        }
+    }
+    fn progress(&mut self, t: f64, duration: f64) {
+        if let Some(bar) = &self.bar {
+            bar.set_position((t / duration * 1000.0) as u64);
+        }
+    }
+}
+
+pub fn run(args: &RunArgs) -> Result<(), Failure> {
+    let scenario = load(&args.scenario)?;
+    let seed = args.seed.unwrap_or(scenario.scenario.seed);
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(1000);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_message(scenario.scenario.name.clone());
+        bar
+    });
+    let mut observer = CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()) };
+    let summary = match &args.out {
+        Some(path) => {
+            let (file, handle) = AtomicFile::create(path)?;
+            let summary = runner::run(&scenario, seed, None, handle, &mut observer)
+                .map_err(|e| Failure::Run(anyhow!("{}: {e}", args.scenario.display())))?;
+            file.commit()?;
+            summary
+        }
+        None => runner::run(&scenario, seed, None, std::io::sink(), &mut observer)
+            .map_err(|e| Failure::Run(anyhow!("{}: {e}", args.scenario.display())))?,
+    };
+    if let Some(bar) = &observer.bar {
+        bar.finish_and_clear();
+    }
+    if let (Some(path), Some(recorded)) = (&args.record_events, &observer.recorded) {
+        let (file, mut handle) = AtomicFile::create(path)?;
+        write_recorded(&mut handle, &scenario, recorded).map_err(|e| Failure::Run(e.into()))?;
+        drop(handle);
+        file.commit()?;
+    }
+    if !args.quiet {
+        print_summary(&summary);
+    }
+    Ok(())
+}
+
+fn print_summary(s: &RunSummary) {
+    let c = &s.counts;
+    println!(
+        "{}: seed {}, {:.1} s simulated in {:.3} s ({:.0}x real time)",
+        s.scenario,
+        s.seed,
+        s.sim_secs,
+        s.wall_clock_secs,
+        s.sim_secs / s.wall_clock_secs.max(1e-9)
+    );
+    println!(
+        "  events {}  rejected {}  purged {}  focus changes {}  bindings {}  task changes {}  scans {}",
+        c.events, c.rejected, c.purged, c.foa_changes, c.bindings, c.task_changes, c.scans
+    );
+}
+
+/// Writes a scenario that replays the recorded inputs with the same options and tasks.
+fn write_recorded(out: &mut impl Write, scenario: &Scenario, recorded: &[(f64, EventInput)]) -> std::io::Result<()> {
+    let text = std::fs::read_to_string(&scenario.path)?;
+    // Keep everything but the simulated world and the replayed events of the original.
+    writeln!(out, "# Events recorded from {} by `ses run --record-events`.", scenario.path.display())?;
+    let mut skipping = false;
+    for line in text.lines() {
+        let header = line.trim_start();
+        if header.starts_with('[') {
+            skipping = header.starts_with("[[event]]")
+                || header.starts_with("[[source")
+                || header.starts_with("[robot")
+                || header.starts_with("[[robot");
+        }
+        if !skipping {
+            writeln!(out, "{line}")?;
+        }
+    }
+    for (t, e) in recorded {
+        writeln!(out, "\n[[event]]")?;
+        writeln!(out, "t = {}", toml_float(*t))?;
+        writeln!(out, "spm = {}", toml_string(&e.spm))?;
+        writeln!(out, "sensor = {}", toml_string(&e.sensor))?;
+        writeln!(out, "az = {}", toml_float(e.az_deg))?;
+        if let Some(el) = e.el_deg {
+            writeln!(out, "el = {}", toml_float(el))?;
+        }
+        if let Some(i) = &e.identifier {
+            writeln!(out, "identifier = {}", toml_string(i))?;
+        }
+        if !e.tags.is_empty() {
+            let tags: Vec<String> = e.tags.iter().map(|t| toml_string(t)).collect();
+            writeln!(out, "tags = [{}]", tags.join(", "))?;
+        }
+        writeln!(out, "confidence = {}", toml_float(e.confidence))?;
+        writeln!(out, "latency = {}", toml_float(e.latency_secs))?;
+        writeln!(out, "age_limit = {}", toml_float(e.age_limit_secs))?;
+        if let Some(r) = e.range_m {
+            writeln!(out, "range = {}", toml_float(r))?;
+        }
+        if let Some(s) = &e.source {
+            writeln!(out, "source = {}", toml_string(s))?;
+        }
+    }
+    Ok(())
+}
+
+/// A float as TOML writes it, exactly (shortest round-trip digits; nan and inf spelled out).
+fn toml_float(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        let s = format!("{x:?}");
+        if s.contains('.') || s.contains('e') { s } else { format!("{s}.0") }
+    }
+}
+
+fn toml_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+pub fn check(args: &CheckArgs) -> Result<(), Failure> {
+    let mut failed = 0;
+    for path in &args.scenarios {
+        match Scenario::load(path) {
+            Ok(s) => println!("ok: {} ({}, {} s)", path.display(), s.scenario.name, s.scenario.duration),
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed += 1;
+            }
+        }
+    }
+    if failed > 0 {
+        return Err(Failure::BadInput(anyhow!("{failed} of {} scenario files are invalid", args.scenarios.len())));
+    }
+    Ok(())
+}
+
+fn parse_seeds(text: &str) -> Result<Vec<u64>, Failure> {
+    let bad = || Failure::BadInput(anyhow!("--seeds {text}: expected A..B or A..=B with whole numbers A <= B"));
+    let (a, b, inclusive) = if let Some((a, b)) = text.split_once("..=") {
+        (a, b, true)
+    } else if let Some((a, b)) = text.split_once("..") {
+        (a, b, false)
+    } else {
+        return Err(bad());
+    };
+    let a: u64 = a.trim().parse().map_err(|_| bad())?;
+    let b: u64 = b.trim().parse().map_err(|_| bad())?;
+    let end = if inclusive { b.checked_add(1).ok_or_else(bad)? } else { b };
+    if end < a {
+        return Err(bad());
+    }
+    Ok((a..end).collect())
+}
+
+pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
+    let scenario = load(&args.scenario)?;
+    let seeds = parse_seeds(&args.seeds)?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the output folder", dir.display()))
+            .map_err(Failure::BadInput)?;
+    }
+    let dome =
+        Arc::new(Dome::new(scenario.ses.frequency).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}")))?);
+    let queue = Mutex::new(seeds.iter().copied());
+    let results: Mutex<Vec<(u64, Result<RunSummary, String>)>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(seeds.len().max(1)) {
+            scope.spawn(|| {
+                while let Some(seed) = queue.lock().ok().and_then(|mut q| q.next()) {
+                    let outcome = run_one(&scenario, seed, &dome, args.out.as_deref());
+                    if let Ok(mut r) = results.lock() {
+                        r.push((seed, outcome));
+                    }
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().map_err(|_| Failure::Run(anyhow!("a batch worker panicked")))?;
+    results.sort_by_key(|(seed, _)| *seed);
+    let mut failed = Vec::new();
+    let mut summaries = Vec::new();
+    for (seed, outcome) in results {
+        match outcome {
+            Ok(s) => summaries.push(s),
+            Err(e) => {
+                eprintln!("seed {seed} failed: {e}");
+                eprintln!("  reproduce: ses run {} --seed {seed}", args.scenario.display());
+                failed.push(seed);
+            }
+        }
+    }
+    print_batch_summary(&scenario.scenario.name, &summaries);
+    if !failed.is_empty() {
+        return Err(Failure::Run(anyhow!("{} of {} seeds failed: {failed:?}", failed.len(), seeds.len())));
+    }
+    Ok(())
+}
+
+fn run_one(scenario: &Scenario, seed: u64, dome: &Arc<Dome>, out: Option<&Path>) -> Result<RunSummary, String> {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match out {
+        Some(dir) => {
+            let path = dir.join(format!("seed-{seed}.jsonl"));
+            let (file, handle) = AtomicFile::create(&path).map_err(|e| format!("{e:?}"))?;
+            let summary = runner::run(scenario, seed, Some(Arc::clone(dome)), handle, &mut NoObserver)
+                .map_err(|e| e.to_string())?;
+            file.commit().map_err(|e| format!("{e:?}"))?;
+            Ok(summary)
+        }
+        None => runner::run(scenario, seed, Some(Arc::clone(dome)), std::io::sink(), &mut NoObserver)
+            .map_err(|e| e.to_string()),
+    }));
+    outcome.unwrap_or_else(|_| Err("panicked".into()))
+}
+
+fn print_batch_summary(name: &str, summaries: &[RunSummary]) {
+    let n = summaries.len().max(1) as f64;
+    let stat = |f: &dyn Fn(&RunSummary) -> f64| -> (f64, f64, f64) {
+        let values: Vec<f64> = summaries.iter().map(f).collect();
+        let mean = values.iter().sum::<f64>() / n;
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (mean, min, max)
+    };
+    println!("{name}: {} seeds", summaries.len());
+    println!("  {:<14} {:>10} {:>10} {:>10}", "", "mean", "min", "max");
+    type Column<'a> = (&'a str, &'a dyn Fn(&RunSummary) -> f64);
+    let rows: [Column<'_>; 6] = [
+        ("events", &|s| s.counts.events as f64),
+        ("rejected", &|s| s.counts.rejected as f64),
+        ("focus changes", &|s| s.counts.foa_changes as f64),
+        ("bindings", &|s| s.counts.bindings as f64),
+        ("purged", &|s| s.counts.purged as f64),
+        ("wall clock s", &|s| s.wall_clock_secs),
+    ];
+    for (label, f) in rows {
+        let (mean, min, max) = stat(f);
+        println!("  {label:<14} {mean:>10.2} {min:>10.2} {max:>10.2}");
+    }
+}

@@ -1,0 +1,165 @@
+//! The `ses` binary as users script against it: exit statuses, error messages that say
+//! where, outputs that are complete or absent, identical streams for identical seeds.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ses(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ses")).args(args).output().expect("the ses binary runs")
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scenario(name: &str) -> String {
+    repo().join("scenarios").join(name).display().to_string()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ses-cli-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    dir
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(path).expect("the results stream");
+    text.lines().map(|l| serde_json::from_str(l).expect("one JSON object a line")).collect()
+}
+
+fn without_wall_clock(path: &Path) -> String {
+    let mut values = lines(path);
+    for v in &mut values {
+        if let Some(o) = v.as_object_mut() {
+            o.remove("wall_clock_secs");
+        }
+    }
+    values.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+}
+
+#[test]
+fn dome_prints_statistics_as_json() {
+    let out = ses(&["dome", "--frequency", "14", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["nodes"], 1962);
+    assert_eq!(v["edges"], 5880);
+    assert_eq!(v["faces"], 3920);
+    assert_eq!(v["five_neighbour_nodes"], 12);
+    let (min, max) = (v["edge_min_deg"].as_f64().unwrap(), v["edge_max_deg"].as_f64().unwrap());
+    assert!((3.7..3.9).contains(&min) && (5.3..5.5).contains(&max), "{min} {max}");
+    let bad = ses(&["dome", "--frequency", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("frequency"));
+}
+
+#[test]
+fn a_replayed_stream_gives_the_expected_focus_and_binding() {
+    let dir = temp_dir("replay");
+    let out = dir.join("r.jsonl");
+    let status = ses(&["run", &scenario("two-events.toml"), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let values = lines(&out);
+    assert_eq!(values.last().unwrap()["kind"], "summary");
+    let kinds: Vec<&str> = values.iter().map(|v| v["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds.iter().filter(|k| **k == "event").count(), 2);
+    // Time order.
+    let ts: Vec<f64> = values.iter().map(|v| v["t"].as_f64().unwrap()).collect();
+    assert!(ts.windows(2).all(|w| w[0] <= w[1]), "{ts:?}");
+    // The face and the sound end up bound together at the focus (the sound's band spread
+    // first wins alone, below the horizon, until the face's and the sound's sum overtakes).
+    let last_binding = values.iter().rev().find(|v| v["kind"] == "binding").unwrap();
+    assert_eq!(last_binding["events"], serde_json::json!([0, 1]));
+    let event0 = &values.iter().find(|v| v["kind"] == "event").unwrap();
+    assert!((event0["t_detect"].as_f64().unwrap() - 0.2).abs() < 1e-12, "latency shows in t_detect");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_stream_and_recorded_events_replay_the_same() {
+    let dir = temp_dir("determinism");
+    let (a, b, c) = (dir.join("a.jsonl"), dir.join("b.jsonl"), dir.join("c.jsonl"));
+    let recorded = dir.join("recorded.toml");
+    let s = scenario("two-events.toml");
+    assert!(
+        ses(&["run", &s, "--out", a.to_str().unwrap(), "--quiet", "--record-events", recorded.to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert!(ses(&["run", &s, "--out", b.to_str().unwrap(), "--quiet"]).status.success());
+    assert_eq!(without_wall_clock(&a), without_wall_clock(&b));
+    let replay = ses(&["run", recorded.to_str().unwrap(), "--out", c.to_str().unwrap(), "--quiet"]);
+    assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
+    let pick = |path: &Path| -> Vec<String> {
+        lines(path)
+            .into_iter()
+            .filter(|v| v["kind"] == "foa" || v["kind"] == "binding")
+            .map(|v| v.to_string())
+            .collect()
+    };
+    assert_eq!(pick(&a), pick(&c), "the recorded events give the same focus and bindings");
+}
+
+#[test]
+fn a_bad_scenario_exits_2_naming_line_and_field_and_writes_nothing() {
+    let dir = temp_dir("bad");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[scenario]\nname = \"x\"\nduration = 5.0\n\n[ses]\nmax_edges = 2\na_i = -1.0\n").unwrap();
+    let out = dir.join("never.jsonl");
+    let result = ses(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(stderr.contains("bad.toml:7:1: ses.a_i"), "{stderr}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no partial file left behind");
+
+    std::fs::write(&bad, "[scenario]\nname = \"x\"\nduration = 5.0\nsurprise = 1\n").unwrap();
+    let result = ses(&["check", bad.to_str().unwrap()]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(stderr.contains("bad.toml:4:1") && stderr.contains("surprise"), "{stderr}");
+
+    assert_eq!(ses(&["run", "/nonexistent/s.toml"]).status.code(), Some(2));
+    assert_eq!(ses(&["run"]).status.code(), Some(2), "missing argument");
+    assert_eq!(ses(&["check", &scenario("two-events.toml")]).status.code(), Some(0));
+}
+
+#[test]
+fn replayed_bad_events_are_rejected_in_the_stream_not_fatal() {
+    let dir = temp_dir("faults");
+    let s = dir.join("faults.toml");
+    std::fs::write(
+        &s,
+        "[scenario]\nname = \"faults\"\nduration = 3.0\n\n\
+         [[event]]\nt = 1.0\nspm = \"ir\"\nsensor = \"ir\"\naz = nan\nel = 0.0\n\n\
+         [[event]]\nt = 1.5\nspm = \"ir\"\nsensor = \"ir\"\naz = 10.0\nel = 95.0\n\n\
+         [[event]]\nt = 2.0\nspm = \"ir\"\nsensor = \"ir\"\naz = 10.0\nel = 0.0\nlatency = -1.0\n\n\
+         [[event]]\nt = 2.5\nspm = \"ir\"\nsensor = \"ir\"\naz = 370.0\nel = 0.0\n",
+    )
+    .unwrap();
+    let out = dir.join("r.jsonl");
+    let result = ses(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    let values = lines(&out);
+    let rejected: Vec<&serde_json::Value> = values.iter().filter(|v| v["kind"] == "rejected").collect();
+    assert_eq!(rejected.len(), 3);
+    assert!(rejected[0]["reason"].as_str().unwrap().contains("az"));
+    assert!(rejected[1]["reason"].as_str().unwrap().contains("el"));
+    assert_eq!(rejected[2]["reason_kind"], "future");
+    let event = values.iter().find(|v| v["kind"] == "event").unwrap();
+    assert!((event["az"].as_f64().unwrap() - 10.0).abs() < 1e-9, "azimuth wrapped");
+    assert_eq!(values.last().unwrap()["rejected"], 3);
+}
+
+#[test]
+fn batch_runs_seeds_in_parallel_and_writes_one_stream_each() {
+    let dir = temp_dir("batch");
+    let result =
+        ses(&["batch", &scenario("two-events.toml"), "--seeds", "1..4", "--jobs", "2", "--out", dir.to_str().unwrap()]);
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    for seed in 1..4 {
+        assert!(dir.join(format!("seed-{seed}.jsonl")).exists());
+    }
+    assert!(String::from_utf8_lossy(&result.stdout).contains("3 seeds"));
+    assert_eq!(ses(&["batch", &scenario("two-events.toml"), "--seeds", "5..2"]).status.code(), Some(2));
+}

@@ -1,0 +1,277 @@
+//! Geodesic dome of the Sensory Ego-Sphere: node ids, neighbours, rings and direction-to-node lookup.
+//!
+//! The dome is an icosahedron whose faces are split by Class I subdivision of frequency `N`
+//! and whose vertices are projected onto the unit sphere (spec section 2). It has
+//! `10 N^2 + 2` nodes, `30 N^2` edges and `20 N^2` faces; twelve nodes (the icosahedron's
+//! corners) have five neighbours, the others six. One corner sits at the zenith, one at the
+//! nadir.
+//!
+//! Frames and angles follow REP-103: x forward, y left, z up; azimuth in degrees, 0 straight
+//! ahead, positive to the left, in (-180, 180]; elevation in degrees, positive up, in
+//! [-90, 90].
+//!
+//! # Example
+//! ```
+//! use ses_dome::{Dome, Metric};
+//! let dome = Dome::new(14).unwrap();
+//! assert_eq!(dome.node_count(), 1962);
+//! let ahead = dome.nearest_az_el(0.0, 0.0, Metric::Sphere);
+//! let node = dome.node(ahead);
+//! assert!(node.az_deg.abs() < 3.0 && node.el_deg.abs() < 3.0);
+//! ```
+
+mod geometry;
+
+pub use geometry::{az_el_from_unit, unit_from_az_el, wrap_az_deg};
+
+use nalgebra::Vector3;
+
+/// Largest frequency a dome may have (655,362 nodes).
+pub const MAX_FREQUENCY: u32 = 256;
+
+/// Number of nodes of a dome of frequency `n`: `10 n^2 + 2`.
+#[must_use]
+pub const fn node_count_for(frequency: u32) -> usize {
+    10 * (frequency as usize) * (frequency as usize) + 2
+}
+
+/// Number of edges of a dome of frequency `n`: `30 n^2`.
+#[must_use]
+pub const fn edge_count_for(frequency: u32) -> usize {
+    30 * (frequency as usize) * (frequency as usize)
+}
+
+/// Number of triangular faces of a dome of frequency `n`: `20 n^2`.
+#[must_use]
+pub const fn face_count_for(frequency: u32) -> usize {
+    20 * (frequency as usize) * (frequency as usize)
+}
+
+/// Why a dome could not be built or an index was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DomeError {
+    /// The frequency is outside `1..=MAX_FREQUENCY`.
+    #[error("dome frequency {0} is out of range: expected 1..={MAX_FREQUENCY}")]
+    Frequency(u32),
+    /// A node id is not below the dome's node count.
+    #[error("node id {id} does not exist: the dome has {count} nodes")]
+    NodeId {
+        /// The refused id.
+        id: u32,
+        /// How many nodes the dome has.
+        count: usize,
+    },
+}
+
+/// Identifier of a dome node, `0..node_count`. Node 0 is the zenith; ids follow the seed's
+/// `(i, j)` order (ring from the zenith, then azimuth rank), so the nadir is the last id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct NodeId(pub u32);
+
+impl NodeId {
+    /// The id as an index into per-node arrays.
+    #[must_use]
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for NodeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// How the distance between two directions is measured (spec option `metric`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// Great-circle angle in degrees (default; the seed's future work, ch. VI).
+    #[default]
+    Sphere,
+    /// Euclidean distance in (azimuth, elevation) degrees, azimuth difference wrapped into
+    /// [-180, 180] (the seed's footnote 2).
+    #[serde(rename = "azel")]
+    AzEl,
+}
+
+/// One node of the dome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// The node's id.
+    pub id: NodeId,
+    /// Unit vector in the SES frame.
+    pub unit: Vector3<f64>,
+    /// Azimuth in degrees, (-180, 180]; 0 at the poles.
+    pub az_deg: f64,
+    /// Elevation in degrees, [-90, 90].
+    pub el_deg: f64,
+    /// The seed's `i`: hop distance from the zenith node, `0..=3N`.
+    pub ring: u32,
+    /// The seed's `j`: rank by azimuth (ascending, ties by id) within ring `i`.
+    pub rank: u32,
+}
+
+/// A node reached by a k-ring neighbourhood query, with its hop count `E(j, k)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RingNode {
+    /// The node reached.
+    pub node: NodeId,
+    /// Edges between the centre and this node (0 for the centre itself).
+    pub hops: u32,
+}
+
+/// Node, edge and spacing statistics of a dome (what `ses dome` prints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DomeStats {
+    /// Subdivision frequency N.
+    pub frequency: u32,
+    /// Number of nodes, `10 N^2 + 2`.
+    pub nodes: usize,
+    /// Number of edges, `30 N^2`.
+    pub edges: usize,
+    /// Number of faces, `20 N^2`.
+    pub faces: usize,
+    /// Nodes with five neighbours (12).
+    pub five_neighbour_nodes: usize,
+    /// Nodes with six neighbours.
+    pub six_neighbour_nodes: usize,
+    /// Shortest edge as a great-circle angle, degrees.
+    pub edge_min_deg: f64,
+    /// Mean edge great-circle angle, degrees.
+    pub edge_mean_deg: f64,
+    /// Longest edge as a great-circle angle, degrees.
+    pub edge_max_deg: f64,
+    /// Shortest edge measured in (az, el) space, degrees, over edges with both ends more than
+    /// 10 degrees from the poles (the seed's way of measuring, where it is meaningful).
+    pub edge_min_azel_deg: f64,
+    /// Longest edge measured in (az, el) space, degrees, over the same edges.
+    pub edge_max_azel_deg: f64,
+    /// Number of rings `i` (3N + 1).
+    pub rings: u32,
+}
+
+/// A geodesic dome of a given frequency. Immutable once built; cheap to share by reference.
+#[derive(Debug, Clone)]
+pub struct Dome {
+    frequency: u32,
+    nodes: Vec<Node>,
+    /// Neighbour lists in CSR form: `neighbours[offsets[i]..offsets[i + 1]]`, sorted by id.
+    neighbour_offsets: Vec<u32>,
+    neighbours: Vec<NodeId>,
+    faces: Vec<[NodeId; 3]>,
+    locator: geometry::Locator,
+}
+
+impl Dome {
+    /// Builds the dome of frequency `frequency` (1..=256).
+    ///
+    /// # Errors
+    /// [`DomeError::Frequency`] when the frequency is 0 or above [`MAX_FREQUENCY`].
+    pub fn new(frequency: u32) -> Result<Self, DomeError> {
+        let built = geometry::build(frequency)?;
+        Ok(Self {
+            frequency,
+            nodes: built.nodes,
+            neighbour_offsets: built.neighbour_offsets,
+            neighbours: built.neighbours,
+            faces: built.faces,
+            locator: built.locator,
+        })
+    }
+
+    /// The subdivision frequency N.
+    #[must_use]
+    pub fn frequency(&self) -> u32 {
+        self.frequency
+    }
+
+    /// Number of nodes, `10 N^2 + 2`.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// All nodes, indexed by id.
+    #[must_use]
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    /// Validates a raw id.
+    ///
+    /// # Errors
+    /// [`DomeError::NodeId`] when `id` is not below the node count.
+    pub fn node_id(&self, id: u32) -> Result<NodeId, DomeError> {
+        if (id as usize) < self.nodes.len() {
+            Ok(NodeId(id))
+        } else {
+            Err(DomeError::NodeId { id, count: self.nodes.len() })
+        }
+    }
+
+    /// The node with id `id`.
+    ///
+    /// # Panics
+    /// When `id` does not belong to this dome (ids from [`Dome::node_id`] or from this dome's
+    /// own queries always do).
+    #[must_use]
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id.index()]
+    }
+
+    /// The node's neighbours, sorted by id (five or six of them).
+    #[must_use]
+    pub fn neighbours(&self, id: NodeId) -> &[NodeId] {
+        let start = self.neighbour_offsets[id.index()] as usize;
+        let end = self.neighbour_offsets[id.index() + 1] as usize;
+        &self.neighbours[start..end]
+    }
+
+    /// The triangular faces, each three node ids counter-clockwise seen from outside.
+    #[must_use]
+    pub fn faces(&self) -> &[[NodeId; 3]] {
+        &self.faces
+    }
+
+    /// The node nearest a direction given as a (not necessarily unit) vector in the SES frame,
+    /// under `metric`; ties go to the lowest id. Runs in constant time (no scan of all nodes)
+    /// and always equals [`Dome::nearest_brute_force`]. A zero or non-finite vector gives the
+    /// zenith node; callers validate their input first.
+    #[must_use]
+    pub fn nearest(&self, direction: &Vector3<f64>, metric: Metric) -> NodeId {
+        geometry::nearest(self, direction, metric)
+    }
+
+    /// The node nearest (azimuth, elevation) in degrees, under `metric`.
+    #[must_use]
+    pub fn nearest_az_el(&self, az_deg: f64, el_deg: f64, metric: Metric) -> NodeId {
+        geometry::nearest_az_el(self, az_deg, el_deg, metric)
+    }
+
+    /// Reference implementation of [`Dome::nearest`]: scans every node.
+    #[must_use]
+    pub fn nearest_brute_force(&self, direction: &Vector3<f64>, metric: Metric) -> NodeId {
+        geometry::nearest_brute_force(self, direction, metric)
+    }
+
+    /// Distance in degrees between two nodes under `metric`.
+    #[must_use]
+    pub fn distance_deg(&self, a: NodeId, b: NodeId, metric: Metric) -> f64 {
+        geometry::node_distance_deg(self.node(a), self.node(b), metric)
+    }
+
+    /// Every node within `max_hops` edges of `centre` (breadth-first), the centre first, then
+    /// by hop count, then by id.
+    #[must_use]
+    pub fn ring_neighbourhood(&self, centre: NodeId, max_hops: u32) -> Vec<RingNode> {
+        geometry::ring_neighbourhood(self, centre, max_hops)
+    }
+
+    /// Node, edge and spacing statistics.
+    #[must_use]
+    pub fn stats(&self) -> DomeStats {
+        geometry::stats(self)
+    }
+}

@@ -1,0 +1,226 @@
+//! Runs a scenario headlessly, faster than real time: replayed events, task changes and
+//! attention scans in time order through one SES, written as the results stream.
+//!
+//! Time comes from the scenario, never from the OS clock (the wall-clock figure in the
+//! summary line is the one exception), so the same scenario and seed give the same stream.
+
+use std::io::Write;
+use std::sync::Arc;
+use std::time::Instant;
+
+use ses_core::{Binding, Dome, EventId, EventInput, NodeId, Scan, Ses};
+
+use crate::results::{Counts, ResultsWriter};
+use crate::scenario::Scenario;
+
+/// Why a run failed (exit status 1 at the command line).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario's options were refused by the SES.
+    #[error("invalid options: {0}")]
+    Options(#[from] ses_core::OptionError),
+    /// Writing the results stream failed.
+    #[error("cannot write the results stream: {0}")]
+    Write(#[from] std::io::Error),
+    /// An observer (a recorder, say) failed.
+    #[error("{0}")]
+    Observer(String),
+}
+
+/// Hooks for what watches a run besides the results stream: progress bars, recorders, the
+/// event recorder of `ses run --record-events`. Every method has a default that does nothing.
+pub trait Observer {
+    /// Called once before the first step.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn start(&mut self, _ses: &Ses) -> Result<(), String> {
+        Ok(())
+    }
+    /// An input an SPM (or the replay) posted, accepted or not.
+    fn input(&mut self, _t: f64, _input: &EventInput) {}
+    /// An event was registered.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn event(&mut self, _t: f64, _ses: &Ses, _id: EventId) -> Result<(), String> {
+        Ok(())
+    }
+    /// Events were purged.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn purge(&mut self, _t: f64, _ids: &[EventId]) -> Result<(), String> {
+        Ok(())
+    }
+    /// A task changed value.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn task(&mut self, _t: f64, _name: &str, _value: f64) -> Result<(), String> {
+        Ok(())
+    }
+    /// An attention scan ran.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn scan(&mut self, _t: f64, _ses: &Ses, _scan: &Scan) -> Result<(), String> {
+        Ok(())
+    }
+    /// Simulated time reached `t` of `duration`.
+    fn progress(&mut self, _t: f64, _duration: f64) {}
+}
+
+/// An observer that observes nothing.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The seed used.
+    pub seed: u64,
+    /// Simulated seconds.
+    pub sim_secs: f64,
+    /// Wall-clock seconds.
+    pub wall_clock_secs: f64,
+    /// Counts of lines and scans.
+    pub counts: Counts,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Kind {
+    Task,
+    Event,
+}
+
+/// Runs `scenario` with `seed`, writing the results stream into `out`.
+///
+/// # Errors
+/// [`RunError`] when the options are refused, the stream cannot be written, or an observer
+/// stops the run.
+pub fn run(
+    scenario: &Scenario,
+    seed: u64,
+    dome: Option<Arc<Dome>>,
+    out: impl Write,
+    observer: &mut dyn Observer,
+) -> Result<RunSummary, RunError> {
+    let wall = Instant::now();
+    let mut ses = match dome {
+        Some(dome) if dome.frequency() == scenario.ses.frequency => {
+            Ses::with_dome(dome, scenario.ses.clone(), scenario.binding.clone())?
+        }
+        _ => Ses::new(scenario.ses.clone(), scenario.binding.clone())?,
+    };
+    let mut results = ResultsWriter::new(std::io::BufWriter::new(out));
+    let duration = scenario.scenario.duration;
+    observer.start(&ses).map_err(RunError::Observer)?;
+
+    // Everything that happens at a given time, in a fixed order: task changes, then events in
+    // file order, then the scan.
+    let mut actions: Vec<(f64, Kind, usize, usize)> = Vec::new();
+    for (i, task) in scenario.tasks.iter().enumerate() {
+        let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
+        ses.define_task(&task.name, &words);
+        if task.value > 0.0 {
+            actions.push((0.0, Kind::Task, i, usize::MAX));
+        }
+        for (j, change) in task.change.iter().enumerate() {
+            actions.push((change.at, Kind::Task, i, j));
+        }
+    }
+    for (i, event) in scenario.events.iter().enumerate() {
+        actions.push((event.t, Kind::Event, i, 0));
+    }
+    actions.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)).then(a.3.cmp(&b.3)));
+
+    let scan_hz = scenario.ses.scan_hz;
+    let mut scan_index: u64 = 0;
+    let mut last_focus: Option<NodeId> = None;
+    let mut last_binding: Option<Binding> = None;
+    let mut next = actions.iter().peekable();
+    let mut last_progress = 0.0;
+    loop {
+        // Dividing the index (rather than adding periods) keeps scan times exact: 12 / 10 = 1.2.
+        let scan_t = scan_index as f64 / scan_hz;
+        let next_action = next.peek().map(|a| a.0);
+        let scan_due = scan_t <= duration && next_action.is_none_or(|t| scan_t < t);
+        if scan_due {
+            let scan = ses.scan(scan_t).map_err(|e| RunError::Observer(format!("scan at {scan_t}: {e}")))?;
+            results.scanned();
+            emit_purges(&mut ses, &mut results, observer, scan_t)?;
+            let node = scan.focus.as_ref().map(|f| f.node);
+            if node != last_focus || (scan_index == 0 && node.is_none()) {
+                results.foa(scan_t, scan.focus.as_ref())?;
+                last_focus = node;
+            }
+            let binding = scan.binding.clone();
+            if binding.as_ref().map(|b| (&b.events, b.node)) != last_binding.as_ref().map(|b| (&b.events, b.node)) {
+                results.binding(scan_t, binding.as_ref())?;
+                last_binding = binding;
+            }
+            observer.scan(scan_t, &ses, &scan).map_err(RunError::Observer)?;
+            if scan_t - last_progress >= 1.0 {
+                observer.progress(scan_t, duration);
+                last_progress = scan_t;
+            }
+            scan_index += 1;
+            continue;
+        }
+        let Some(&(t, kind, i, j)) = next.next() else { break };
+        match kind {
+            Kind::Task => {
+                let task = &scenario.tasks[i];
+                let value = if j == usize::MAX { task.value } else { task.change[j].value };
+                match ses.set_task_value(&task.name, value, t) {
+                    Ok(()) => {
+                        emit_purges(&mut ses, &mut results, observer, t)?;
+                        results.task(t, &task.name, value)?;
+                        observer.task(t, &task.name, value).map_err(RunError::Observer)?;
+                    }
+                    Err(e) => results.rejected(t, "task", &e)?,
+                }
+            }
+            Kind::Event => {
+                let input = scenario.events[i].to_input();
+                observer.input(t, &input);
+                let spm = input.spm.clone();
+                match ses.post(input, t) {
+                    Ok(id) => {
+                        emit_purges(&mut ses, &mut results, observer, t)?;
+                        if let Some(e) = ses.event(id) {
+                            results.event(t, e)?;
+                        }
+                        observer.event(t, &ses, id).map_err(RunError::Observer)?;
+                    }
+                    Err(e) => results.rejected(t, &spm, &e)?,
+                }
+            }
+        }
+    }
+    observer.progress(duration, duration);
+    let wall_clock_secs = wall.elapsed().as_secs_f64();
+    let counts = results.counts();
+    let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
+    out.flush()?;
+    Ok(RunSummary { scenario: scenario.scenario.name.clone(), seed, sim_secs: duration, wall_clock_secs, counts })
+}
+
+fn emit_purges<W: Write>(
+    ses: &mut Ses,
+    results: &mut ResultsWriter<W>,
+    observer: &mut dyn Observer,
+    t: f64,
+) -> Result<(), RunError> {
+    let purged = ses.take_purged();
+    if !purged.is_empty() {
+        results.purge(t, &purged)?;
+        observer.purge(t, &purged).map_err(RunError::Observer)?;
+    }
+    Ok(())
+}
