@@ -2,3 +2,4 @@
 
 pub use ses_core;
 pub use ses_dome;
+pub use ses_sim;

@@ -133,12 +133,12 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Some(path) => {
             let (file, handle) = AtomicFile::create(path)?;
             let summary = runner::run(&scenario, seed, None, handle, &mut observer)
-                .map_err(|e| Failure::Run(anyhow!("{}: {e}", args.scenario.display())))?;
+                .map_err(|e| run_failure(&args.scenario, e))?;
             file.commit()?;
             summary
         }
         None => runner::run(&scenario, seed, None, std::io::sink(), &mut observer)
-            .map_err(|e| Failure::Run(anyhow!("{}: {e}", args.scenario.display())))?,
+            .map_err(|e| run_failure(&args.scenario, e))?,
     };
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
@@ -153,6 +153,16 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         print_summary(&summary);
     }
     Ok(())
+}
+
+/// A run's error as the command line reports it: a world that cannot be set up (a missing
+/// URDF, a sensor on a link that does not exist) is bad input; anything else failed the run.
+fn run_failure(path: &Path, e: runner::RunError) -> Failure {
+    let error = anyhow!("{}: {e}", path.display());
+    match e {
+        runner::RunError::Setup(_) | runner::RunError::Options(_) => Failure::BadInput(error),
+        _ => Failure::Run(error),
+    }
 }
 
 fn print_summary(s: &RunSummary) {
@@ -237,7 +247,14 @@ fn toml_string(s: &str) -> String {
 pub fn check(args: &CheckArgs) -> Result<(), Failure> {
     let mut failed = 0;
     for path in &args.scenarios {
-        match Scenario::load(path) {
+        // A world is built too (robot, sensor mounts, sources) without being run.
+        let checked = Scenario::load(path).map_err(anyhow::Error::from).and_then(|s| {
+            if s.robot.is_some() || !s.sources.is_empty() {
+                ses_sim::sim::Simulation::new(&s, s.scenario.seed).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            }
+            Ok(s)
+        });
+        match checked {
             Ok(s) => println!("ok: {} ({}, {} s)", path.display(), s.scenario.name, s.scenario.duration),
             Err(e) => {
                 eprintln!("error: {e}");

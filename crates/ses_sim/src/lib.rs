@@ -3,4 +3,5 @@ pub mod results;
 pub mod robot;
 pub mod runner;
 pub mod scenario;
+pub mod sim;
 pub mod world;

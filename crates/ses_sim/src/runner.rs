@@ -12,6 +12,7 @@ use ses_core::{Binding, Dome, EventId, EventInput, NodeId, Scan, Ses};
 
 use crate::results::{Counts, ResultsWriter};
 use crate::scenario::Scenario;
+use crate::sim::Simulation;
 
 /// Why a run failed (exit status 1 at the command line).
 #[derive(Debug, thiserror::Error)]
@@ -22,6 +23,9 @@ pub enum RunError {
     /// Writing the results stream failed.
     #[error("cannot write the results stream: {0}")]
     Write(#[from] std::io::Error),
+    /// The simulated world could not be set up (a robot, a sensor mount, a source).
+    #[error("{0}")]
+    Setup(String),
     /// An observer (a recorder, say) failed.
     #[error("{0}")]
     Observer(String),
@@ -145,60 +149,79 @@ pub fn run(
     let mut last_binding: Option<Binding> = None;
     let mut next = actions.iter().peekable();
     let mut last_progress = 0.0;
+    let mut sim = if scenario.robot.is_some() || !scenario.sources.is_empty() {
+        Some(Simulation::new(scenario, seed).map_err(|e| RunError::Setup(e.to_string()))?)
+    } else {
+        None
+    };
+    let step_secs = sim.as_ref().map_or(f64::INFINITY, Simulation::timestep_secs);
+    let mut step_index: u64 = 0;
     loop {
-        // Dividing the index (rather than adding periods) keeps scan times exact: 12 / 10 = 1.2.
+        // The next thing to happen, with ties in a fixed order: a physics step, an SPM's
+        // input whose latency has passed, a task change, a replayed event, the scan.
+        // Dividing indices (rather than adding periods) keeps times exact: 12 / 10 = 1.2.
         let scan_t = scan_index as f64 / scan_hz;
-        let next_action = next.peek().map(|a| a.0);
-        let scan_due = scan_t <= duration && next_action.is_none_or(|t| scan_t < t);
-        if scan_due {
-            let scan = ses.scan(scan_t).map_err(|e| RunError::Observer(format!("scan at {scan_t}: {e}")))?;
-            results.scanned();
-            emit_purges(&mut ses, &mut results, observer, scan_t)?;
-            let node = scan.focus.as_ref().map(|f| f.node);
-            if node != last_focus || (scan_index == 0 && node.is_none()) {
-                results.foa(scan_t, scan.focus.as_ref())?;
-                last_focus = node;
-            }
-            let binding = scan.binding.clone();
-            if binding.as_ref().map(|b| (&b.events, b.node)) != last_binding.as_ref().map(|b| (&b.events, b.node)) {
-                results.binding(scan_t, binding.as_ref())?;
-                last_binding = binding;
-            }
-            observer.scan(scan_t, &ses, &scan).map_err(RunError::Observer)?;
-            if scan_t - last_progress >= 1.0 {
-                observer.progress(scan_t, duration);
-                last_progress = scan_t;
-            }
-            scan_index += 1;
-            continue;
-        }
-        let Some(&(t, kind, i, j)) = next.next() else { break };
-        match kind {
-            Kind::Task => {
-                let task = &scenario.tasks[i];
-                let value = if j == usize::MAX { task.value } else { task.change[j].value };
-                match ses.set_task_value(&task.name, value, t) {
-                    Ok(()) => {
-                        emit_purges(&mut ses, &mut results, observer, t)?;
-                        results.task(t, &task.name, value)?;
-                        observer.task(t, &task.name, value).map_err(RunError::Observer)?;
-                    }
-                    Err(e) => results.rejected(t, "task", &e)?,
+        let step_t = if sim.is_some() { (step_index + 1) as f64 * step_secs } else { f64::INFINITY };
+        let release_t = sim.as_ref().and_then(Simulation::next_release).unwrap_or(f64::INFINITY);
+        let action_t = next.peek().map_or(f64::INFINITY, |a| a.0);
+        let candidates =
+            [(step_t, Next::Step), (release_t, Next::Release), (action_t, Next::Action), (scan_t, Next::Scan)];
+        let Some(&(t, what)) =
+            candidates.iter().filter(|(t, _)| *t <= duration).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        else {
+            break;
+        };
+        match what {
+            Next::Step => {
+                if let Some(sim) = &mut sim {
+                    sim.step(t);
                 }
+                step_index += 1;
             }
-            Kind::Event => {
-                let input = scenario.events[i].to_input();
-                observer.input(t, &input);
-                let spm = input.spm.clone();
-                match ses.post(input, t) {
-                    Ok(id) => {
-                        emit_purges(&mut ses, &mut results, observer, t)?;
-                        if let Some(e) = ses.event(id) {
-                            results.event(t, e)?;
+            Next::Release => {
+                let Some((t, input)) = sim.as_mut().and_then(|s| s.pop_release(t)) else { continue };
+                post(&mut ses, &mut results, observer, t, input)?;
+            }
+            Next::Scan => {
+                let scan = ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+                results.scanned();
+                emit_purges(&mut ses, &mut results, observer, t)?;
+                let node = scan.focus.as_ref().map(|f| f.node);
+                if node != last_focus || (scan_index == 0 && node.is_none()) {
+                    results.foa(t, scan.focus.as_ref())?;
+                    last_focus = node;
+                }
+                let binding = scan.binding.clone();
+                if binding.as_ref().map(|b| (&b.events, b.node)) != last_binding.as_ref().map(|b| (&b.events, b.node)) {
+                    results.binding(t, binding.as_ref())?;
+                    last_binding = binding;
+                }
+                if let Some(sim) = &mut sim {
+                    sim.on_focus(scan.focus.as_ref());
+                }
+                observer.scan(t, &ses, &scan).map_err(RunError::Observer)?;
+                if t - last_progress >= 1.0 {
+                    observer.progress(t, duration);
+                    last_progress = t;
+                }
+                scan_index += 1;
+            }
+            Next::Action => {
+                let Some(&(t, kind, i, j)) = next.next() else { continue };
+                match kind {
+                    Kind::Task => {
+                        let task = &scenario.tasks[i];
+                        let value = if j == usize::MAX { task.value } else { task.change[j].value };
+                        match ses.set_task_value(&task.name, value, t) {
+                            Ok(()) => {
+                                emit_purges(&mut ses, &mut results, observer, t)?;
+                                results.task(t, &task.name, value)?;
+                                observer.task(t, &task.name, value).map_err(RunError::Observer)?;
+                            }
+                            Err(e) => results.rejected(t, "task", &e)?,
                         }
-                        observer.event(t, &ses, id).map_err(RunError::Observer)?;
                     }
-                    Err(e) => results.rejected(t, &spm, &e)?,
+                    Kind::Event => post(&mut ses, &mut results, observer, t, scenario.events[i].to_input())?,
                 }
             }
         }
@@ -209,6 +232,37 @@ pub fn run(
     let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
     out.flush()?;
     Ok(RunSummary { scenario: scenario.scenario.name.clone(), seed, sim_secs: duration, wall_clock_secs, counts })
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Next {
+    Step,
+    Release,
+    Action,
+    Scan,
+}
+
+/// Posts one input through the same path whatever produced it: replay or simulated SPM.
+fn post<W: Write>(
+    ses: &mut Ses,
+    results: &mut ResultsWriter<W>,
+    observer: &mut dyn Observer,
+    t: f64,
+    input: EventInput,
+) -> Result<(), RunError> {
+    observer.input(t, &input);
+    let spm = input.spm.clone();
+    match ses.post(input, t) {
+        Ok(id) => {
+            emit_purges(ses, results, observer, t)?;
+            if let Some(e) = ses.event(id) {
+                results.event(t, e)?;
+            }
+            observer.event(t, ses, id).map_err(RunError::Observer)?;
+        }
+        Err(e) => results.rejected(t, &spm, &e)?,
+    }
+    Ok(())
 }
 
 fn emit_purges<W: Write>(

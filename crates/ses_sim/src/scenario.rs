@@ -149,6 +149,342 @@ impl ReplayEvent {
     }
 }
 
+/// What a synthetic SPM detects (spec 8, seed Table 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Detects {
+    /// Moving sources (infrared or visual motion detection).
+    Motion,
+    /// Sources that are sounding (sound localisation).
+    Sound,
+    /// Sources with a face identity (face detection / recognition).
+    Face,
+    /// Sources with a colour (colour segmentation).
+    Colour,
+    /// Sources near the sensor (hand proximity).
+    Proximity,
+    /// Sources touching the sensor (palm touch).
+    Touch,
+}
+
+impl Detects {
+    /// The seed's numbers for this kind of module (spec 8): resolution (deg), latency (s),
+    /// age limit (s), and noise (deg, chosen so that with the resolution's quantisation the
+    /// mean error magnitude is near ISAC's measured 6.7 deg for IR and 7.9 deg for sound).
+    #[must_use]
+    pub fn defaults(self) -> (f64, f64, f64, f64) {
+        match self {
+            Self::Motion => (15.0, 0.2, 30.0, 6.8),
+            Self::Sound => (15.0, 0.2, 30.0, 8.5),
+            Self::Face => (0.3, 0.8, 60.0, 0.5),
+            Self::Colour => (0.3, 0.5, 60.0, 0.5),
+            Self::Proximity | Self::Touch => (5.0, 0.5, 60.0, 2.0),
+        }
+    }
+}
+
+/// `[[robot.spm]]`: a synthetic sensory processing module mounted on the robot.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpmSpec {
+    /// Module name, e.g. `"ir_motion"` (the events' `spm`).
+    pub name: String,
+    /// Modality, e.g. `"ir"`, `"sound"`, `"visual"`, `"hand"` (the events' `sensor`).
+    pub sensor: String,
+    /// What it detects.
+    pub detects: Detects,
+    /// The link it is mounted on; it senses along the mount's +x axis.
+    pub link: String,
+    /// Mount offset in the link's frame, metres.
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// Mount rotation in the link's frame, roll-pitch-yaw in degrees.
+    #[serde(default)]
+    pub rpy: [f64; 3],
+    /// Angular resolution (quantisation), degrees (default: by kind, spec 8).
+    pub resolution: Option<f64>,
+    /// Standard deviation of the angular noise, degrees (default: by kind).
+    pub noise: Option<f64>,
+    /// Bias added to the azimuth, degrees (default: 0).
+    #[serde(default)]
+    pub bias: f64,
+    /// Mean latency, seconds (default: by kind).
+    pub latency: Option<f64>,
+    /// Standard deviation of the latency, seconds (default: 0.02).
+    #[serde(default = "default_jitter")]
+    pub jitter: f64,
+    /// Age limit of its events, seconds (default: by kind).
+    pub age_limit: Option<f64>,
+    /// Probability of detecting a detectable source at a sample (default: 1).
+    #[serde(default = "one")]
+    pub detection_probability: f64,
+    /// False alarms per second, Poisson (default: 0).
+    #[serde(default)]
+    pub false_alarm_rate: f64,
+    /// Full opening angle of the field of view, degrees (default: 360, everywhere).
+    #[serde(default = "full_circle")]
+    pub fov: f64,
+    /// Range, metres (default: 10).
+    #[serde(default = "ten")]
+    pub range: f64,
+    /// Samples per second (default: 10).
+    #[serde(default = "ten")]
+    pub rate: f64,
+    /// Detects only while it holds the gaze (visual modules; default: false).
+    #[serde(default)]
+    pub needs_gaze: bool,
+    /// Reports azimuth only (default: true for sound, false otherwise).
+    pub one_d: Option<bool>,
+    /// Extra tags on every event it posts.
+    #[serde(default)]
+    pub tags: Vec<String>,
+}
+
+fn default_jitter() -> f64 {
+    0.02
+}
+
+fn full_circle() -> f64 {
+    360.0
+}
+
+fn ten() -> f64 {
+    10.0
+}
+
+/// How the head moves (`[robot.head]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadController {
+    /// Turns toward the focus of attention (default).
+    #[default]
+    Follow,
+    /// Stays where it is.
+    Fixed,
+    /// Follows `[[robot.head.script]]`.
+    Scripted,
+}
+
+/// A scripted gaze direction.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GazePoint {
+    /// From this time, seconds.
+    pub at: f64,
+    /// Azimuth, degrees.
+    pub az: f64,
+    /// Elevation, degrees.
+    pub el: f64,
+}
+
+/// `[robot.head]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadSpec {
+    /// The controller (default: "follow").
+    #[serde(default)]
+    pub controller: HeadController,
+    /// Pan joints (one per head; ISAC has two).
+    #[serde(default)]
+    pub pan: Vec<String>,
+    /// Tilt joints, paired with `pan`.
+    #[serde(default)]
+    pub tilt: Vec<String>,
+    /// Scripted gaze for `controller = "scripted"`.
+    #[serde(default)]
+    pub script: Vec<GazePoint>,
+}
+
+/// `[robot.gaze]`: the pan-tilt head is held by one visual SPM at a time.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GazeSpec {
+    /// Seconds one SPM holds the head (default: 4).
+    #[serde(default = "four")]
+    pub hold: f64,
+    /// Seconds a hand-over takes, with no holder (default: 2, the seed's).
+    #[serde(default = "two")]
+    pub handover: f64,
+}
+
+impl Default for GazeSpec {
+    fn default() -> Self {
+        Self { hold: 4.0, handover: 2.0 }
+    }
+}
+
+fn four() -> f64 {
+    4.0
+}
+
+fn two() -> f64 {
+    2.0
+}
+
+/// A scripted joint position.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointPoint {
+    /// From this time, seconds.
+    pub at: f64,
+    /// Target, degrees (or metres for a prismatic joint).
+    pub position: f64,
+}
+
+/// `[[robot.script]]`: a joint following timed targets (reach and grasp).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointScript {
+    /// The joint.
+    pub joint: String,
+    /// Targets in time order.
+    pub points: Vec<JointPoint>,
+}
+
+/// How the robot is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotModeSpec {
+    /// Joints follow commands within limits; poses by forward kinematics (default).
+    #[default]
+    Kinematic,
+    /// Multibody with motors, for contact dynamics.
+    Dynamic,
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF file, relative to the scenario file.
+    pub urdf: PathBuf,
+    /// Folders searched for `package://` and relative mesh paths, relative to the scenario.
+    #[serde(default)]
+    pub search_path: Vec<PathBuf>,
+    /// The link whose frame is the SES frame (default: "base_link").
+    #[serde(default = "base_link")]
+    pub ses_frame: String,
+    /// Simulation mode (default: "kinematic").
+    #[serde(default)]
+    pub mode: RobotModeSpec,
+    /// The head controller.
+    #[serde(default)]
+    pub head: HeadSpec,
+    /// Gaze arbitration between visual SPMs.
+    #[serde(default)]
+    pub gaze: GazeSpec,
+    /// The SPMs.
+    #[serde(default)]
+    pub spm: Vec<SpmSpec>,
+    /// Scripted joints.
+    #[serde(default)]
+    pub script: Vec<JointScript>,
+}
+
+fn base_link() -> String {
+    "base_link".into()
+}
+
+/// A source's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
+pub enum ShapeSpec {
+    /// A sphere of this radius (m).
+    Sphere {
+        /// Radius, metres.
+        radius: f64,
+    },
+    /// A box with these edge lengths (m).
+    Box {
+        /// Edge lengths x, y, z, metres.
+        size: [f64; 3],
+    },
+    /// An upright cylinder.
+    Cylinder {
+        /// Radius, metres.
+        radius: f64,
+        /// Height, metres.
+        height: f64,
+    },
+}
+
+impl Default for ShapeSpec {
+    fn default() -> Self {
+        Self::Sphere { radius: 0.1 }
+    }
+}
+
+/// A position at a time.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Time, seconds.
+    pub at: f64,
+    /// Position in the world (the robot's base at the origin), metres.
+    pub position: [f64; 3],
+}
+
+/// Periodic motion about the source's position (a waving hand).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wave {
+    /// Amplitude along x, y, z, metres.
+    pub amplitude: [f64; 3],
+    /// Period, seconds.
+    pub period: f64,
+}
+
+/// A time interval.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Interval {
+    /// Start, seconds.
+    pub from: f64,
+    /// End, seconds.
+    pub to: f64,
+}
+
+impl Interval {
+    /// Whether `t` lies in `[from, to)`.
+    #[must_use]
+    pub fn contains(&self, t: f64) -> bool {
+        self.from <= t && t < self.to
+    }
+}
+
+/// `[[source]]`: a thing in the simulated world.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SourceSpec {
+    /// Unique name (the ground truth on events).
+    pub name: String,
+    /// What it is, e.g. "person", "rattle", "block", "door", "occluder".
+    pub kind: String,
+    /// Shape (default: a sphere of 0.1 m).
+    #[serde(default)]
+    pub shape: ShapeSpec,
+    /// Position, metres, when there is no path.
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Timed path: linear between waypoints, held before the first and after the last.
+    #[serde(default)]
+    pub path: Vec<Waypoint>,
+    /// Periodic motion added to the position.
+    pub wave: Option<Wave>,
+    /// Colour name, seen by colour segmentation.
+    pub colour: Option<String>,
+    /// Face identity, seen by face detection.
+    pub face: Option<String>,
+    /// Intervals when it makes sound.
+    #[serde(default)]
+    pub sound: Vec<Interval>,
+    /// When it is in the world at all (default: always).
+    pub present: Option<Interval>,
+    /// Words added to the events it causes (e.g. "person").
+    #[serde(default)]
+    pub tags: Vec<String>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
@@ -157,6 +493,9 @@ struct RawScenario {
     ses: SesOptions,
     #[serde(default)]
     binding: BindingOptions,
+    robot: Option<RobotSpec>,
+    #[serde(default)]
+    source: Vec<SourceSpec>,
     #[serde(default)]
     task: Vec<TaskSpec>,
     #[serde(default)]
@@ -174,6 +513,10 @@ pub struct Scenario {
     pub ses: SesOptions,
     /// `[binding]`.
     pub binding: BindingOptions,
+    /// `[robot]`, absent for a replay-only scenario.
+    pub robot: Option<RobotSpec>,
+    /// `[[source]]`.
+    pub sources: Vec<SourceSpec>,
     /// `[[task]]`.
     pub tasks: Vec<TaskSpec>,
     /// `[[event]]`, in file order.
@@ -218,6 +561,8 @@ impl Scenario {
             scenario: raw.scenario,
             ses: raw.ses,
             binding: raw.binding,
+            robot: raw.robot,
+            sources: raw.source,
             tasks: raw.task,
             events: raw.event,
         };
@@ -269,6 +614,7 @@ impl Scenario {
                 }
             }
         }
+        self.validate_world()?;
         for (i, event) in self.events.iter().enumerate() {
             // Only the posting time is the scenario's business; a replayed event's values are
             // the SPM's, and bad ones are refused by the SES and reported in the stream, as a
@@ -278,6 +624,119 @@ impl Scenario {
                     &format!("event[{i}].t"),
                     format!("is {}: expected a posting time within the scenario's duration", event.t),
                 );
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// Resolves a path written in the scenario file against the file's folder.
+    #[must_use]
+    pub fn resolve(&self, path: &Path) -> PathBuf {
+        if path.is_absolute() {
+            path.to_owned()
+        } else {
+            self.path.parent().unwrap_or_else(|| Path::new(".")).join(path)
+        }
+    }
+
+    fn validate_world(&self) -> Result<(), (String, String)> {
+        let bad = |field: String, message: String| Err((field, message));
+        let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        if let Some(robot) = &self.robot {
+            if robot.head.pan.len() != robot.head.tilt.len() {
+                return bad("robot.head.tilt".into(), "expected one tilt joint for every pan joint".into());
+            }
+            if !(robot.gaze.hold.is_finite() && robot.gaze.hold > 0.0) {
+                return bad("robot.gaze.hold".into(), format!("is {}: expected seconds > 0", robot.gaze.hold));
+            }
+            if !(robot.gaze.handover.is_finite() && robot.gaze.handover >= 0.0) {
+                return bad("robot.gaze.handover".into(), format!("is {}: expected seconds >= 0", robot.gaze.handover));
+            }
+            let mut names = std::collections::BTreeSet::new();
+            for (i, spm) in robot.spm.iter().enumerate() {
+                let field = |f: &str| format!("robot.spm[{i}].{f}");
+                if spm.name.is_empty() || !names.insert(spm.name.as_str()) {
+                    return bad(field("name"), format!("`{}`: expected a unique, non-empty name", spm.name));
+                }
+                if spm.sensor.is_empty() {
+                    return bad(field("sensor"), "is empty: expected a modality".into());
+                }
+                if !finite3(&spm.offset) || !finite3(&spm.rpy) {
+                    return bad(field("offset"), "expected finite numbers".into());
+                }
+                let checks: [(&str, Option<f64>, bool); 10] = [
+                    ("resolution", spm.resolution, spm.resolution.is_none_or(|x| x.is_finite() && x >= 0.0)),
+                    ("noise", spm.noise, spm.noise.is_none_or(|x| x.is_finite() && x >= 0.0)),
+                    ("bias", Some(spm.bias), spm.bias.is_finite()),
+                    ("latency", spm.latency, spm.latency.is_none_or(|x| x.is_finite() && x >= 0.0)),
+                    ("jitter", Some(spm.jitter), spm.jitter.is_finite() && spm.jitter >= 0.0),
+                    ("age_limit", spm.age_limit, spm.age_limit.is_none_or(|x| x.is_finite() && x > 0.0)),
+                    (
+                        "detection_probability",
+                        Some(spm.detection_probability),
+                        (0.0..=1.0).contains(&spm.detection_probability),
+                    ),
+                    (
+                        "false_alarm_rate",
+                        Some(spm.false_alarm_rate),
+                        spm.false_alarm_rate.is_finite() && (0.0..=1e5).contains(&spm.false_alarm_rate),
+                    ),
+                    ("fov", Some(spm.fov), spm.fov.is_finite() && spm.fov > 0.0 && spm.fov <= 360.0),
+                    ("rate", Some(spm.rate), spm.rate.is_finite() && spm.rate > 0.0 && spm.rate <= 1000.0),
+                ];
+                for (name, value, ok) in checks {
+                    if !ok {
+                        return bad(field(name), format!("is {}: out of range", value.unwrap_or(f64::NAN)));
+                    }
+                }
+                if !(spm.range.is_finite() && spm.range > 0.0) {
+                    return bad(field("range"), format!("is {}: expected metres > 0", spm.range));
+                }
+            }
+            for (i, script) in robot.script.iter().enumerate() {
+                if script.points.iter().any(|p| !p.at.is_finite() || !p.position.is_finite()) {
+                    return bad(format!("robot.script[{i}].points"), "expected finite times and positions".into());
+                }
+            }
+        }
+        let mut names = std::collections::BTreeSet::new();
+        for (i, source) in self.sources.iter().enumerate() {
+            let field = |f: &str| format!("source[{i}].{f}");
+            if source.name.is_empty() || !names.insert(source.name.as_str()) {
+                return bad(field("name"), format!("`{}`: expected a unique, non-empty name", source.name));
+            }
+            let shape_ok = match source.shape {
+                ShapeSpec::Sphere { radius } => radius.is_finite() && radius > 0.0,
+                ShapeSpec::Box { size } => size.iter().all(|x| x.is_finite() && *x > 0.0),
+                ShapeSpec::Cylinder { radius, height } => {
+                    radius.is_finite() && radius > 0.0 && height.is_finite() && height > 0.0
+                }
+            };
+            if !shape_ok {
+                return bad(field("shape"), "expected finite, positive sizes".into());
+            }
+            if !finite3(&source.position) {
+                return bad(field("position"), "expected finite metres".into());
+            }
+            for (j, w) in source.path.iter().enumerate() {
+                if !w.at.is_finite() || !finite3(&w.position) {
+                    return bad(format!("source[{i}].path[{j}]"), "expected a finite time and position".into());
+                }
+                if j > 0 && w.at < source.path[j - 1].at {
+                    return bad(format!("source[{i}].path[{j}].at"), "expected waypoints in time order".into());
+                }
+            }
+            if let Some(wave) = &source.wave
+                && (!finite3(&wave.amplitude) || !(wave.period.is_finite() && wave.period > 0.0))
+            {
+                return bad(field("wave"), "expected a finite amplitude and a positive period".into());
+            }
+            for (j, iv) in source.sound.iter().chain(source.present.iter()).enumerate() {
+                if !(iv.from.is_finite() && iv.to.is_finite() && iv.from <= iv.to) {
+                    return bad(format!("source[{i}].sound[{j}]"), "expected finite from <= to".into());
+                }
             }
         }
         Ok(())

@@ -1,0 +1,535 @@
+//! The simulated world in the loop: sources as bodies in a Rapier world, a robot loaded from
+//! URDF, synthetic SPMs that detect from the world with the resolution, noise, latency and
+//! detection model they are configured with, and a head controller that the focus of
+//! attention drives.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, Normal, Poisson};
+use rapier3d::geometry::ColliderHandle;
+use ses_core::{EventInput, Focus};
+use ses_dome::{az_el_from_unit, unit_from_az_el};
+
+use crate::robot::{RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
+use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario, ShapeSpec, SourceSpec, SpmSpec};
+use crate::world::{ColliderTag, HitFilter, ObjectHandle, ObjectMotion, PhysicsWorld, SimpleShape, WorldOptions};
+
+/// Why the simulation could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The robot could not be loaded or a sensor or joint does not exist on it.
+    #[error("{field}: {source}")]
+    Robot {
+        /// The scenario field, e.g. `robot.spm[2].link`.
+        field: String,
+        /// What the robot loader said.
+        #[source]
+        source: RobotError,
+    },
+    /// The world refused an object.
+    #[error("{field}: {message}")]
+    World {
+        /// The scenario field.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Speed above which a source counts as moving for motion detection, m/s.
+const MOTION_SPEED_M_PER_S: f64 = 0.02;
+
+struct SourceState {
+    spec: SourceSpec,
+    object: Option<ObjectHandle>,
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+    /// Bounding radius, for proximity and line-of-sight checks.
+    radius_m: f64,
+    tag: u64,
+}
+
+struct SpmState {
+    spec: SpmSpec,
+    rng: StdRng,
+    next_sample: f64,
+    link_from_sensor: Isometry3<f64>,
+    exclude: Vec<ColliderHandle>,
+    resolution_deg: f64,
+    noise: Option<Normal<f64>>,
+    latency_secs: f64,
+    age_limit_secs: f64,
+    one_d: bool,
+}
+
+/// An input waiting out its latency.
+struct Pending {
+    release: f64,
+    seq: u64,
+    input: EventInput,
+}
+
+impl PartialEq for Pending {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Pending {}
+impl PartialOrd for Pending {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Pending {
+    // Reversed: the earliest release on top of the max-heap; ties in posting order.
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.release.total_cmp(&self.release).then(other.seq.cmp(&self.seq))
+    }
+}
+
+/// The world, the robot and the SPMs of one run.
+pub struct Simulation {
+    world: PhysicsWorld,
+    robot: Option<SimRobot>,
+    sources: Vec<SourceState>,
+    spms: Vec<SpmState>,
+    pending: BinaryHeap<Pending>,
+    seq: u64,
+    head: crate::scenario::HeadSpec,
+    gaze: crate::scenario::GazeSpec,
+    gaze_spms: Vec<usize>,
+    scripts: Vec<crate::scenario::JointScript>,
+    time_secs: f64,
+    ses_frame: String,
+}
+
+/// A stream seed for one named part of the run, so that adding an SPM does not change what
+/// the others draw (FNV-1a of the name, mixed with the run's seed).
+fn stream_seed(seed: u64, name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h ^ seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+fn iso_from(offset: &[f64; 3], rpy_deg: &[f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(offset[0], offset[1], offset[2]),
+        UnitQuaternion::from_euler_angles(rpy_deg[0].to_radians(), rpy_deg[1].to_radians(), rpy_deg[2].to_radians()),
+    )
+}
+
+fn shape_of(spec: &ShapeSpec) -> (SimpleShape, f64) {
+    match *spec {
+        ShapeSpec::Sphere { radius } => (SimpleShape::Sphere { radius_m: radius }, radius),
+        ShapeSpec::Box { size } => (
+            SimpleShape::Box { half_extents_m: Vector3::new(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0) },
+            Vector3::new(size[0], size[1], size[2]).norm() / 2.0,
+        ),
+        ShapeSpec::Cylinder { radius, height } => {
+            (SimpleShape::Cylinder { radius_m: radius, half_length_m: height / 2.0 }, radius.hypot(height / 2.0))
+        }
+    }
+}
+
+/// Where a source is at time `t` (path, then wave).
+fn source_position(spec: &SourceSpec, t: f64) -> Vector3<f64> {
+    let mut p = Vector3::from(spec.position);
+    if let (Some(first), Some(last)) = (spec.path.first(), spec.path.last()) {
+        p = if t <= first.at {
+            Vector3::from(first.position)
+        } else if t >= last.at {
+            Vector3::from(last.position)
+        } else {
+            let i = spec.path.partition_point(|w| w.at <= t).max(1);
+            let (a, b) = (&spec.path[i - 1], &spec.path[i]);
+            let u = if b.at > a.at { (t - a.at) / (b.at - a.at) } else { 1.0 };
+            Vector3::from(a.position) * (1.0 - u) + Vector3::from(b.position) * u
+        };
+    }
+    if let Some(wave) = &spec.wave {
+        let phase = (t / wave.period * std::f64::consts::TAU).sin();
+        p += Vector3::from(wave.amplitude) * phase;
+    }
+    p
+}
+
+fn quantise(x_deg: f64, resolution_deg: f64) -> f64 {
+    if resolution_deg > 0.0 { (x_deg / resolution_deg).round() * resolution_deg } else { x_deg }
+}
+
+impl Simulation {
+    /// Sets up the world, the robot and the SPMs of `scenario` with `seed`.
+    ///
+    /// # Errors
+    /// [`SimError`] naming the scenario field that refers to something missing.
+    pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, SimError> {
+        let timestep = 1.0 / scenario.scenario.physics_hz;
+        let mut world = PhysicsWorld::new(WorldOptions { timestep_secs: timestep, ..WorldOptions::default() })
+            .map_err(|e| SimError::World { field: "scenario.physics_hz".into(), message: e.to_string() })?;
+        let mut sources = Vec::new();
+        for (i, spec) in scenario.sources.iter().enumerate() {
+            let (shape, radius_m) = shape_of(&spec.shape);
+            let position = source_position(spec, 0.0);
+            let tag = i as u64;
+            let present = spec.present.is_none_or(|p| p.contains(0.0));
+            let object = world
+                .add_object(
+                    &shape,
+                    &Isometry3::translation(position.x, position.y, position.z),
+                    ObjectMotion::Kinematic,
+                    tag,
+                )
+                .map_err(|e| SimError::World { field: format!("source[{i}]"), message: e.to_string() })?;
+            let mut state = SourceState {
+                spec: spec.clone(),
+                object: Some(object),
+                position,
+                velocity: Vector3::zeros(),
+                radius_m,
+                tag,
+            };
+            if !present {
+                Self::hide(&mut world, &mut state);
+            }
+            sources.push(state);
+        }
+        let mut robot = None;
+        let mut spms = Vec::new();
+        let mut head = crate::scenario::HeadSpec::default();
+        let mut gaze = crate::scenario::GazeSpec::default();
+        let mut scripts = Vec::new();
+        let mut ses_frame = "base_link".to_owned();
+        if let Some(spec) = &scenario.robot {
+            let path = scenario.resolve(&spec.urdf);
+            let search: Vec<_> = spec.search_path.iter().map(|p| scenario.resolve(p)).collect();
+            let loaded = RobotModel::load(&path, &search)
+                .map_err(|source| SimError::Robot { field: "robot.urdf".into(), source })?;
+            let mode = match spec.mode {
+                RobotModeSpec::Kinematic => RobotMode::Kinematic,
+                RobotModeSpec::Dynamic => RobotMode::Dynamic,
+            };
+            let sim_robot =
+                SimRobot::new(loaded.model, &mut world, &SimRobotOptions { mode, ..SimRobotOptions::default() })
+                    .map_err(|source| SimError::Robot { field: "robot".into(), source })?;
+            sim_robot
+                .frame_pose(&spec.ses_frame, &Isometry3::identity())
+                .map_err(|source| SimError::Robot { field: "robot.ses_frame".into(), source })?;
+            for (i, joint) in spec.head.pan.iter().chain(&spec.head.tilt).enumerate() {
+                sim_robot
+                    .joint_position(joint)
+                    .map_err(|source| SimError::Robot { field: format!("robot.head joint {i}"), source })?;
+            }
+            for (i, script) in spec.script.iter().enumerate() {
+                sim_robot
+                    .joint_position(&script.joint)
+                    .map_err(|source| SimError::Robot { field: format!("robot.script[{i}].joint"), source })?;
+            }
+            for (i, s) in spec.spm.iter().enumerate() {
+                let exclude = sim_robot
+                    .rigidly_attached_colliders(&s.link)
+                    .map_err(|source| SimError::Robot { field: format!("robot.spm[{i}].link"), source })?;
+                let (resolution, latency, age_limit, noise) = s.detects.defaults();
+                let noise_deg = s.noise.unwrap_or(noise);
+                spms.push(SpmState {
+                    rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
+                    next_sample: 0.0,
+                    link_from_sensor: iso_from(&s.offset, &s.rpy),
+                    exclude,
+                    resolution_deg: s.resolution.unwrap_or(resolution),
+                    noise: (noise_deg > 0.0).then(|| Normal::new(0.0, noise_deg).ok()).flatten(),
+                    latency_secs: s.latency.unwrap_or(latency),
+                    age_limit_secs: s.age_limit.unwrap_or(age_limit),
+                    one_d: s.one_d.unwrap_or(s.detects == Detects::Sound),
+                    spec: s.clone(),
+                });
+            }
+            head = spec.head.clone();
+            gaze = spec.gaze.clone();
+            scripts = spec.script.clone();
+            ses_frame = spec.ses_frame.clone();
+            robot = Some(sim_robot);
+        }
+        world.refresh_queries();
+        let gaze_spms = spms.iter().enumerate().filter(|(_, s)| s.spec.needs_gaze).map(|(i, _)| i).collect();
+        Ok(Self {
+            world,
+            robot,
+            sources,
+            spms,
+            pending: BinaryHeap::new(),
+            seq: 0,
+            head,
+            gaze,
+            gaze_spms,
+            scripts,
+            time_secs: 0.0,
+            ses_frame,
+        })
+    }
+
+    fn hide(world: &mut PhysicsWorld, source: &mut SourceState) {
+        if let Some(object) = source.object.take() {
+            let _ = world.remove_object(object);
+        }
+    }
+
+    /// The physics step, seconds.
+    #[must_use]
+    pub fn timestep_secs(&self) -> f64 {
+        self.world.timestep_secs()
+    }
+
+    /// Advances the world by one physics step, ending at time `t`: sources move along their
+    /// paths, scripted joints get their targets, the robot and the world step, and every SPM
+    /// whose sample is due detects.
+    pub fn step(&mut self, t: f64) {
+        let dt = t - self.time_secs;
+        for (i, source) in self.sources.iter_mut().enumerate() {
+            let present = source.spec.present.is_none_or(|p| p.contains(t));
+            let position = source_position(&source.spec, t);
+            source.velocity = if dt > 0.0 { (position - source.position) / dt } else { Vector3::zeros() };
+            source.position = position;
+            match (present, source.object) {
+                (true, Some(object)) => {
+                    let _ =
+                        self.world.set_object_pose(object, &Isometry3::translation(position.x, position.y, position.z));
+                }
+                (true, None) => {
+                    let (shape, _) = shape_of(&source.spec.shape);
+                    let pose = Isometry3::translation(position.x, position.y, position.z);
+                    source.object = self.world.add_object(&shape, &pose, ObjectMotion::Kinematic, i as u64).ok();
+                }
+                (false, Some(_)) => Self::hide(&mut self.world, source),
+                (false, None) => {}
+            }
+        }
+        if let Some(robot) = &mut self.robot {
+            for script in &self.scripts {
+                let target = script.points.iter().rev().find(|p| p.at <= t);
+                if let Some(point) = target {
+                    let _ = robot.set_joint_target(&script.joint, point.position.to_radians());
+                }
+            }
+            if self.head.controller == HeadController::Scripted
+                && let Some(point) = self.head.script.iter().rev().find(|p| p.at <= t)
+            {
+                for (pan, tilt) in self.head.pan.iter().zip(&self.head.tilt) {
+                    let _ = robot.set_joint_target(pan, point.az.to_radians());
+                    let _ = robot.set_joint_target(tilt, point.el.to_radians());
+                }
+            }
+            robot.step(&mut self.world, dt.max(0.0));
+        } else {
+            self.world.step();
+        }
+        self.time_secs = t;
+        for i in 0..self.spms.len() {
+            if self.spms[i].next_sample <= t {
+                let period = 1.0 / self.spms[i].spec.rate;
+                while self.spms[i].next_sample <= t {
+                    self.spms[i].next_sample += period;
+                }
+                if self.holds_gaze(i, t) {
+                    self.sample(i, t);
+                }
+            }
+        }
+    }
+
+    /// Whether SPM `i` may detect now: SPMs that need the gaze take turns holding the head,
+    /// with a hand-over gap between holders.
+    fn holds_gaze(&self, i: usize, t: f64) -> bool {
+        if !self.spms[i].spec.needs_gaze {
+            return true;
+        }
+        let n = self.gaze_spms.len();
+        if n <= 1 {
+            return true;
+        }
+        let turn = self.gaze.hold + self.gaze.handover;
+        let k = (t / turn).floor();
+        let within = t - k * turn;
+        let holder = self.gaze_spms[(k as usize) % n];
+        holder == i && within < self.gaze.hold
+    }
+
+    /// The pose of SPM `i` in the SES frame now.
+    fn sensor_pose(&self, i: usize) -> Option<Isometry3<f64>> {
+        let robot = self.robot.as_ref()?;
+        let spm = &self.spms[i];
+        let base_from_sensor = robot.frame_pose(&spm.spec.link, &spm.link_from_sensor).ok()?;
+        let base_from_ses = robot.frame_pose(&self.ses_frame, &Isometry3::identity()).ok()?;
+        Some(base_from_ses.inverse() * base_from_sensor)
+    }
+
+    fn sample(&mut self, i: usize, t: f64) {
+        let Some(ses_from_sensor) = self.sensor_pose(i) else { return };
+        let sensor_origin = Point3::from(ses_from_sensor.translation.vector);
+        let axis = ses_from_sensor.rotation * Vector3::x();
+        let mut detections: Vec<(Vector3<f64>, Option<usize>)> = Vec::new();
+        for (s, source) in self.sources.iter().enumerate() {
+            if source.object.is_none() || !self.detectable(i, source, t) {
+                continue;
+            }
+            let offset = source.position - sensor_origin.coords;
+            let distance = offset.norm();
+            let spec = &self.spms[i].spec;
+            let surface_distance = (distance - source.radius_m).max(0.0);
+            let in_range = match spec.detects {
+                Detects::Touch => surface_distance <= 0.01,
+                _ => surface_distance <= spec.range,
+            };
+            if !in_range || distance <= 1e-9 {
+                continue;
+            }
+            let cos_half = (spec.fov / 2.0).to_radians().cos();
+            if spec.fov < 360.0 && offset.dot(&axis) < cos_half * distance {
+                continue;
+            }
+            // Sound goes round obstacles; light does not.
+            if spec.detects != Detects::Sound && !self.line_of_sight(i, &sensor_origin, &offset, source) {
+                continue;
+            }
+            detections.push((source.position, Some(s)));
+        }
+        let spm = &mut self.spms[i];
+        detections.retain(|_| spm.rng.random_bool(spm.spec.detection_probability));
+        if spm.spec.false_alarm_rate > 0.0
+            && let Ok(poisson) = Poisson::new(spm.spec.false_alarm_rate / spm.spec.rate)
+        {
+            let count = poisson.sample(&mut spm.rng) as u64;
+            for _ in 0..count.min(10_000) {
+                // A direction inside the field of view, at a nominal range.
+                let half = (spm.spec.fov / 2.0).min(180.0);
+                let az = spm.rng.random_range(-half..=half);
+                let el = spm.rng.random_range(-half.min(90.0)..=half.min(90.0));
+                let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
+                detections.push(((ses_from_sensor * Point3::from(in_sensor)).coords, None));
+            }
+        }
+        for (position, source) in detections {
+            let input = self.measure(i, t, &ses_from_sensor, &position, source);
+            let spm = &mut self.spms[i];
+            let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
+            let release = t + (spm.latency_secs + jitter).max(0.0);
+            self.seq += 1;
+            self.pending.push(Pending { release, seq: self.seq, input });
+        }
+    }
+
+    fn detectable(&self, i: usize, source: &SourceState, t: f64) -> bool {
+        match self.spms[i].spec.detects {
+            Detects::Motion => source.velocity.norm() > MOTION_SPEED_M_PER_S,
+            Detects::Sound => source.spec.sound.iter().any(|iv| iv.contains(t)),
+            Detects::Face => source.spec.face.is_some(),
+            Detects::Colour => source.spec.colour.is_some(),
+            Detects::Proximity | Detects::Touch => true,
+        }
+    }
+
+    /// Whether the first thing a ray from the sensor toward the source hits is the source.
+    fn line_of_sight(&self, i: usize, origin: &Point3<f64>, offset: &Vector3<f64>, source: &SourceState) -> bool {
+        let filter = HitFilter::excluding(&self.spms[i].exclude);
+        match self.world.cast_ray(origin, offset, offset.norm() + source.radius_m, &filter) {
+            Some(hit) => matches!(hit.tag, Some(ColliderTag::Object(tag)) if tag == source.tag),
+            None => true,
+        }
+    }
+
+    /// What the SPM reports of a point: the direction in its own frame with bias, noise and
+    /// quantisation, brought into the SES frame with the sensor's pose at detection time and
+    /// the range (spec 7, known range).
+    fn measure(
+        &mut self,
+        i: usize,
+        t: f64,
+        ses_from_sensor: &Isometry3<f64>,
+        position: &Vector3<f64>,
+        source: Option<usize>,
+    ) -> EventInput {
+        let in_sensor = ses_from_sensor.inverse() * Point3::from(*position);
+        let range = in_sensor.coords.norm();
+        let (az, el) = az_el_from_unit(&in_sensor.coords);
+        let spm = &mut self.spms[i];
+        let noise = spm.noise;
+        let az_noise = noise.map_or(0.0, |n| n.sample(&mut spm.rng));
+        let el_noise = noise.map_or(0.0, |n| n.sample(&mut spm.rng));
+        let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
+        let el = quantise((el + el_noise).clamp(-90.0, 90.0), spm.resolution_deg).clamp(-90.0, 90.0);
+        let measured = ses_core::frames::known_range(ses_from_sensor, &Point3::from(unit_from_az_el(az, el) * range));
+        let (az_ses, el_ses) = az_el_from_unit(&measured.coords);
+        let mut tags = spm.spec.tags.clone();
+        let mut identifier = None;
+        let mut source_name = None;
+        if let Some(s) = source {
+            let src = &self.sources[s].spec;
+            tags.extend(src.tags.iter().cloned());
+            tags.push(src.kind.clone());
+            identifier = match spm.spec.detects {
+                Detects::Face => src.face.clone(),
+                Detects::Colour => src.colour.clone(),
+                _ => None,
+            };
+            source_name = Some(src.name.clone());
+        }
+        if spm.spec.detects == Detects::Face {
+            tags.push("face".into());
+        }
+        let mut input =
+            EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az_ses, (!spm.one_d).then_some(el_ses));
+        input.identifier = identifier;
+        input.tags = tags;
+        input.range_m = Some(range);
+        input.latency_secs = spm.latency_secs;
+        input.age_limit_secs = spm.age_limit_secs;
+        input.source = source_name;
+        input.attributes.insert("t_sampled".into(), format!("{t}"));
+        input
+    }
+
+    /// Release time of the next input waiting out its latency.
+    #[must_use]
+    pub fn next_release(&self) -> Option<f64> {
+        self.pending.peek().map(|p| p.release)
+    }
+
+    /// The next input whose latency has passed by `t`.
+    pub fn pop_release(&mut self, t: f64) -> Option<(f64, EventInput)> {
+        if self.pending.peek().is_some_and(|p| p.release <= t) {
+            return self.pending.pop().map(|p| (p.release, p.input));
+        }
+        None
+    }
+
+    /// The head controller: with `controller = "follow"`, every head turns toward the focus
+    /// of attention (within its joints' limits and velocities).
+    pub fn on_focus(&mut self, focus: Option<&Focus>) {
+        let (Some(robot), Some(focus)) = (&mut self.robot, focus) else { return };
+        if self.head.controller != HeadController::Follow {
+            return;
+        }
+        for (pan, tilt) in self.head.pan.iter().zip(&self.head.tilt) {
+            let _ = robot.set_joint_target(pan, focus.az_deg.to_radians());
+            let _ = robot.set_joint_target(tilt, focus.el_deg.to_radians());
+        }
+    }
+
+    /// Current positions of the joints, by name (for tests and logging).
+    #[must_use]
+    pub fn joint_position_deg(&self, joint: &str) -> Option<f64> {
+        self.robot.as_ref()?.joint_position(joint).ok().map(f64::to_degrees)
+    }
+
+    /// True position of every present source, by name.
+    #[must_use]
+    pub fn source_positions(&self) -> Vec<(&str, Vector3<f64>)> {
+        self.sources.iter().filter(|s| s.object.is_some()).map(|s| (s.spec.name.as_str(), s.position)).collect()
+    }
+}
