@@ -1,4 +1,4 @@
-//! The `ses` command line: run, check and batch scenarios, write reports, and describe domes.
+//! The `ses` command line: run, check and batch scenarios, and describe domes.
 //!
 //! `main` parses, calls [`run`], prints the error chain and returns the exit status of
 //! `shared/spec/INTERFACES.md`: 0 success, 1 the run failed, 2 bad input.
@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dome;
+mod recording;
 mod scenario_cmds;
 
 /// The Sensory Ego-Sphere testbed.

@@ -6,9 +6,12 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, anyhow};
-use ses_core::{Dome, EventInput};
+use ses_core::{Dome, EventId, EventInput, Scan, Ses};
 use ses_sim::runner::{self, NoObserver, Observer, RunSummary};
 use ses_sim::scenario::Scenario;
+use ses_sim::sim::Simulation;
+
+use crate::recording::Recording;
 
 use crate::Failure;
 
@@ -23,6 +26,9 @@ pub struct RunArgs {
     /// Write the results stream (JSON Lines) here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write a Rerun recording of the run here (open it with `rerun FILE`).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
     /// Write every event the SPMs posted as `[[event]]` entries here, for replay.
     #[arg(long)]
     record_events: Option<PathBuf>,
@@ -97,17 +103,36 @@ impl Drop for AtomicFile {
     }
 }
 
-/// Progress on a terminal, and the inputs for `--record-events`.
+/// Progress on a terminal, the inputs for `--record-events`, the `--rrd` recording.
 struct CliObserver {
     bar: Option<indicatif::ProgressBar>,
     recorded: Option<Vec<(f64, EventInput)>>,
+    recording: Option<Recording>,
 }
 
 impl Observer for CliObserver {
+    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.start(ses))
+    }
     fn input(&mut self, t: f64, input: &EventInput) {
         if let Some(recorded) = &mut self.recorded {
             recorded.push((t, input.clone()));
         }
+    }
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.event(t, ses, id))
+    }
+    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.purge(t, ids))
+    }
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.task(t, name, value))
+    }
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.scan(t, ses, scan))
+    }
+    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+        self.recording.as_mut().map_or(Ok(()), |r| r.world(t, sim))
     }
     fn progress(&mut self, t: f64, duration: f64) {
         if let Some(bar) = &self.bar {
@@ -128,7 +153,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         bar.set_message(scenario.scenario.name.clone());
         bar
     });
-    let mut observer = CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()) };
+    let recording = match &args.rrd {
+        Some(path) => Some(Recording::create(path).map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?),
+        None => None,
+    };
+    let mut observer = CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()), recording };
     let summary = match &args.out {
         Some(path) => {
             let (file, handle) = AtomicFile::create(path)?;
@@ -142,6 +171,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
+    }
+    if let Some(recording) = observer.recording.take() {
+        recording.finish().map_err(|e| Failure::Run(anyhow!(e)))?;
     }
     if let (Some(path), Some(recorded)) = (&args.record_events, &observer.recorded) {
         let (file, mut handle) = AtomicFile::create(path)?;

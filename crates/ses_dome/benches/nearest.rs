@@ -26,7 +26,9 @@ fn directions(count: usize) -> Vec<Vector3<f64>> {
 
 /// The four (frequency, metric) groups, fast path beside brute force in each.
 fn nearest(c: &mut Criterion) {
+    // A power of two, so the index wraps with a mask rather than a division.
     let directions = directions(4096);
+    let mask = directions.len() - 1;
     for frequency in [14, 128] {
         let dome = Dome::new(frequency).expect("valid frequency");
         for metric in [Metric::Sphere, Metric::AzEl] {
@@ -35,14 +37,14 @@ fn nearest(c: &mut Criterion) {
             group.bench_function("fast", |b| {
                 let mut k = 0;
                 b.iter(|| {
-                    k = (k + 1) % directions.len();
+                    k = (k + 1) & mask;
                     dome.nearest(black_box(&directions[k]), metric)
                 });
             });
             group.bench_function("brute_force", |b| {
                 let mut k = 0;
                 b.iter(|| {
-                    k = (k + 1) % directions.len();
+                    k = (k + 1) & mask;
                     dome.nearest_brute_force(black_box(&directions[k]), metric)
                 });
             });

@@ -161,9 +161,9 @@ pub(crate) struct Built {
 /// Lookup tables for [`Dome::nearest`], one set per metric.
 #[derive(Clone)]
 pub(crate) struct Locator {
-    /// Great-circle metric: icosahedron face, barycentric cell, then hill-climb.
+    /// Great-circle metric: cube-map start table, then a hill-climb over neighbours.
     sphere: sphere::SphereLocator,
-    /// (az, el) metric: bucket grid in (az, el) with exact expanding search.
+    /// (az, el) metric: bucket grid in (az, el) with per-cell seeds and an exact bounded scan.
     az_el: azel::AzElLocator,
 }
 

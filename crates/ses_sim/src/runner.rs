@@ -71,6 +71,13 @@ pub trait Observer {
     fn scan(&mut self, _t: f64, _ses: &Ses, _scan: &Scan) -> Result<(), String> {
         Ok(())
     }
+    /// The simulated world after a scan (robot poses, sensors, sources), when there is one.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn world(&mut self, _t: f64, _sim: &Simulation) -> Result<(), String> {
+        Ok(())
+    }
     /// Simulated time reached `t` of `duration`.
     fn progress(&mut self, _t: f64, _duration: f64) {}
 }
@@ -196,10 +203,11 @@ pub fn run(
                     results.binding(t, binding.as_ref())?;
                     last_binding = binding;
                 }
+                observer.scan(t, &ses, &scan).map_err(RunError::Observer)?;
                 if let Some(sim) = &mut sim {
                     sim.on_focus(scan.focus.as_ref());
+                    observer.world(t, sim).map_err(RunError::Observer)?;
                 }
-                observer.scan(t, &ses, &scan).map_err(RunError::Observer)?;
                 if t - last_progress >= 1.0 {
                     observer.progress(t, duration);
                     last_progress = t;

@@ -40,6 +40,35 @@ pub enum SimError {
     },
 }
 
+/// A drawable primitive (see [`Simulation::robot_shapes`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShapeKind {
+    /// A box with these half extents, metres.
+    Box {
+        /// Half extents along x, y, z.
+        half_extents: [f64; 3],
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius, metres.
+        radius: f64,
+    },
+    /// A cylinder along z.
+    Cylinder {
+        /// Radius, metres.
+        radius: f64,
+        /// Half its length, metres.
+        half_length: f64,
+    },
+    /// A capsule along z.
+    Capsule {
+        /// Radius, metres.
+        radius: f64,
+        /// Half the length of its cylindrical part, metres.
+        half_length: f64,
+    },
+}
+
 /// Speed above which a source counts as moving for motion detection, m/s.
 const MOTION_SPEED_M_PER_S: f64 = 0.02;
 
@@ -525,6 +554,68 @@ impl Simulation {
     #[must_use]
     pub fn joint_position_deg(&self, joint: &str) -> Option<f64> {
         self.robot.as_ref()?.joint_position(joint).ok().map(f64::to_degrees)
+    }
+
+    /// Drawable shapes of the robot's links: `(name, shape, link, link_from_drawn)`, one
+    /// entry per collision shape, named `link#i`. Cylinders and capsules are drawn along the
+    /// z axis of `link_from_drawn`.
+    #[must_use]
+    pub fn robot_shapes(&self) -> Vec<(String, ShapeKind, String, Isometry3<f64>)> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        // Rapier's cylinders and capsules lie along y; the drawing's along z.
+        let z_along_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
+        let mut out = Vec::new();
+        for link in robot.model().links() {
+            for (i, c) in link.collision.iter().enumerate() {
+                let shape = &c.shape;
+                let (kind, drawn) = if let Some(b) = shape.as_cuboid() {
+                    let h = b.half_extents;
+                    (
+                        ShapeKind::Box { half_extents: [f64::from(h.x), f64::from(h.y), f64::from(h.z)] },
+                        c.link_from_shape,
+                    )
+                } else if let Some(b) = shape.as_ball() {
+                    (ShapeKind::Sphere { radius: f64::from(b.radius) }, c.link_from_shape)
+                } else if let Some(cyl) = shape.as_cylinder() {
+                    let kind =
+                        ShapeKind::Cylinder { radius: f64::from(cyl.radius), half_length: f64::from(cyl.half_height) };
+                    (kind, c.link_from_shape * z_along_y)
+                } else if let Some(cap) = shape.as_capsule() {
+                    let half = f64::from((cap.segment.b - cap.segment.a).length()) / 2.0;
+                    (
+                        ShapeKind::Capsule { radius: f64::from(cap.radius), half_length: half },
+                        c.link_from_shape * z_along_y,
+                    )
+                } else {
+                    continue;
+                };
+                out.push((format!("{}#{i}", link.name), kind, link.name.clone(), drawn));
+            }
+        }
+        out
+    }
+
+    /// Current pose in the SES frame of every link, by name (massless frames included).
+    #[must_use]
+    pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        robot
+            .model()
+            .links()
+            .iter()
+            .filter_map(|l| robot.frame_pose(&l.name, &Isometry3::identity()).ok().map(|p| (l.name.clone(), p)))
+            .collect()
+    }
+
+    /// Current pose, full field-of-view angle (deg) and range (m) of every SPM.
+    #[must_use]
+    pub fn sensor_poses(&self) -> Vec<(String, Isometry3<f64>, f64, f64)> {
+        (0..self.spms.len())
+            .filter_map(|i| {
+                let spm = &self.spms[i].spec;
+                self.sensor_pose(i).map(|p| (spm.name.clone(), p, spm.fov, spm.range))
+            })
+            .collect()
     }
 
     /// True position of every present source, by name.

@@ -1,5 +1,5 @@
 //! Nearest node by great-circle angle: a cube-map table gives a start node, a hill-climb over
-//! mesh neighbours finishes.
+//! mesh neighbours finishes (and in practice only confirms).
 //!
 //! Why the climb is exact: the nearest node maximises the linear function `x . q` over the
 //! node positions. When every mesh edge is convex (checked at build time, see
@@ -12,8 +12,14 @@
 //!
 //! Why a cube map: finding the query's cell takes one division and no search, where the
 //! icosahedron's own faces need 20 dot products and a barycentric solve to get as far. The
-//! cells are about half a node spacing wide, so the start is usually the answer and the climb
-//! just confirms it against the start's five or six neighbours.
+//! table holds, for every vertex of a grid on each cube face, the node nearest that vertex;
+//! the start is the best of the query's cell's four corner nodes. With the grid at twice the
+//! frequency (cells at most 0.9 node spacings wide) the start is the answer for about 99% of
+//! directions, so the climb is one step that checks the start's five or six neighbours.
+//!
+//! The speed comes from memory as much as arithmetic: a query reads two table lines, four
+//! corner records side by side, then the start's neighbours' records side by side. Each record
+//! holds a node's unit vector and neighbour ids together, so no step waits on an offsets table.
 
 use super::mesh::Mesh;
 use super::sphere_score;
@@ -24,8 +30,8 @@ use crate::NodeId;
 const MIN_TRUSTED_CONVEXITY_MARGIN: f64 = 1e-6;
 
 /// Cube-map cells along each edge of a cube face, per unit of frequency. Twice the frequency
-/// makes the largest cells (at the cube face centres) about 0.9 node spacings wide, and the
-/// start is the final answer for most queries.
+/// makes the largest cells (at the cube face centres) about 0.9 node spacings wide; one cell
+/// per node spacing (1) leaves the start wrong for 40% of directions, 2 for about 1%.
 const CELLS_PER_FREQUENCY: usize = 2;
 
 /// Tables for the sphere metric.
@@ -38,8 +44,8 @@ pub(super) struct SphereLocator {
     cells_per_edge: usize,
     /// Half of `cells_per_edge`, as the scale from [-1, 1] face coordinates to cells.
     half_cells_per_edge: f64,
-    /// Start node of each cube-map cell (the node nearest the cell's centre), face by face,
-    /// row by row.
+    /// Node nearest each vertex of the cube-map grid (`cells_per_edge + 1` squared per face),
+    /// face by face, row by row.
     starts: Vec<u32>,
     /// Whether the build proved the climb exact; when not, `nearest` scans (never seen for
     /// frequencies 1..=256, see the `every_frequency_is_convex` test).
@@ -73,23 +79,23 @@ impl SphereLocator {
             climb_nodes,
             cells_per_edge,
             half_cells_per_edge: cells_per_edge as f64 / 2.0,
-            starts: vec![0; 6 * cells_per_edge * cells_per_edge],
+            starts: vec![0; 6 * (cells_per_edge + 1) * (cells_per_edge + 1)],
             climb_is_exact: mesh.min_convexity_margin > MIN_TRUSTED_CONVEXITY_MARGIN,
         };
-        // Each cell's start is the climb's answer for its centre, climbing from the previous
-        // cell's answer, which is next door: a walk across the sphere, a step or two per cell.
+        // Each grid vertex's node is the climb's answer for the vertex, climbing from the
+        // previous vertex's answer, which is next door: a walk across the sphere, a step or two
+        // per vertex.
         let mut previous = 0;
-        let scale = 1.0 / cells_per_edge as f64;
+        let scale = 2.0 / cells_per_edge as f64;
+        let vertices_per_edge = cells_per_edge + 1;
         for face in 0..6 {
-            for row in 0..cells_per_edge {
-                for column in 0..cells_per_edge {
-                    let u = (2 * column + 1) as f64 * scale - 1.0;
-                    let v = (2 * row + 1) as f64 * scale - 1.0;
-                    let centre = cube_point(face, u, v);
-                    let length = (centre[0] * centre[0] + centre[1] * centre[1] + centre[2] * centre[2]).sqrt();
-                    let centre = centre.map(|x| x / length);
-                    previous = locator.climb(previous, &centre).0;
-                    locator.starts[(face * cells_per_edge + row) * cells_per_edge + column] = previous;
+            for row in 0..vertices_per_edge {
+                for column in 0..vertices_per_edge {
+                    let point = cube_point(face, column as f64 * scale - 1.0, row as f64 * scale - 1.0);
+                    let length = (point[0] * point[0] + point[1] * point[1] + point[2] * point[2]).sqrt();
+                    let point = point.map(|x| x / length);
+                    previous = locator.climb(previous, &point).0;
+                    locator.starts[(face * vertices_per_edge + row) * vertices_per_edge + column] = previous;
                 }
             }
         }
@@ -111,7 +117,7 @@ impl SphereLocator {
         if !self.climb_is_exact {
             return self.scan(query);
         }
-        self.climb(self.start_node(direction), query)
+        self.climb(self.start_node(direction, query), query)
     }
 
     /// Every node in id order, for a mesh whose convexity the build could not prove.
@@ -128,10 +134,11 @@ impl SphereLocator {
         NodeId(best as u32)
     }
 
-    /// The start node of the cube-map cell holding `direction` (any vector; a zero or
-    /// non-finite one gives some valid start).
+    /// The start for the climb: of the four corner nodes of the cube-map cell holding
+    /// `direction` (any vector; a zero or non-finite one gives some valid cell), the best for
+    /// the normalised `query`.
     #[inline]
-    fn start_node(&self, direction: &[f64; 3]) -> u32 {
+    fn start_node(&self, direction: &[f64; 3], query: &[f64; 3]) -> u32 {
         let [x, y, z] = *direction;
         let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
         // Cube face by the dominant axis; (u, v) = the other two components over it.
@@ -148,10 +155,27 @@ impl SphereLocator {
         // floor for non-negative values.
         let column = ((a * scale + self.half_cells_per_edge) as usize).min(last);
         let row = ((b * scale + self.half_cells_per_edge) as usize).min(last);
-        self.starts[(face * self.cells_per_edge + row) * self.cells_per_edge + column]
+        let stride = self.cells_per_edge + 1;
+        let corner = (face * stride + row) * stride + column;
+        let scored = |k: usize| {
+            let id = self.starts[k];
+            (sphere_score(&self.climb_nodes[id as usize].unit, query), id)
+        };
+        // The best of the cell's four corner nodes, as a tree of selects: which corner wins is
+        // unpredictable, so branches would mispredict.
+        let better = |a: (f64, u32), b: (f64, u32)| {
+            let a_wins = (a.0 > b.0) | ((a.0 == b.0) & (a.1 < b.1));
+            if a_wins { a } else { b }
+        };
+        let low = better(scored(corner), scored(corner + 1));
+        let high = better(scored(corner + stride), scored(corner + stride + 1));
+        better(low, high).1
     }
 
     /// Steepest ascent of (score, then lower id) over mesh neighbours from `start`.
+    ///
+    /// Plain branches rather than selects: the start is usually the answer, so "this neighbour
+    /// is better" is usually false and well predicted, and the six comparisons run in parallel.
     #[inline]
     fn climb(&self, start: u32, query: &[f64; 3]) -> NodeId {
         let mut best = start;
@@ -179,7 +203,7 @@ impl SphereLocator {
 /// The point of cube face `face` (+x, -x, +y, -y, +z, -z) at face coordinates (u, v) in
 /// [-1, 1], the inverse of the mapping in [`SphereLocator::start_node`].
 fn cube_point(face: usize, u: f64, v: f64) -> [f64; 3] {
-    let sign = if face % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if face.is_multiple_of(2) { 1.0 } else { -1.0 };
     match face / 2 {
         0 => [sign, u, v],
         1 => [v, sign, u],
@@ -219,24 +243,6 @@ mod tests {
     }
 
     #[test]
-    fn cube_cells_map_back_to_themselves() {
-        let mesh = Mesh::build(3);
-        let locator = SphereLocator::new(&mesh);
-        let g = locator.cells_per_edge;
-        for face in 0..6 {
-            for row in 0..g {
-                for column in 0..g {
-                    let u = (2 * column + 1) as f64 / g as f64 - 1.0;
-                    let v = (2 * row + 1) as f64 / g as f64 - 1.0;
-                    let point = cube_point(face, u, v).map(|x| x * 0.37);
-                    let expected = locator.starts[(face * g + row) * g + column];
-                    assert_eq!(locator.start_node(&point), expected, "face {face}, row {row}, column {column}");
-                }
-            }
-        }
-    }
-
-    #[test]
     fn start_is_usually_the_answer() {
         for frequency in [1, 2, 5, 14, 33, 128] {
             let mesh = Mesh::build(frequency);
@@ -255,123 +261,12 @@ mod tests {
                 let az_rad = uniform() * std::f64::consts::TAU;
                 let horizontal = (1.0 - z * z).sqrt();
                 let query = [horizontal * az_rad.cos(), horizontal * az_rad.sin(), z];
-                let start = locator.start_node(&query);
+                let start = locator.start_node(&query, &query);
                 let answer = locator.climb(start, &query).0;
                 moved += usize::from(answer != start);
             }
             println!("N = {frequency}: start was not the answer for {moved} of {samples} queries");
-            assert!(moved * 2 < samples, "N = {frequency}: {moved} of {samples}");
-        }
-    }
-}
-
-#[cfg(test)]
-mod probe {
-    use super::*;
-    fn min_ns(mut f: impl FnMut() -> u64) -> (f64, u64) {
-        let mut best = f64::INFINITY;
-        let mut acc = 0;
-        for _ in 0..9 {
-            let t = std::time::Instant::now();
-            acc = f();
-            best = best.min(t.elapsed().as_nanos() as f64 / (50.0 * 4096.0));
-        }
-        (best, acc)
-    }
-    #[test]
-    fn timing_probe() {
-        for frequency in [14u32, 128] {
-            let mesh = Mesh::build(frequency);
-            let loc = SphereLocator::new(&mesh);
-            let mut state = 12345u64;
-            let mut rnd = || {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                (state >> 11) as f64 / (1u64 << 53) as f64
-            };
-            let qs: Vec<[f64; 3]> = (0..4096)
-                .map(|_| {
-                    let z = rnd() * 2.0 - 1.0;
-                    let a = rnd() * 6.283;
-                    let h = (1.0 - z * z).sqrt();
-                    [h * a.cos(), h * a.sin(), z]
-                })
-                .collect();
-            let dirs: Vec<nalgebra::Vector3<f64>> =
-                qs.iter().map(|q| nalgebra::Vector3::new(q[0], q[1], q[2])).collect();
-            let starts: Vec<u32> = qs.iter().map(|q| loc.start_node(q)).collect();
-            let (a, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for d in &dirs {
-                        let q = crate::geometry::sphere_query(std::hint::black_box(d)).unwrap();
-                        acc += q[0].to_bits() & 1;
-                    }
-                }
-                acc
-            });
-            let (b, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for q in &qs {
-                        acc += u64::from(loc.start_node(std::hint::black_box(q)));
-                    }
-                }
-                acc
-            });
-            let (c, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for (q, &s) in qs.iter().zip(&starts) {
-                        acc += u64::from(loc.climb(s, std::hint::black_box(q)).0);
-                    }
-                }
-                acc
-            });
-            let (d, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for d in &dirs {
-                        let q = crate::geometry::sphere_query(std::hint::black_box(d)).unwrap();
-                        acc += u64::from(loc.nearest(&[d.x, d.y, d.z], &q).0);
-                    }
-                }
-                acc
-            });
-            println!("N={frequency} normalise {a:.1} start {b:.1} climb {c:.1} total {d:.1}");
-            let dome = crate::Dome::new(frequency).unwrap();
-            let (e, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for d in &dirs {
-                        acc +=
-                            u64::from(crate::geometry::nearest(&dome, std::hint::black_box(d), crate::Metric::AzEl).0);
-                    }
-                }
-                acc
-            });
-            let (f, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for d in &dirs {
-                        acc += crate::geometry::az_el_query(std::hint::black_box(d)).unwrap().0.to_bits() & 1;
-                    }
-                }
-                acc
-            });
-            let (g, _) = min_ns(|| {
-                let mut acc = 0;
-                for _ in 0..50 {
-                    for d in &dirs {
-                        acc += u64::from(
-                            crate::geometry::nearest(&dome, std::hint::black_box(d), crate::Metric::Sphere).0,
-                        );
-                    }
-                }
-                acc
-            });
-            println!("N={frequency} azel total {e:.1} azel angles {f:.1} sphere total {g:.1}");
+            assert!(moved * 20 < samples, "N = {frequency}: {moved} of {samples}");
         }
     }
 }

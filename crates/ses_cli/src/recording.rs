@@ -1,0 +1,93 @@
+//! `ses run --rrd`: the run logged to a Rerun recording as it happens.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::Isometry3;
+use ses_core::{EventId, Scan, Ses};
+use ses_rerun::{LinkShape, Recorder};
+use ses_sim::sim::{ShapeKind, Simulation};
+
+/// Logs what the runner reports into a recording.
+pub struct Recording {
+    recorder: Recorder,
+    per_modality: BTreeMap<String, u64>,
+    shapes: Vec<(String, String, Isometry3<f64>)>,
+    shapes_logged: bool,
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    format!("recording: {e}")
+}
+
+impl Recording {
+    /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
+    pub fn create(path: &Path) -> Result<Self, String> {
+        let recorder = Recorder::create(path, "ses_testbed").map_err(err)?;
+        Ok(Self { recorder, per_modality: BTreeMap::new(), shapes: Vec::new(), shapes_logged: false })
+    }
+
+    /// Closes the recording and moves it into place.
+    pub fn finish(self) -> Result<PathBuf, String> {
+        self.recorder.finish().map_err(err)
+    }
+
+    pub fn start(&mut self, ses: &Ses) -> Result<(), String> {
+        self.recorder.log_dome(ses.dome()).map_err(err)
+    }
+
+    pub fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+        let Some(event) = ses.event(id) else { return Ok(()) };
+        self.recorder.set_time(t);
+        *self.per_modality.entry(event.sensor.clone()).or_insert(0) += 1;
+        self.recorder.log_event(event).map_err(err)
+    }
+
+    pub fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+        self.recorder.set_time(t);
+        self.recorder.log_purge(ids).map_err(err)
+    }
+
+    pub fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+        self.recorder.set_time(t);
+        self.recorder.log_text("INFO", &format!("task `{name}` value {value}")).map_err(err)
+    }
+
+    pub fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+        self.recorder.set_time(t);
+        self.recorder.log_scan(ses, scan).map_err(err)?;
+        let counts: Vec<(String, u64)> = self.per_modality.iter().map(|(k, v)| (k.clone(), *v)).collect();
+        self.recorder.log_counts(&counts).map_err(err)
+    }
+
+    pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+        self.recorder.set_time(t);
+        if !self.shapes_logged {
+            for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
+                let shape = match kind {
+                    ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
+                    ShapeKind::Sphere { radius } => LinkShape::Sphere { radius },
+                    ShapeKind::Cylinder { radius, half_length } => LinkShape::Cylinder { radius, half_length },
+                    ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
+                };
+                self.recorder.log_link_geometry(&name, shape).map_err(err)?;
+                self.shapes.push((name, link, link_from_drawn));
+            }
+            self.shapes_logged = true;
+        }
+        let links: BTreeMap<String, Isometry3<f64>> = sim.link_poses().into_iter().collect();
+        let poses: Vec<(String, Isometry3<f64>)> = self
+            .shapes
+            .iter()
+            .filter_map(|(name, link, drawn)| links.get(link).map(|pose| (name.clone(), pose * drawn)))
+            .collect();
+        self.recorder.log_link_poses(&poses).map_err(err)?;
+        for (name, pose, fov, range) in sim.sensor_poses() {
+            self.recorder.log_sensor_frustum(&name, &pose, fov, range.min(2.0)).map_err(err)?;
+        }
+        for (name, position) in sim.source_positions() {
+            self.recorder.log_source(name, [position.x, position.y, position.z]).map_err(err)?;
+        }
+        Ok(())
+    }
+}

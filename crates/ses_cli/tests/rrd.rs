@@ -1,0 +1,60 @@
+//! `ses run --rrd` writes a recording that Rerun's own reader accepts, whose entities hold
+//! as many rows as the results stream says happened (issue 4).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn reader() -> Option<PathBuf> {
+    let python = PathBuf::from(std::env::var_os("SES_RERUN_PYTHON")?);
+    python.exists().then_some(python)
+}
+
+#[test]
+fn a_scenario_recording_reads_back_with_rows_matching_the_stream() {
+    let dir = std::env::temp_dir().join(format!("ses-rrd-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (rrd, out) = (dir.join("run.rrd"), dir.join("run.jsonl"));
+    let status = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/demo.toml").to_str().expect("UTF-8 path"), "--quiet"])
+        .args(["--rrd", rrd.to_str().expect("UTF-8 path"), "--out", out.to_str().expect("UTF-8 path")])
+        .output()
+        .expect("ses runs");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(rrd.exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).expect("listing").filter_map(Result::ok).collect();
+    assert_eq!(leftovers.len(), 2, "only the two outputs, no partial files: {leftovers:?}");
+
+    // A recording to a missing folder fails as bad input and leaves nothing behind.
+    let bad = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/two-events.toml").to_str().expect("UTF-8 path"), "--quiet"])
+        .args(["--rrd", dir.join("missing/run.rrd").to_str().expect("UTF-8 path")])
+        .output()
+        .expect("ses runs");
+    assert_eq!(bad.status.code(), Some(2));
+
+    let Some(python) = reader() else {
+        eprintln!("READ-BACK SKIPPED: SES_RERUN_PYTHON is not set (bash crates/ses_rerun/install-readback.sh)");
+        return;
+    };
+    let script = root.join("crates/ses_rerun/tests/readback.py");
+    let read = Command::new(&python).arg(&script).arg(&rrd).output().expect("the reader runs");
+    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON from the reader");
+    let entities = &report["entities"];
+    let text = std::fs::read_to_string(&out).expect("the stream");
+    let summary: serde_json::Value = serde_json::from_str(text.lines().last().expect("a summary line")).expect("JSON");
+    let scans = summary["scans"].as_u64().expect("scans");
+    assert_eq!(entities["plots/focus_salience"]["rows"].as_u64(), Some(scans), "one salience row per scan");
+    for path in ["ses/dome", "ses/events", "ses/focus", "ses/log", "world/sources/kim", "world/sources/rattle"] {
+        assert!(entities.get(path).is_some(), "{path} missing from the recording");
+    }
+    assert!(
+        entities.as_object().expect("entities").keys().any(|k| k.starts_with("robot/")),
+        "robot links are recorded"
+    );
+    let focus_changes = text.lines().filter(|l| l.contains("\"kind\":\"foa\"") && !l.contains("\"node\":null")).count();
+    let focus_rows = entities["ses/focus"]["rows"].as_u64().expect("focus rows") as usize;
+    assert!(focus_rows >= focus_changes, "every focus change is logged: {focus_rows} rows, {focus_changes} changes");
+}
