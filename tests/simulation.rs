@@ -1,6 +1,8 @@
 //! The simulation in the loop, through its public API: a simulated ISAC whose synthetic SPMs
 //! feed the SES, asserted on the results stream against ground truth (issue 3).
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::path::Path;
 
 use serde_json::Value;

@@ -1,6 +1,8 @@
 //! The `ses` binary as users script against it: exit statuses, error messages that say
 //! where, outputs that are complete or absent, identical streams for identical seeds.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

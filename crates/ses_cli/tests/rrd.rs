@@ -1,6 +1,8 @@
 //! `ses run --rrd` writes a recording that Rerun's own reader accepts, whose entities hold
 //! as many rows as the results stream says happened (issue 4).
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -3,6 +3,8 @@
 //!
 //! `cargo bench -p ses_core --bench ses`; medians are what the closing notes report.
 
+#![allow(missing_docs)] // criterion_group! generates undocumented items
+
 use std::collections::HashSet;
 use std::hint::black_box;
 

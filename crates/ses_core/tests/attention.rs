@@ -1,5 +1,7 @@
 //! The attention network's behaviour against the spec's equations (section 5).
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use ses_core::{
     BindingOptions, Decay, EventInput, InhibitionOptions, NodeId, OneD, SalienceForm, Ses, SesOptions, TemporalBinder,
 };
@@ -235,7 +237,7 @@ fn inhibition_of_return_moves_the_focus_on() {
         }
     }
     let moved = moved.expect("inhibition of return moves the focus to the other source");
-    assert!(moved >= 2.0 && moved < 2.3, "after a dwell of 1 s: {moved}");
+    assert!((2.0..2.3).contains(&moved), "after a dwell of 1 s: {moved}");
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Bad input never panics and never corrupts what is stored (spec 3): arbitrary numbers
 //! (NaN, infinities, huge values) and arbitrary strings through every public entry point.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use proptest::prelude::*;
 use ses_core::{BindingOptions, Cone, EventInput, NodeId, Query, Rejection, Ses, SesOptions};
 

@@ -1,6 +1,8 @@
 //! Incremental salience against a from-scratch recomputation, over random event streams of
 //! a simulated day, for both decay forms and every salience form (spec 5; issue 2).
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use ses_core::{BindingOptions, Decay, EventInput, OneD, SalienceForm, Ses, SesOptions, TemporalBinder};

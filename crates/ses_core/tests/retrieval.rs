@@ -1,6 +1,8 @@
 //! Retrieval (the SES Manager, spec 4) against brute-force filters over every live event,
 //! and event binding through the SES (spec 6).
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::collections::HashSet;
 
 use rand::rngs::StdRng;

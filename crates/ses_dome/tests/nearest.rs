@@ -1,6 +1,8 @@
 //! Differential tests: `Dome::nearest` and `Dome::nearest_az_el` against brute force, both
 //! metrics, exhaustively on small domes and on over a million random directions.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use rand::rngs::SmallRng;
@@ -266,12 +268,11 @@ fn check_random(dome: &Dome, count: usize, seed: u64) {
                 if rng.random::<bool>() { 180.0 } else { -180.0 + 1e-9 },
                 rng.random::<f64>() * 180.0 - 90.0,
             ),
-            // Within a degree of a pole.
-            1 => unit_from_az_el(
-                rng.random::<f64>() * 360.0 - 180.0,
-                89.0 + rng.random::<f64>() * (if k % 16 == 1 { 1.0 } else { -1.0 }),
-            )
-            .component_mul(&Vector3::new(1.0, 1.0, if k % 3 == 0 { -1.0 } else { 1.0 })),
+            // Within two degrees of either pole.
+            1 => {
+                let pole_sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                unit_from_az_el(rng.random::<f64>() * 360.0 - 180.0, pole_sign * (88.0 + 2.0 * rng.random::<f64>()))
+            }
             // A huge or tiny vector.
             2 => random_unit(&mut rng) * 10f64.powi(rng.random_range(-300..=300)),
             _ => random_unit(&mut rng),

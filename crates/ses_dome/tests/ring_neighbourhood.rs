@@ -1,5 +1,7 @@
 //! `Dome::ring_neighbourhood` against hop counts from a plain full breadth-first search.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use rand::rngs::SmallRng;
 use rand::{RngExt, SeedableRng};
 use ses_dome::{Dome, NodeId, RingNode};

@@ -5,6 +5,8 @@
 //! else `python3` if it imports `rerun`; without one it prints why it was skipped. Install
 //! one with `bash crates/ses_rerun/install-readback.sh`, which prints the path to export.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -729,7 +729,7 @@ impl Scenario {
                 }
             }
             if let Some(wave) = &source.wave
-                && (!finite3(&wave.amplitude) || !(wave.period.is_finite() && wave.period > 0.0))
+                && !(finite3(&wave.amplitude) && wave.period.is_finite() && wave.period > 0.0)
             {
                 return bad(field("wave"), "expected a finite amplitude and a positive period".into());
             }

@@ -2,6 +2,8 @@
 //! real-file traps, forward kinematics of massless frames, joint limits, both simulation
 //! modes, and the queries the sensors use.
 
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
