@@ -14,6 +14,19 @@ pub struct Recording {
     per_modality: BTreeMap<String, u64>,
     shapes: Vec<(String, String, Isometry3<f64>)>,
     shapes_logged: bool,
+    /// What was last logged of each robot shape, sensor and source: rows are written only
+    /// when something moved (most links and sensors stand still most of the time).
+    last_poses: BTreeMap<String, Isometry3<f64>>,
+}
+
+/// Moves smaller than this (metres, or radians of rotation) are not logged again.
+const POSE_TOLERANCE: f64 = 1e-4;
+
+fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
+    last.is_none_or(|last| {
+        (last.translation.vector - now.translation.vector).norm() > POSE_TOLERANCE
+            || last.rotation.angle_to(&now.rotation) > POSE_TOLERANCE
+    })
 }
 
 fn err(e: impl std::fmt::Display) -> String {
@@ -24,7 +37,13 @@ impl Recording {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
     pub fn create(path: &Path) -> Result<Self, String> {
         let recorder = Recorder::create(path, "ses_testbed").map_err(err)?;
-        Ok(Self { recorder, per_modality: BTreeMap::new(), shapes: Vec::new(), shapes_logged: false })
+        Ok(Self {
+            recorder,
+            per_modality: BTreeMap::new(),
+            shapes: Vec::new(),
+            shapes_logged: false,
+            last_poses: BTreeMap::new(),
+        })
     }
 
     /// Closes the recording and moves it into place.
@@ -76,17 +95,37 @@ impl Recording {
             self.shapes_logged = true;
         }
         let links: BTreeMap<String, Isometry3<f64>> = sim.link_poses().into_iter().collect();
+        let last = &mut self.last_poses;
         let poses: Vec<(String, Isometry3<f64>)> = self
             .shapes
             .iter()
             .filter_map(|(name, link, drawn)| links.get(link).map(|pose| (name.clone(), pose * drawn)))
+            .filter(|(name, pose)| {
+                let key = format!("robot/{name}");
+                let changed = moved(last.get(&key), pose);
+                if changed {
+                    last.insert(key, *pose);
+                }
+                changed
+            })
             .collect();
-        self.recorder.log_link_poses(&poses).map_err(err)?;
+        if !poses.is_empty() {
+            self.recorder.log_link_poses(&poses).map_err(err)?;
+        }
         for (name, pose, fov, range) in sim.sensor_poses() {
-            self.recorder.log_sensor_frustum(&name, &pose, fov, range.min(2.0)).map_err(err)?;
+            let key = format!("sensor/{name}");
+            if moved(self.last_poses.get(&key), &pose) {
+                self.recorder.log_sensor_frustum(&name, &pose, fov, range.min(2.0)).map_err(err)?;
+                self.last_poses.insert(key, pose);
+            }
         }
         for (name, position) in sim.source_positions() {
-            self.recorder.log_source(name, [position.x, position.y, position.z]).map_err(err)?;
+            let key = format!("source/{name}");
+            let pose = Isometry3::translation(position.x, position.y, position.z);
+            if moved(self.last_poses.get(&key), &pose) {
+                self.recorder.log_source(name, [position.x, position.y, position.z]).map_err(err)?;
+                self.last_poses.insert(key, pose);
+            }
         }
         Ok(())
     }

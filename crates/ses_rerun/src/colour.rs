@@ -24,6 +24,18 @@ pub fn ramp(x: f64) -> Color {
     Color::from_rgb(r, g, b)
 }
 
+/// [`ramp`] through a 1024-entry table: the per-scan colouring of every dome node in four
+/// layers is the recorder's hottest loop, and the colours are bytes anyway.
+#[must_use]
+pub fn ramp_table(x: f64) -> Color {
+    static TABLE: std::sync::OnceLock<Vec<Color>> = std::sync::OnceLock::new();
+    const STEPS: usize = 1023;
+    let table = TABLE.get_or_init(|| (0..=STEPS).map(|i| ramp(i as f64 / STEPS as f64)).collect());
+    let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
+    // Truncating x * STEPS + 0.5 rounds to the nearest entry without calling `round`.
+    table[(x * STEPS as f64 + 0.5) as usize]
+}
+
 /// Maps a non-negative unbounded value to [0, 1): `x / (x + half)`, so `half` lands in the
 /// ramp's middle. A fixed mapping (not per-scan normalisation) keeps colours comparable
 /// across time: a dome that holds one faint event does not light up like a busy one.
@@ -94,6 +106,20 @@ mod tests {
         assert_eq!(ramp(-3.0), ramp(0.0));
         assert_eq!(ramp(7.0), ramp(1.0));
         assert_eq!(ramp(f64::NAN), ramp(0.0));
+    }
+
+    #[test]
+    fn the_table_matches_the_ramp_within_a_step() {
+        assert_eq!(ramp_table(0.0), ramp(0.0));
+        assert_eq!(ramp_table(1.0), ramp(1.0));
+        assert_eq!(ramp_table(f64::NAN), ramp(0.0));
+        for i in 0..=1000 {
+            let x = f64::from(i) / 1000.0;
+            let (a, b) = (ramp_table(x).to_array(), ramp(x).to_array());
+            for c in 0..3 {
+                assert!(a[c].abs_diff(b[c]) <= 1, "{x}: {a:?} vs {b:?}");
+            }
+        }
     }
 
     #[test]

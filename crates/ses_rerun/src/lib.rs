@@ -492,13 +492,13 @@ impl Recorder {
 
         let layers = ses.layers();
         let value_colours = |values: &[f64]| -> Vec<Color> {
-            values.iter().map(|&x| colour::ramp(colour::saturate(x, SALIENCE_HALF))).collect()
+            values.iter().map(|&x| colour::ramp_table(colour::saturate(x, SALIENCE_HALF))).collect()
         };
         let colours = [
             value_colours(&layers.salience),
             value_colours(&layers.incidence),
             value_colours(&layers.task_relevance),
-            layers.habituation.iter().map(|&h| colour::ramp(1.0 - h)).collect(),
+            layers.habituation.iter().map(|&h| colour::ramp_table(1.0 - h)).collect(),
         ];
         for (i, (layer, colours)) in Layer::ALL.into_iter().zip(colours).enumerate() {
             if self.last_colours[i] != colours {
