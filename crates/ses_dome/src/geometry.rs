@@ -189,7 +189,7 @@ pub(crate) fn build(frequency: u32) -> Result<Built, DomeError> {
     let nodes: Vec<Node> = (0..mesh.units.len())
         .map(|index| {
             let unit = mesh.units[index];
-            let (az_deg, el_deg) = az_el_from_unit(&Vector3::new(unit[0], unit[1], unit[2]));
+            let (az_deg, el_deg) = mesh.az_el_deg[index];
             Node {
                 id: NodeId(index as u32),
                 unit: Vector3::new(unit[0], unit[1], unit[2]),
@@ -478,8 +478,15 @@ mod tests {
 
     #[test]
     fn counts_match_the_formulas() {
-        for frequency in frequencies().chain([256]) {
+        for frequency in frequencies().chain([crate::MAX_FREQUENCY]) {
+            let started = std::time::Instant::now();
             let dome = Dome::new(frequency).expect("valid frequency");
+            if frequency == crate::MAX_FREQUENCY {
+                let elapsed = started.elapsed();
+                println!("N = {frequency} build: {elapsed:?}, locator {:?}", dome.locator);
+                // The build is done once; generous for a loaded machine, release takes under 1 s.
+                assert!(elapsed.as_secs_f64() < 20.0);
+            }
             let stats = dome.stats();
             assert_eq!(stats.nodes, crate::node_count_for(frequency), "N = {frequency}");
             assert_eq!(stats.edges, crate::edge_count_for(frequency), "N = {frequency}");
@@ -618,16 +625,6 @@ mod tests {
         assert!(stats.edge_max_deg > 5.3 && stats.edge_max_deg < 5.5, "{stats:?}");
         assert!(stats.edge_mean_deg > stats.edge_min_deg && stats.edge_mean_deg < stats.edge_max_deg);
         assert!(stats.edge_min_azel_deg > 0.0 && stats.edge_max_azel_deg >= stats.edge_max_deg);
-    }
-
-    #[test]
-    fn the_largest_dome_builds_quickly() {
-        let started = std::time::Instant::now();
-        let dome = Dome::new(crate::MAX_FREQUENCY).expect("valid frequency");
-        let elapsed = started.elapsed();
-        println!("N = 256 build: {elapsed:?}, locator {:?}", dome.locator);
-        // Generous for a debug build or a loaded machine; release takes a fraction of this.
-        assert!(elapsed.as_secs_f64() < 20.0);
     }
 
     #[test]

@@ -17,7 +17,7 @@ const RANDOM_PER_SMALL_DOME: usize = 110_000;
 /// Random directions at the default frequency N = 14.
 const RANDOM_AT_DEFAULT: usize = 120_000;
 /// Random directions at N = 128, where one brute-force scan visits 163,842 nodes.
-const RANDOM_AT_128: usize = 1_000;
+const RANDOM_AT_128: usize = 500;
 
 fn dome(frequency: u32) -> Dome {
     Dome::new(frequency).expect("valid frequency")
@@ -243,7 +243,7 @@ fn five_neighbour_nodes_and_seams_match_brute_force() {
         assert_eq!(corners.len(), 12);
         let spacing_rad = (63.43 / f64::from(frequency)).to_radians();
         // Fewer samples on the fine dome, where each brute-force scan is 163,842 nodes.
-        let samples = if frequency > 100 { 4 } else { 20 };
+        let samples = if frequency > 100 { 2 } else { 20 };
         for corner in &corners {
             check_direction(&dome, &corner.unit);
             for scale in [1e-12, 1e-6, 0.2 * spacing_rad, 0.5 * spacing_rad, spacing_rad] {

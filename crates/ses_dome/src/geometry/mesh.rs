@@ -22,6 +22,8 @@ pub(super) struct Mesh {
     pub(super) frequency: u32,
     /// Unit position of each node.
     pub(super) units: Vec<[f64; 3]>,
+    /// Azimuth and elevation of each node, degrees (`az_el_from_unit` of the unit vector).
+    pub(super) az_el_deg: Vec<(f64, f64)>,
     /// The seed's `i`: hops from the zenith node.
     pub(super) rings: Vec<u32>,
     /// The seed's `j`: rank by azimuth within the ring.
@@ -261,11 +263,11 @@ impl Mesh {
         }
 
         // Final ids: by ring, then azimuth, then pre-sort index.
-        let pre_az_deg: Vec<f64> = positions.iter().map(|p| az_el_from_unit(p).0).collect();
+        let pre_az_el_deg: Vec<(f64, f64)> = positions.iter().map(az_el_from_unit).collect();
         let mut order: Vec<u32> = (0..node_count as u32).collect();
         order.sort_unstable_by(|&p, &q| {
             let (p, q) = (p as usize, q as usize);
-            pre_rings[p].cmp(&pre_rings[q]).then(pre_az_deg[p].total_cmp(&pre_az_deg[q])).then(p.cmp(&q))
+            pre_rings[p].cmp(&pre_rings[q]).then(pre_az_el_deg[p].0.total_cmp(&pre_az_el_deg[q].0)).then(p.cmp(&q))
         });
         let mut new_id = vec![0_u32; node_count];
         for (id, &pre) in order.iter().enumerate() {
@@ -275,6 +277,7 @@ impl Mesh {
         let mut rings = Vec::with_capacity(node_count);
         let mut ranks = Vec::with_capacity(node_count);
         let mut units = Vec::with_capacity(node_count);
+        let mut az_el_deg = Vec::with_capacity(node_count);
         let mut neighbour_offsets = Vec::with_capacity(node_count + 1);
         let mut neighbours = Vec::with_capacity(half_edges);
         neighbour_offsets.push(0);
@@ -288,6 +291,7 @@ impl Mesh {
             ranks.push(rank);
             let p = positions[pre as usize];
             units.push([p.x, p.y, p.z]);
+            az_el_deg.push(pre_az_el_deg[pre as usize]);
             let start = neighbours.len();
             neighbours.extend(targets[out_range(pre)].iter().map(|&t| new_id[t as usize]));
             neighbours[start..].sort_unstable();
@@ -297,6 +301,6 @@ impl Mesh {
             *face = face.map(|v| new_id[v as usize]);
         }
 
-        Self { frequency, units, rings, ranks, neighbour_offsets, neighbours, faces, min_convexity_margin }
+        Self { frequency, units, az_el_deg, rings, ranks, neighbour_offsets, neighbours, faces, min_convexity_margin }
     }
 }

@@ -19,7 +19,8 @@
 //!
 //! The speed comes from memory as much as arithmetic: a query reads two table lines, four
 //! corner records side by side, then the start's neighbours' records side by side. Each record
-//! holds a node's unit vector and neighbour ids together, so no step waits on an offsets table.
+//! holds a node's unit vector, id and neighbours together, so no step waits on an offsets
+//! table, and records are stored in cube-map (Morton) order, so those records are close.
 
 use super::mesh::Mesh;
 use super::sphere_score;
@@ -37,51 +38,75 @@ const CELLS_PER_FREQUENCY: usize = 2;
 /// Tables for the sphere metric.
 #[derive(Debug, Clone)]
 pub(super) struct SphereLocator {
-    /// Each node's unit vector and neighbours by id, together so that one cache line or two
-    /// serve a climb step.
+    /// One record per node, in cube-map order (see [`SphereLocator::new`]).
     climb_nodes: Vec<ClimbNode>,
     /// Cube-map cells along each edge of a cube face.
     cells_per_edge: usize,
     /// Half of `cells_per_edge`, as the scale from [-1, 1] face coordinates to cells.
     half_cells_per_edge: f64,
-    /// Node nearest each vertex of the cube-map grid (`cells_per_edge + 1` squared per face),
-    /// face by face, row by row.
+    /// Record of the node nearest each vertex of the cube-map grid (`cells_per_edge + 1`
+    /// squared per face), face by face, row by row.
     starts: Vec<u32>,
     /// Whether the build proved the climb exact; when not, `nearest` scans (never seen for
     /// frequencies 1..=256, see the `every_frequency_is_convex` test).
     climb_is_exact: bool,
 }
 
-/// A node as the climb needs it.
+/// A node as the climb needs it. Records are stored in cube-map order, not id order (see
+/// [`SphereLocator::new`]), so they refer to each other by record index.
 #[derive(Debug, Clone, Copy)]
 struct ClimbNode {
     /// Unit vector (bit-for-bit `Node::unit`).
     unit: [f64; 3],
-    /// Neighbour ids; a five-neighbour node repeats its own id in the last slot, which can
-    /// never win a comparison against itself.
+    /// The node's id, for ties and for the answer.
+    id: u32,
+    /// Record indices of the neighbours; a five-neighbour node repeats its own index in the
+    /// last slot, which can never win a comparison against itself.
     neighbours: [u32; 6],
 }
 
 impl SphereLocator {
     /// Builds the tables from a mesh.
+    ///
+    /// The records are sorted by the cube-map cell their node falls in, cells in Morton order
+    /// face by face, so a node's neighbours and the corner nodes of a cell sit a few records
+    /// apart: a query touches a handful of nearby cache lines rather than one per node. (In id
+    /// order, a node's neighbours in the rings above and below are a whole ring away.)
     pub(super) fn new(mesh: &Mesh) -> Self {
         let cells_per_edge = CELLS_PER_FREQUENCY * mesh.frequency as usize;
-        let climb_nodes = (0..mesh.units.len())
-            .map(|id| {
-                let run =
-                    &mesh.neighbours[mesh.neighbour_offsets[id] as usize..mesh.neighbour_offsets[id + 1] as usize];
-                let mut neighbours = [id as u32; 6];
-                neighbours[..run.len().min(6)].copy_from_slice(&run[..run.len().min(6)]);
-                ClimbNode { unit: mesh.units[id], neighbours }
-            })
-            .collect();
+        let node_count = mesh.units.len();
         let mut locator = Self {
-            climb_nodes,
+            climb_nodes: Vec::new(),
             cells_per_edge,
             half_cells_per_edge: cells_per_edge as f64 / 2.0,
             starts: vec![0; 6 * (cells_per_edge + 1) * (cells_per_edge + 1)],
             climb_is_exact: mesh.min_convexity_margin > MIN_TRUSTED_CONVEXITY_MARGIN,
         };
+        let order_key = |id: usize| {
+            let (face, row, column) = locator.cell_of(&mesh.units[id]);
+            ((face as u64) << 40) | morton(row as u32, column as u32)
+        };
+        let keys: Vec<u64> = (0..node_count).map(order_key).collect();
+        let mut ids: Vec<u32> = (0..node_count as u32).collect();
+        ids.sort_unstable_by_key(|&id| (keys[id as usize], id));
+        let mut record_of_id = vec![0_u32; node_count];
+        for (record, &id) in ids.iter().enumerate() {
+            record_of_id[id as usize] = record as u32;
+        }
+        locator.climb_nodes = ids
+            .iter()
+            .enumerate()
+            .map(|(record, &id)| {
+                let id = id as usize;
+                let run =
+                    &mesh.neighbours[mesh.neighbour_offsets[id] as usize..mesh.neighbour_offsets[id + 1] as usize];
+                let mut neighbours = [record as u32; 6];
+                for (slot, &neighbour) in neighbours.iter_mut().zip(run) {
+                    *slot = record_of_id[neighbour as usize];
+                }
+                ClimbNode { unit: mesh.units[id], id: id as u32, neighbours }
+            })
+            .collect();
         // Each grid vertex's node is the climb's answer for the vertex, climbing from the
         // previous vertex's answer, which is next door: a walk across the sphere, a step or two
         // per vertex.
@@ -94,7 +119,7 @@ impl SphereLocator {
                     let point = cube_point(face, column as f64 * scale - 1.0, row as f64 * scale - 1.0);
                     let length = (point[0] * point[0] + point[1] * point[1] + point[2] * point[2]).sqrt();
                     let point = point.map(|x| x / length);
-                    previous = locator.climb(previous, &point).0;
+                    previous = locator.climb(previous, &point);
                     locator.starts[(face * vertices_per_edge + row) * vertices_per_edge + column] = previous;
                 }
             }
@@ -117,28 +142,28 @@ impl SphereLocator {
         if !self.climb_is_exact {
             return self.scan(query);
         }
-        self.climb(self.start_node(direction, query), query)
+        let record = self.climb(self.start_node(direction, query), query);
+        NodeId(self.climb_nodes[record as usize].id)
     }
 
-    /// Every node in id order, for a mesh whose convexity the build could not prove.
+    /// Every node, for a mesh whose convexity the build could not prove.
     fn scan(&self, query: &[f64; 3]) -> NodeId {
         let mut best = 0;
         let mut best_score = f64::NEG_INFINITY;
-        for (id, node) in self.climb_nodes.iter().enumerate() {
+        for node in &self.climb_nodes {
             let score = sphere_score(&node.unit, query);
-            if score > best_score {
+            if score > best_score || (score == best_score && node.id < best) {
                 best_score = score;
-                best = id;
+                best = node.id;
             }
         }
-        NodeId(best as u32)
+        NodeId(best)
     }
 
-    /// The start for the climb: of the four corner nodes of the cube-map cell holding
-    /// `direction` (any vector; a zero or non-finite one gives some valid cell), the best for
-    /// the normalised `query`.
+    /// Cube-map cell of `direction` (any vector; a zero or non-finite one gives some valid
+    /// cell): face (+x, -x, +y, -y, +z, -z), row and column.
     #[inline]
-    fn start_node(&self, direction: &[f64; 3], query: &[f64; 3]) -> u32 {
+    fn cell_of(&self, direction: &[f64; 3]) -> (usize, usize, usize) {
         let [x, y, z] = *direction;
         let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
         // Cube face by the dominant axis; (u, v) = the other two components over it.
@@ -155,49 +180,74 @@ impl SphereLocator {
         // floor for non-negative values.
         let column = ((a * scale + self.half_cells_per_edge) as usize).min(last);
         let row = ((b * scale + self.half_cells_per_edge) as usize).min(last);
+        (face, row, column)
+    }
+
+    /// The record to start the climb from: of the four corner nodes of the cube-map cell
+    /// holding `direction`, the best for the normalised `query`.
+    #[inline]
+    fn start_node(&self, direction: &[f64; 3], query: &[f64; 3]) -> u32 {
+        let (face, row, column) = self.cell_of(direction);
         let stride = self.cells_per_edge + 1;
         let corner = (face * stride + row) * stride + column;
         let scored = |k: usize| {
-            let id = self.starts[k];
-            (sphere_score(&self.climb_nodes[id as usize].unit, query), id)
+            let node = &self.climb_nodes[self.starts[k] as usize];
+            (sphere_score(&node.unit, query), node.id, self.starts[k])
         };
         // The best of the cell's four corner nodes, as a tree of selects: which corner wins is
         // unpredictable, so branches would mispredict.
-        let better = |a: (f64, u32), b: (f64, u32)| {
+        let better = |a: (f64, u32, u32), b: (f64, u32, u32)| {
             let a_wins = (a.0 > b.0) | ((a.0 == b.0) & (a.1 < b.1));
             if a_wins { a } else { b }
         };
         let low = better(scored(corner), scored(corner + 1));
         let high = better(scored(corner + stride), scored(corner + stride + 1));
-        better(low, high).1
+        better(low, high).2
     }
 
-    /// Steepest ascent of (score, then lower id) over mesh neighbours from `start`.
+    /// Steepest ascent of (score, then lower id) over mesh neighbours from record `start`;
+    /// returns the final record.
     ///
     /// Plain branches rather than selects: the start is usually the answer, so "this neighbour
     /// is better" is usually false and well predicted, and the six comparisons run in parallel.
     #[inline]
-    fn climb(&self, start: u32, query: &[f64; 3]) -> NodeId {
+    fn climb(&self, start: u32, query: &[f64; 3]) -> u32 {
         let mut best = start;
         let mut best_node = &self.climb_nodes[best as usize];
         let mut best_score = sphere_score(&best_node.unit, query);
         loop {
-            let (mut next, mut next_score) = (best, best_score);
+            let (mut next, mut next_node, mut next_score) = (best, best_node, best_score);
             for candidate in best_node.neighbours {
-                let score = sphere_score(&self.climb_nodes[candidate as usize].unit, query);
-                if score > next_score || (score == next_score && candidate < next) {
+                let node = &self.climb_nodes[candidate as usize];
+                let score = sphere_score(&node.unit, query);
+                if score > next_score || (score == next_score && node.id < next_node.id) {
                     next = candidate;
+                    next_node = node;
                     next_score = score;
                 }
             }
             if next == best {
-                return NodeId(best);
+                return best;
             }
             best = next;
+            best_node = next_node;
             best_score = next_score;
-            best_node = &self.climb_nodes[best as usize];
         }
     }
+}
+
+/// Interleaves the bits of `row` and `column` (each below 2^16): the Morton, or Z-order, index
+/// of a grid cell, which keeps cells that are close on the grid mostly close in the order.
+fn morton(row: u32, column: u32) -> u64 {
+    /// Spreads the low 16 bits of `x` to the even bit positions.
+    fn spread(x: u32) -> u64 {
+        let mut x = u64::from(x & 0xffff);
+        x = (x | (x << 8)) & 0x00ff_00ff;
+        x = (x | (x << 4)) & 0x0f0f_0f0f;
+        x = (x | (x << 2)) & 0x3333_3333;
+        (x | (x << 1)) & 0x5555_5555
+    }
+    (spread(row) << 1) | spread(column)
 }
 
 /// The point of cube face `face` (+x, -x, +y, -y, +z, -z) at face coordinates (u, v) in
@@ -217,7 +267,8 @@ mod tests {
 
     #[test]
     fn climb_is_proved_exact_for_small_and_large_frequencies() {
-        for frequency in (1..=16).chain([64, 256]) {
+        // 256 and everything between: `every_frequency_is_convex`.
+        for frequency in (1..=16).chain([64]) {
             let mesh = Mesh::build(frequency);
             assert!(
                 mesh.min_convexity_margin > MIN_TRUSTED_CONVEXITY_MARGIN,
@@ -243,6 +294,35 @@ mod tests {
     }
 
     #[test]
+    fn morton_interleaves_row_and_column_bits() {
+        assert_eq!(morton(0, 0), 0);
+        assert_eq!(morton(0, 1), 1);
+        assert_eq!(morton(1, 0), 2);
+        assert_eq!(morton(3, 3), 15);
+        assert_eq!(morton(0xffff, 0xffff), 0xffff_ffff);
+    }
+
+    #[test]
+    fn records_are_a_permutation_with_consistent_neighbours() {
+        let mesh = Mesh::build(7);
+        let locator = SphereLocator::new(&mesh);
+        let mut seen = vec![false; mesh.units.len()];
+        for node in &locator.climb_nodes {
+            let id = node.id as usize;
+            assert!(!seen[id]);
+            seen[id] = true;
+            assert_eq!(node.unit, mesh.units[id]);
+            let mut neighbour_ids: Vec<u32> =
+                node.neighbours.iter().map(|&r| locator.climb_nodes[r as usize].id).collect();
+            neighbour_ids.sort_unstable();
+            neighbour_ids.dedup();
+            neighbour_ids.retain(|&n| n != node.id);
+            let run = &mesh.neighbours[mesh.neighbour_offsets[id] as usize..mesh.neighbour_offsets[id + 1] as usize];
+            assert_eq!(neighbour_ids, run);
+        }
+    }
+
+    #[test]
     fn start_is_usually_the_answer() {
         for frequency in [1, 2, 5, 14, 33, 128] {
             let mesh = Mesh::build(frequency);
@@ -262,7 +342,7 @@ mod tests {
                 let horizontal = (1.0 - z * z).sqrt();
                 let query = [horizontal * az_rad.cos(), horizontal * az_rad.sin(), z];
                 let start = locator.start_node(&query, &query);
-                let answer = locator.climb(start, &query).0;
+                let answer = locator.climb(start, &query);
                 moved += usize::from(answer != start);
             }
             println!("N = {frequency}: start was not the answer for {moved} of {samples} queries");
