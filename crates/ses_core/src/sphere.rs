@@ -852,13 +852,27 @@ impl Ses {
         self.exp_classes.len() - 1
     }
 
+    /// The decay of incidence at an age: eq 4.3 (`1 - Age`) or eq 4.4 (`exp(-Age)`).
+    fn decay_factor(&self, age: f64) -> f64 {
+        match self.options.decay {
+            Decay::Linear => 1.0 - age,
+            Decay::Exponential => (-age).exp(),
+        }
+    }
+
+    /// The constant (task relevance) part of an event's salience per unit of kernel weight:
+    /// `a_TR * H` in the paper's form, `a_TR` in the forms where habituation spares it.
+    fn task_term(&self, record: &Record) -> f64 {
+        match self.options.salience {
+            SalienceForm::Paper => record.a_tr * record.event.habituation,
+            SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
+        }
+    }
+
     fn terms(&self, record: &Record) -> Terms {
         let e = &record.event;
         let l = e.age_limit_secs;
-        let beta = match self.options.salience {
-            SalienceForm::Paper => record.a_tr * e.habituation,
-            SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
-        };
+        let beta = self.task_term(record);
         match self.options.decay {
             Decay::Linear => {
                 let v = record.alpha * ((e.t_detect - self.epoch) / l + 1.0);
@@ -1263,15 +1277,8 @@ impl Ses {
         };
         let mut weight_sum = vec![0.0; n];
         for record in self.records.iter().flatten() {
-            let age = record.event.age(t);
-            let decay = match self.options.decay {
-                Decay::Linear => 1.0 - age,
-                Decay::Exponential => (-age).exp(),
-            };
-            let beta = match self.options.salience {
-                SalienceForm::Paper => record.a_tr * record.event.habituation,
-                SalienceForm::TrImmune | SalienceForm::HabitBoost => record.a_tr,
-            };
+            let decay = self.decay_factor(record.event.age(t));
+            let beta = self.task_term(record);
             self.for_each_reach(&record.spread, record.event.node.0, |k, weight| {
                 layers.incidence[k] += weight * record.alpha * decay;
                 layers.task_relevance[k] += weight * beta;
@@ -1405,11 +1412,7 @@ impl Ses {
         let t = self.now;
         let mut out: Vec<Contributor> = Vec::new();
         let mut emit = |hot: &Hot, weight: f64| {
-            let age = event::age(t, hot.t_detect, hot.age_limit_secs);
-            let decay = match self.options.decay {
-                Decay::Linear => 1.0 - age,
-                Decay::Exponential => (-age).exp(),
-            };
+            let decay = self.decay_factor(event::age(t, hot.t_detect, hot.age_limit_secs));
             let s = weight * (hot.alpha * decay + hot.beta);
             out.push(Contributor { event: hot.id, share: if total > 0.0 { s / total } else { 0.0 } });
         };
