@@ -64,17 +64,8 @@ pub fn unit_from_az_el(az_deg: f64, el_deg: f64) -> Vector3<f64> {
 /// ```
 #[must_use]
 pub fn wrap_az_deg(az_deg: f64) -> f64 {
-    // `%` on floats is exact, and the +-360 below is exact by Sterbenz's lemma.
-    let rem = az_deg % 360.0;
-    let wrapped = if rem > 180.0 {
-        rem - 360.0
-    } else if rem <= -180.0 {
-        rem + 360.0
-    } else {
-        rem
-    };
-    // Adding +0 turns -0 into +0, so equal angles have equal bits.
-    wrapped + 0.0
+    // `%` on floats is exact, and the +-360 in `wrap_turn_az_deg` is exact by Sterbenz's lemma.
+    wrap_turn_az_deg(az_deg % 360.0)
 }
 
 /// Wraps an azimuth within a turn of the range, (-540, 540), into (-180, 180]: what atan2
@@ -88,7 +79,7 @@ fn wrap_turn_az_deg(az_deg: f64) -> f64 {
     } else {
         az_deg
     };
-    // As in `wrap_az_deg`: -0 becomes +0.
+    // Adding +0 turns -0 into +0, so equal angles have equal bits.
     wrapped + 0.0
 }
 
