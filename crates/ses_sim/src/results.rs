@@ -23,6 +23,8 @@ pub struct Counts {
     pub task_changes: u64,
     /// Attention scans run.
     pub scans: u64,
+    /// Times the dynamic solver diverged and the robot was put back at rest (should be 0).
+    pub robot_recoveries: u64,
 }
 
 #[derive(Serialize)]
@@ -232,6 +234,11 @@ impl<W: Write> ResultsWriter<W> {
     pub fn purge(&mut self, t: f64, ids: &[EventId]) -> std::io::Result<()> {
         self.counts.purged += ids.len() as u64;
         self.line(&PurgeLine { kind: "purge", t, events: ids })
+    }
+
+    /// Records how often the robot was put back after the solver diverged (summary only).
+    pub fn robot_recoveries(&mut self, n: u64) {
+        self.counts.robot_recoveries = n;
     }
 
     /// Counts a scan (no line).

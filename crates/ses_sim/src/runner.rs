@@ -235,6 +235,7 @@ pub fn run(
         }
     }
     observer.progress(duration, duration);
+    results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
     let wall_clock_secs = wall.elapsed().as_secs_f64();
     let counts = results.counts();
     let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;

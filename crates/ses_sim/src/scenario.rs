@@ -165,6 +165,15 @@ pub enum Detects {
     Proximity,
     /// Sources touching the sensor (palm touch).
     Touch,
+    /// The arm coming to rest after moving (grasp: "arm velocity stopped"): an event at the
+    /// mount when the fastest of `joints` falls below `threshold` rad/s.
+    ArmStopped,
+    /// The hand closing or opening: an event at the mount when `joints` pass `threshold` of
+    /// their range (identifier "closed" or "opened").
+    Gripper,
+    /// Arm force/torque (dynamic mode): an event at the mount when the largest effort of
+    /// `joints` rises above `threshold` N m.
+    Force,
 }
 
 impl Detects {
@@ -178,7 +187,24 @@ impl Detects {
             Self::Sound => (15.0, 0.2, 30.0, 8.5),
             Self::Face => (0.3, 0.8, 60.0, 0.5),
             Self::Colour => (0.3, 0.5, 60.0, 0.5),
-            Self::Proximity | Self::Touch => (5.0, 0.5, 60.0, 2.0),
+            Self::Proximity | Self::Touch | Self::ArmStopped | Self::Gripper | Self::Force => (5.0, 0.5, 60.0, 2.0),
+        }
+    }
+
+    /// Whether it reads the robot's own joints rather than the world.
+    #[must_use]
+    pub fn is_proprioceptive(self) -> bool {
+        matches!(self, Self::ArmStopped | Self::Gripper | Self::Force)
+    }
+
+    /// The default threshold of a proprioceptive module: rad/s, share of range, N m.
+    #[must_use]
+    pub fn default_threshold(self) -> f64 {
+        match self {
+            Self::ArmStopped => 0.05,
+            Self::Gripper => 0.8,
+            Self::Force => 5.0,
+            _ => 0.0,
         }
     }
 }
@@ -238,6 +264,62 @@ pub struct SpmSpec {
     /// Extra tags on every event it posts.
     #[serde(default)]
     pub tags: Vec<String>,
+    /// The joints a proprioceptive module (arm_stopped, gripper, force) reads.
+    #[serde(default)]
+    pub joints: Vec<String>,
+    /// Its threshold (default by kind: 0.05 rad/s, 0.8 of the range, 5 N m).
+    pub threshold: Option<f64>,
+    /// Injected faults (`[robot.spm.faults]`, default: none), for robustness tests.
+    #[serde(default)]
+    pub faults: FaultSpec,
+}
+
+/// A burst of false alarms.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Storm {
+    /// Start, seconds.
+    pub from: f64,
+    /// End, seconds.
+    pub to: f64,
+    /// False alarms per second during the burst (up to 100,000).
+    pub rate: f64,
+}
+
+/// `[robot.spm.faults]`: what a broken sensor does. Faults draw from their own random stream,
+/// so adding them does not change what the SPM reports when it works.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// Intervals in which the SPM reports nothing.
+    #[serde(default)]
+    pub dropout: Vec<Interval>,
+    /// Intervals in which the SPM repeats its last report at every sample.
+    #[serde(default)]
+    pub stuck: Vec<Interval>,
+    /// Bursts of false alarms.
+    #[serde(default)]
+    pub storm: Vec<Storm>,
+    /// Probability that a report's azimuth or elevation is NaN or infinite.
+    #[serde(default)]
+    pub non_finite: f64,
+    /// Probability that a report is posted twice.
+    #[serde(default)]
+    pub duplicate: f64,
+    /// Probability that a report's detection time lies in the future (a negative latency).
+    #[serde(default)]
+    pub future: f64,
+    /// Extra standard deviation of the delivery delay, seconds: reports arrive out of order.
+    #[serde(default)]
+    pub disorder: f64,
+}
+
+impl FaultSpec {
+    /// Whether any fault is configured.
+    #[must_use]
+    pub fn any(&self) -> bool {
+        *self != Self::default()
+    }
 }
 
 fn default_jitter() -> f64 {
@@ -434,6 +516,33 @@ pub struct Wave {
     pub period: f64,
 }
 
+/// A timed hinge angle.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HingeAngle {
+    /// Time, seconds.
+    pub at: f64,
+    /// Angle about the axis, degrees (right-handed), linear between entries.
+    pub angle: f64,
+}
+
+/// `hinge = { origin, axis, angles }`: a source (a door) turning about a line.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hinge {
+    /// A point on the hinge line, world metres.
+    pub origin: [f64; 3],
+    /// The hinge's direction (default: vertical).
+    #[serde(default = "up")]
+    pub axis: [f64; 3],
+    /// Angles over time, held before the first and after the last.
+    pub angles: Vec<HingeAngle>,
+}
+
+fn up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
 /// A time interval.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -471,6 +580,13 @@ pub struct SourceSpec {
     pub path: Vec<Waypoint>,
     /// Periodic motion added to the position.
     pub wave: Option<Wave>,
+    /// A hinge the source turns on (a door): its pose is turned about the hinge's axis.
+    pub hinge: Option<Hinge>,
+    /// Whether it pushes the robot's links when they meet (dynamic mode; default: false, it
+    /// passes through them, contacts still detected). A kinematic source driven deep into a
+    /// multibody can make the solver diverge.
+    #[serde(default)]
+    pub solid: bool,
     /// Colour name, seen by colour segmentation.
     pub colour: Option<String>,
     /// Face identity, seen by face detection.
@@ -694,6 +810,15 @@ impl Scenario {
                 if !(spm.range.is_finite() && spm.range > 0.0) {
                     return bad(field("range"), format!("is {}: expected metres > 0", spm.range));
                 }
+                validate_faults(&spm.faults, &format!("robot.spm[{i}].faults"))?;
+                if spm.detects.is_proprioceptive() && spm.joints.is_empty() {
+                    return bad(field("joints"), "is empty: expected the joints this module reads".into());
+                }
+                if let Some(x) = spm.threshold
+                    && !(x.is_finite() && x >= 0.0)
+                {
+                    return bad(field("threshold"), format!("is {x}: expected a finite number >= 0"));
+                }
             }
             for (i, script) in robot.script.iter().enumerate() {
                 if script.points.iter().any(|p| !p.at.is_finite() || !p.position.is_finite()) {
@@ -733,6 +858,20 @@ impl Scenario {
             {
                 return bad(field("wave"), "expected a finite amplitude and a positive period".into());
             }
+            if let Some(h) = &source.hinge {
+                let axis_norm = h.axis.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(finite3(&h.origin) && finite3(&h.axis) && axis_norm > 1e-9) {
+                    return bad(field("hinge"), "expected a finite origin and a non-zero axis".into());
+                }
+                for (j, a) in h.angles.iter().enumerate() {
+                    if !(a.at.is_finite() && a.angle.is_finite()) || (j > 0 && a.at < h.angles[j - 1].at) {
+                        return bad(
+                            format!("source[{i}].hinge.angles[{j}]"),
+                            "expected finite times in order and finite angles".into(),
+                        );
+                    }
+                }
+            }
             for (j, iv) in source.sound.iter().chain(source.present.iter()).enumerate() {
                 if !(iv.from.is_finite() && iv.to.is_finite() && iv.from <= iv.to) {
                     return bad(format!("source[{i}].sound[{j}]"), "expected finite from <= to".into());
@@ -741,6 +880,92 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+fn validate_faults(f: &FaultSpec, field: &str) -> Result<(), (String, String)> {
+    let interval_ok = |iv: &Interval| iv.from.is_finite() && iv.to.is_finite() && iv.from <= iv.to;
+    for (name, list) in [("dropout", &f.dropout), ("stuck", &f.stuck)] {
+        if let Some(j) = list.iter().position(|iv| !interval_ok(iv)) {
+            return Err((format!("{field}.{name}[{j}]"), "expected finite from <= to".into()));
+        }
+    }
+    for (j, storm) in f.storm.iter().enumerate() {
+        if !interval_ok(&Interval { from: storm.from, to: storm.to }) {
+            return Err((format!("{field}.storm[{j}]"), "expected finite from <= to".into()));
+        }
+        if !(storm.rate.is_finite() && (0.0..=1e5).contains(&storm.rate)) {
+            return Err((
+                format!("{field}.storm[{j}].rate"),
+                format!("is {}: expected events/s in [0, 1e5]", storm.rate),
+            ));
+        }
+    }
+    for (name, p) in [("non_finite", f.non_finite), ("duplicate", f.duplicate), ("future", f.future)] {
+        if !(0.0..=1.0).contains(&p) {
+            return Err((format!("{field}.{name}"), format!("is {p}: expected a probability in [0, 1]")));
+        }
+    }
+    if !(f.disorder.is_finite() && f.disorder >= 0.0) {
+        return Err((format!("{field}.disorder"), format!("is {}: expected seconds >= 0", f.disorder)));
+    }
+    Ok(())
+}
+
+/// A float as TOML writes it, exactly (shortest round-trip digits; nan and inf spelled out).
+#[must_use]
+pub fn toml_float(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        let s = format!("{x:?}");
+        if s.contains('.') || s.contains('e') { s } else { format!("{s}.0") }
+    }
+}
+
+/// A string as a TOML basic string (JSON's escapes are valid TOML).
+#[must_use]
+pub fn toml_string(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
+}
+
+/// Writes one `[[event]]` entry that replays `input` posted at `t`: replaying it goes through
+/// the same path and gives the same event.
+///
+/// # Errors
+/// What the writer says.
+pub fn write_replay_event(out: &mut impl std::io::Write, t: f64, e: &EventInput) -> std::io::Result<()> {
+    writeln!(out, "\n[[event]]")?;
+    writeln!(out, "t = {}", toml_float(t))?;
+    writeln!(out, "spm = {}", toml_string(&e.spm))?;
+    writeln!(out, "sensor = {}", toml_string(&e.sensor))?;
+    writeln!(out, "az = {}", toml_float(e.az_deg))?;
+    if let Some(el) = e.el_deg {
+        writeln!(out, "el = {}", toml_float(el))?;
+    }
+    if let Some(i) = &e.identifier {
+        writeln!(out, "identifier = {}", toml_string(i))?;
+    }
+    if !e.tags.is_empty() {
+        let tags: Vec<String> = e.tags.iter().map(|t| toml_string(t)).collect();
+        writeln!(out, "tags = [{}]", tags.join(", "))?;
+    }
+    writeln!(out, "confidence = {}", toml_float(e.confidence))?;
+    writeln!(out, "latency = {}", toml_float(e.latency_secs))?;
+    writeln!(out, "age_limit = {}", toml_float(e.age_limit_secs))?;
+    if let Some(r) = e.range_m {
+        writeln!(out, "range = {}", toml_float(r))?;
+    }
+    if let Some(s) = &e.source {
+        writeln!(out, "source = {}", toml_string(s))?;
+    }
+    if !e.attributes.is_empty() {
+        let pairs: Vec<String> =
+            e.attributes.iter().map(|(k, v)| format!("{} = {}", toml_string(k), toml_string(v))).collect();
+        writeln!(out, "attributes = {{ {} }}", pairs.join(", "))?;
+    }
+    Ok(())
 }
 
 /// 1-based line and column of a byte offset.

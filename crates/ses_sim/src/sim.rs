@@ -93,6 +93,13 @@ struct SpmState {
     latency_secs: f64,
     age_limit_secs: f64,
     one_d: bool,
+    /// Faults draw from their own stream, so that adding one leaves the working reports alone.
+    fault_rng: StdRng,
+    /// The last report, which a stuck sensor repeats.
+    last_report: Option<EventInput>,
+    /// A proprioceptive module's state at its last sample (moving, closed, loaded), `None`
+    /// before the first.
+    active: Option<bool>,
 }
 
 /// An input waiting out its latency.
@@ -134,6 +141,7 @@ pub struct Simulation {
     scripts: Vec<crate::scenario::JointScript>,
     time_secs: f64,
     ses_frame: String,
+    recoveries: u64,
 }
 
 /// A stream seed for one named part of the run, so that adding an SPM does not change what
@@ -189,6 +197,34 @@ fn source_position(spec: &SourceSpec, t: f64) -> Vector3<f64> {
     p
 }
 
+/// Where a source is and how it is turned at time `t`: its position, then its hinge.
+fn source_pose(spec: &SourceSpec, t: f64) -> Isometry3<f64> {
+    let p = source_position(spec, t);
+    let mut pose = Isometry3::translation(p.x, p.y, p.z);
+    if let Some(hinge) = &spec.hinge
+        && let (Some(first), Some(last)) = (hinge.angles.first(), hinge.angles.last())
+    {
+        let angle = if t <= first.at {
+            first.angle
+        } else if t >= last.at {
+            last.angle
+        } else {
+            let i = hinge.angles.partition_point(|a| a.at <= t).max(1);
+            let (a, b) = (&hinge.angles[i - 1], &hinge.angles[i]);
+            let u = if b.at > a.at { (t - a.at) / (b.at - a.at) } else { 1.0 };
+            a.angle * (1.0 - u) + b.angle * u
+        };
+        let axis = nalgebra::Unit::new_normalize(Vector3::from(hinge.axis));
+        let origin = Vector3::from(hinge.origin);
+        let turn = UnitQuaternion::from_axis_angle(&axis, angle.to_radians());
+        // About the hinge line: to the origin, turn, back.
+        pose = Isometry3::from_parts(Translation3::from(origin), turn)
+            * Isometry3::translation(-origin.x, -origin.y, -origin.z)
+            * pose;
+    }
+    pose
+}
+
 fn quantise(x_deg: f64, resolution_deg: f64) -> f64 {
     if resolution_deg > 0.0 { (x_deg / resolution_deg).round() * resolution_deg } else { x_deg }
 }
@@ -205,16 +241,13 @@ impl Simulation {
         let mut sources = Vec::new();
         for (i, spec) in scenario.sources.iter().enumerate() {
             let (shape, radius_m) = shape_of(&spec.shape);
-            let position = source_position(spec, 0.0);
+            let pose = source_pose(spec, 0.0);
+            let position = pose.translation.vector;
             let tag = i as u64;
             let present = spec.present.is_none_or(|p| p.contains(0.0));
             let object = world
-                .add_object(
-                    &shape,
-                    &Isometry3::translation(position.x, position.y, position.z),
-                    ObjectMotion::Kinematic,
-                    tag,
-                )
+                .add_object(&shape, &pose, ObjectMotion::Kinematic, tag)
+                .and_then(|o| world.set_object_pushes_robot(o, spec.solid).map(|()| o))
                 .map_err(|e| SimError::World { field: format!("source[{i}]"), message: e.to_string() })?;
             let mut state = SourceState {
                 spec: spec.clone(),
@@ -264,10 +297,18 @@ impl Simulation {
                 let exclude = sim_robot
                     .rigidly_attached_colliders(&s.link)
                     .map_err(|source| SimError::Robot { field: format!("robot.spm[{i}].link"), source })?;
+                for joint in &s.joints {
+                    sim_robot
+                        .joint_position(joint)
+                        .map_err(|source| SimError::Robot { field: format!("robot.spm[{i}].joints"), source })?;
+                }
                 let (resolution, latency, age_limit, noise) = s.detects.defaults();
                 let noise_deg = s.noise.unwrap_or(noise);
                 spms.push(SpmState {
                     rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
+                    fault_rng: StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
+                    last_report: None,
+                    active: None,
                     next_sample: 0.0,
                     link_from_sensor: iso_from(&s.offset, &s.rpy),
                     exclude,
@@ -300,6 +341,7 @@ impl Simulation {
             scripts,
             time_secs: 0.0,
             ses_frame,
+            recoveries: 0,
         })
     }
 
@@ -322,18 +364,20 @@ impl Simulation {
         let dt = t - self.time_secs;
         for (i, source) in self.sources.iter_mut().enumerate() {
             let present = source.spec.present.is_none_or(|p| p.contains(t));
-            let position = source_position(&source.spec, t);
+            let pose = source_pose(&source.spec, t);
+            let position = pose.translation.vector;
             source.velocity = if dt > 0.0 { (position - source.position) / dt } else { Vector3::zeros() };
             source.position = position;
             match (present, source.object) {
                 (true, Some(object)) => {
-                    let _ =
-                        self.world.set_object_pose(object, &Isometry3::translation(position.x, position.y, position.z));
+                    let _ = self.world.set_object_pose(object, &pose);
                 }
                 (true, None) => {
                     let (shape, _) = shape_of(&source.spec.shape);
-                    let pose = Isometry3::translation(position.x, position.y, position.z);
                     source.object = self.world.add_object(&shape, &pose, ObjectMotion::Kinematic, i as u64).ok();
+                    if let Some(object) = source.object {
+                        let _ = self.world.set_object_pushes_robot(object, source.spec.solid);
+                    }
                 }
                 (false, Some(_)) => Self::hide(&mut self.world, source),
                 (false, None) => {}
@@ -354,7 +398,14 @@ impl Simulation {
                     let _ = robot.set_joint_target(tilt, point.el.to_radians());
                 }
             }
-            robot.step(&mut self.world, dt.max(0.0));
+            // Rapier's multibody solver can diverge (a solid source driven deep into an arm)
+            // and then panics inside its own step: catch it and put the robot back.
+            let world = &mut self.world;
+            let stepped =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| robot.step(world, dt.max(0.0)))).is_ok();
+            if !stepped || !robot.state_is_finite() {
+                self.recover_robot();
+            }
         } else {
             self.world.step();
         }
@@ -370,6 +421,42 @@ impl Simulation {
                 }
             }
         }
+    }
+
+    /// The dynamic solver diverged (NaN or infinite joint state, as a source driven deep into
+    /// the multibody can cause): the robot is put back, at rest at its neutral posture with
+    /// its targets kept, rather than letting the next step panic inside the solver.
+    fn recover_robot(&mut self) {
+        let Some(broken) = self.robot.take() else { return };
+        let model = broken.model().clone();
+        let mode = broken.mode();
+        let targets: Vec<(String, f64)> = model
+            .joints()
+            .iter()
+            .filter_map(|j| broken.joint_target(&j.name).ok().map(|t| (j.name.clone(), t)))
+            .collect();
+        broken.remove_from(&mut self.world);
+        let options = SimRobotOptions { mode, ..SimRobotOptions::default() };
+        if let Ok(mut robot) = SimRobot::new(model, &mut self.world, &options) {
+            for (name, target) in targets {
+                if target.is_finite() {
+                    let _ = robot.set_joint_target(&name, target);
+                }
+            }
+            self.robot = Some(robot);
+        }
+        self.recoveries += 1;
+        for spm in &mut self.spms {
+            spm.exclude =
+                self.robot.as_ref().and_then(|r| r.rigidly_attached_colliders(&spm.spec.link).ok()).unwrap_or_default();
+        }
+        self.world.refresh_queries();
+    }
+
+    /// How often the dynamic solver diverged and the robot was put back.
+    #[must_use]
+    pub fn robot_recoveries(&self) -> u64 {
+        self.recoveries
     }
 
     /// Whether SPM `i` may detect now: SPMs that need the gaze take turns holding the head,
@@ -399,7 +486,23 @@ impl Simulation {
     }
 
     fn sample(&mut self, i: usize, t: f64) {
+        let faults = &self.spms[i].spec.faults;
+        if faults.dropout.iter().any(|iv| iv.contains(t)) {
+            return;
+        }
+        if faults.stuck.iter().any(|iv| iv.contains(t)) {
+            if let Some(input) = self.spms[i].last_report.clone() {
+                let release = t + self.spms[i].latency_secs;
+                self.seq += 1;
+                self.pending.push(Pending { release, seq: self.seq, input });
+            }
+            return;
+        }
         let Some(ses_from_sensor) = self.sensor_pose(i) else { return };
+        if self.spms[i].spec.detects.is_proprioceptive() {
+            self.sample_proprioceptive(i, t, &ses_from_sensor);
+            return;
+        }
         let sensor_origin = Point3::from(ses_from_sensor.translation.vector);
         let axis = ses_from_sensor.rotation * Vector3::x();
         let mut detections: Vec<(Vector3<f64>, Option<usize>)> = Vec::new();
@@ -443,14 +546,156 @@ impl Simulation {
                 detections.push(((ses_from_sensor * Point3::from(in_sensor)).coords, None));
             }
         }
+        Self::storm(&mut self.spms[i], t, &ses_from_sensor, &mut detections);
         for (position, source) in detections {
             let input = self.measure(i, t, &ses_from_sensor, &position, source);
             let spm = &mut self.spms[i];
             let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
-            let release = t + (spm.latency_secs + jitter).max(0.0);
+            let mut release = t + (spm.latency_secs + jitter).max(0.0);
+            spm.last_report = Some(input.clone());
+            let copies = Self::corrupt(spm, &mut release, input);
+            for input in copies {
+                self.seq += 1;
+                self.pending.push(Pending { release, seq: self.seq, input });
+            }
+        }
+    }
+
+    /// A module that reads the robot's own joints (grasp: the arm stopping, the hand closing
+    /// or opening; arm force): an event at its mount when its state changes. The source is
+    /// the one nearest the mount within 0.3 m (what the hand is grasping), if any.
+    fn sample_proprioceptive(&mut self, i: usize, t: f64, ses_from_sensor: &Isometry3<f64>) {
+        let Some(robot) = &self.robot else { return };
+        let spec = &self.spms[i].spec;
+        let threshold = spec.threshold.unwrap_or_else(|| spec.detects.default_threshold());
+        let joints = spec.joints.iter().filter_map(|j| robot.model().joint_index(j).ok());
+        let (now, fires_on) = match spec.detects {
+            Detects::ArmStopped => {
+                let fastest = joints.map(|j| robot.joint_velocities()[j].abs()).fold(0.0, f64::max);
+                // Fires when the arm stops: moving -> still.
+                (fastest > threshold, Some(false))
+            }
+            Detects::Gripper => {
+                let (sum, n) = joints.fold((0.0, 0usize), |(sum, n), j| {
+                    let info = &robot.model().joints()[j];
+                    let span = info.upper - info.lower;
+                    let share = if span > 0.0 { (robot.joint_positions()[j] - info.lower) / span } else { 0.0 };
+                    (sum + share, n + 1)
+                });
+                // Fires on closing and on opening.
+                (n > 0 && sum / n as f64 >= threshold, None)
+            }
+            Detects::Force => {
+                let names = spec.joints.iter();
+                let largest = names
+                    .filter_map(|j| robot.joint_effort_estimate(j).ok().flatten())
+                    .map(f64::abs)
+                    .fold(0.0, f64::max);
+                // Hysteresis: loaded above the threshold, unloaded only below half of it, so
+                // the swing of a moving arm's effort around the threshold is one event.
+                let was_loaded = self.spms[i].active.unwrap_or(false);
+                let loaded = if was_loaded { largest > threshold / 2.0 } else { largest > threshold };
+                (loaded, Some(true))
+            }
+            _ => return,
+        };
+        let before = self.spms[i].active.replace(now);
+        let changed = before.is_some_and(|b| b != now);
+        if !changed || fires_on.is_some_and(|f| f != now) {
+            return;
+        }
+        let mount = ses_from_sensor.translation.vector;
+        let source = self
+            .sources
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.object.is_some())
+            .map(|(k, s)| (k, ((s.position - mount).norm() - s.radius_m).max(0.0)))
+            .filter(|&(_, d)| d <= 0.3)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k);
+        let spm = &mut self.spms[i];
+        let (az, el) = az_el_from_unit(&mount);
+        let noise = spm.noise;
+        let az = quantise(az + spm.spec.bias + noise.map_or(0.0, |n| n.sample(&mut spm.rng)), spm.resolution_deg);
+        let el = quantise(el + noise.map_or(0.0, |n| n.sample(&mut spm.rng)), spm.resolution_deg).clamp(-90.0, 90.0);
+        let mut input = EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az, Some(el));
+        let word = match spm.spec.detects {
+            Detects::ArmStopped => "arm_stopped",
+            Detects::Gripper if now => "closed",
+            Detects::Gripper => "opened",
+            _ => "force",
+        };
+        input.identifier = Some(word.to_owned());
+        input.tags = spm.spec.tags.clone();
+        input.tags.extend(["grasp".to_owned(), word.to_owned()]);
+        input.range_m = Some(mount.norm());
+        input.latency_secs = spm.latency_secs;
+        input.age_limit_secs = spm.age_limit_secs;
+        if let Some(k) = source {
+            let src = &self.sources[k].spec;
+            input.tags.extend(src.tags.iter().cloned());
+            input.source = Some(src.name.clone());
+        }
+        input.attributes.insert("t_sampled".into(), format!("{t}"));
+        let spm = &mut self.spms[i];
+        let mut release = t + spm.latency_secs;
+        spm.last_report = Some(input.clone());
+        for input in Self::corrupt(spm, &mut release, input) {
             self.seq += 1;
             self.pending.push(Pending { release, seq: self.seq, input });
         }
+    }
+
+    /// False alarms of a storm fault in progress: directions in the field of view.
+    fn storm(
+        spm: &mut SpmState,
+        t: f64,
+        ses_from_sensor: &Isometry3<f64>,
+        detections: &mut Vec<(Vector3<f64>, Option<usize>)>,
+    ) {
+        let rate: f64 = spm.spec.faults.storm.iter().filter(|s| s.from <= t && t < s.to).map(|s| s.rate).sum();
+        let Ok(poisson) = Poisson::new(rate / spm.spec.rate) else { return };
+        let count = poisson.sample(&mut spm.fault_rng) as u64;
+        let half = (spm.spec.fov / 2.0).min(180.0);
+        for _ in 0..count.min(100_000) {
+            let az = spm.fault_rng.random_range(-half..=half);
+            let el = spm.fault_rng.random_range(-half.min(90.0)..=half.min(90.0));
+            let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
+            detections.push(((ses_from_sensor * Point3::from(in_sensor)).coords, None));
+        }
+    }
+
+    /// What a faulty SPM makes of a report: non-finite directions, detection times in the
+    /// future, late delivery (out of order), duplicates. Returns the copies to post.
+    fn corrupt(spm: &mut SpmState, release: &mut f64, mut input: EventInput) -> Vec<EventInput> {
+        let f = &spm.spec.faults;
+        if !f.any() {
+            return vec![input];
+        }
+        let rng = &mut spm.fault_rng;
+        if f.non_finite > 0.0 && rng.random_bool(f.non_finite) {
+            let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..3)];
+            if input.el_deg.is_some() && rng.random_bool(0.5) {
+                input.el_deg = Some(bad);
+            } else {
+                input.az_deg = bad;
+            }
+        }
+        if f.future > 0.0 && rng.random_bool(f.future) {
+            input.latency_secs = -rng.random_range(0.01..5.0);
+        }
+        if f.disorder > 0.0
+            && let Ok(n) = Normal::new(0.0, f.disorder)
+        {
+            // Delivered late but stamped with when it was sensed: detection times out of order.
+            let extra = n.sample(rng).abs();
+            *release += extra;
+            if input.latency_secs >= 0.0 {
+                input.latency_secs += extra;
+            }
+        }
+        if f.duplicate > 0.0 && rng.random_bool(f.duplicate) { vec![input.clone(), input] } else { vec![input] }
     }
 
     fn detectable(&self, i: usize, source: &SourceState, t: f64) -> bool {
@@ -460,6 +705,7 @@ impl Simulation {
             Detects::Face => source.spec.face.is_some(),
             Detects::Colour => source.spec.colour.is_some(),
             Detects::Proximity | Detects::Touch => true,
+            Detects::ArmStopped | Detects::Gripper | Detects::Force => false,
         }
     }
 

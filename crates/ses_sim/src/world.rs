@@ -436,6 +436,19 @@ impl PhysicsWorld {
         Ok(ObjectHandle { body, collider })
     }
 
+    /// Whether an object meets the robot's links at all (default: yes). When it does not, it
+    /// passes through them: no contacts between the two are computed or solved, while ray
+    /// casts and distance queries still see it.
+    ///
+    /// # Errors
+    /// An object not in this world.
+    pub fn set_object_pushes_robot(&mut self, object: ObjectHandle, pushes: bool) -> Result<(), WorldError> {
+        let collider = self.rapier.colliders.get_mut(object.collider).ok_or(WorldError::UnknownObject)?;
+        let filter = if pushes { Group::ALL } else { Group::ALL.difference(ROBOT_COLLISION_GROUP) };
+        collider.set_collision_groups(InteractionGroups::new(Group::ALL, filter, InteractionTestMode::And));
+        Ok(())
+    }
+
     /// Moves an object. Kinematic objects get there during the next step (with the matching
     /// velocity, so they push what they meet); static and dynamic ones are teleported.
     ///

@@ -378,6 +378,20 @@ impl SimRobot {
         &self.positions
     }
 
+    /// Whether every joint position and velocity and every link pose is finite (a diverged
+    /// dynamic solver gives NaN).
+    #[must_use]
+    pub fn state_is_finite(&self) -> bool {
+        self.positions.iter().chain(&self.velocities).all(|x| x.is_finite())
+            && self.link_poses_in_base.iter().all(is_finite_iso)
+    }
+
+    /// Every joint's velocity, indexed like [`RobotModel::joints`].
+    #[must_use]
+    pub fn joint_velocities(&self) -> &[f64] {
+        &self.velocities
+    }
+
     /// Dynamic mode: an estimate of the effort (N m or N) a joint's motor applied in the
     /// last step; `None` in kinematic mode, where nothing exerts force.
     ///
@@ -482,6 +496,11 @@ impl SimRobot {
             self.pre_step(world);
             world.step();
             self.post_step(world);
+            // A diverged solver panics on its next step: stop here and let the caller see
+            // it in `state_is_finite`.
+            if !self.state_is_finite() {
+                break;
+            }
         }
     }
 
