@@ -35,6 +35,10 @@ pub struct RunArgs {
     /// No progress bar and no summary.
     #[arg(long)]
     quiet: bool,
+    /// Run under the invariant checker (twice, to compare the streams) and report what broke,
+    /// instead of writing outputs.
+    #[arg(long, conflicts_with_all = ["out", "rrd", "record_events"])]
+    check: bool,
 }
 
 /// Arguments of `ses check`.
@@ -48,8 +52,9 @@ pub struct CheckArgs {
 /// Arguments of `ses batch`.
 #[derive(Debug, clap::Args)]
 pub struct BatchArgs {
-    /// The scenario file (TOML).
-    scenario: PathBuf,
+    /// The scenario file (TOML); leave out with `--generate`.
+    #[arg(required_unless_present = "generate")]
+    scenario: Option<PathBuf>,
     /// Seeds as `A..B` (B excluded) or `A..=B`.
     #[arg(long)]
     seeds: String,
@@ -57,8 +62,21 @@ pub struct BatchArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Write `seed-N.jsonl` for every seed into this folder.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["check", "generate"])]
     out: Option<PathBuf>,
+    /// Run every seed under the invariant checker (see `ses run --check`).
+    #[arg(long)]
+    check: bool,
+    /// Generate a random scenario with faults for every seed (see `ses generate`) and check it.
+    #[arg(long, conflicts_with = "scenario")]
+    generate: bool,
+    /// With `--generate`: ISAC's URDF (default robots/isac.urdf if it exists; `none` for
+    /// replay-only scenarios).
+    #[arg(long, requires = "generate")]
+    robot: Option<PathBuf>,
+    /// With `--generate`: a simulated day at high event rates per seed (the long soak).
+    #[arg(long, requires = "generate")]
+    soak: bool,
 }
 
 fn load(path: &Path) -> Result<Scenario, Failure> {
@@ -144,6 +162,9 @@ impl Observer for CliObserver {
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let scenario = load(&args.scenario)?;
     let seed = args.seed.unwrap_or(scenario.scenario.seed);
+    if args.check {
+        return crate::robust::run_checked(&args.scenario, &scenario, seed);
+    }
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(1000);
         bar.set_style(
@@ -232,48 +253,9 @@ fn write_recorded(out: &mut impl Write, scenario: &Scenario, recorded: &[(f64, E
         }
     }
     for (t, e) in recorded {
-        writeln!(out, "\n[[event]]")?;
-        writeln!(out, "t = {}", toml_float(*t))?;
-        writeln!(out, "spm = {}", toml_string(&e.spm))?;
-        writeln!(out, "sensor = {}", toml_string(&e.sensor))?;
-        writeln!(out, "az = {}", toml_float(e.az_deg))?;
-        if let Some(el) = e.el_deg {
-            writeln!(out, "el = {}", toml_float(el))?;
-        }
-        if let Some(i) = &e.identifier {
-            writeln!(out, "identifier = {}", toml_string(i))?;
-        }
-        if !e.tags.is_empty() {
-            let tags: Vec<String> = e.tags.iter().map(|t| toml_string(t)).collect();
-            writeln!(out, "tags = [{}]", tags.join(", "))?;
-        }
-        writeln!(out, "confidence = {}", toml_float(e.confidence))?;
-        writeln!(out, "latency = {}", toml_float(e.latency_secs))?;
-        writeln!(out, "age_limit = {}", toml_float(e.age_limit_secs))?;
-        if let Some(r) = e.range_m {
-            writeln!(out, "range = {}", toml_float(r))?;
-        }
-        if let Some(s) = &e.source {
-            writeln!(out, "source = {}", toml_string(s))?;
-        }
+        ses_sim::scenario::write_replay_event(out, *t, e)?;
     }
     Ok(())
-}
-
-/// A float as TOML writes it, exactly (shortest round-trip digits; nan and inf spelled out).
-fn toml_float(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf".into() } else { "-inf".into() }
-    } else {
-        let s = format!("{x:?}");
-        if s.contains('.') || s.contains('e') { s } else { format!("{s}.0") }
-    }
-}
-
-fn toml_string(s: &str) -> String {
-    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
 
 pub fn check(args: &CheckArgs) -> Result<(), Failure> {
@@ -319,9 +301,21 @@ fn parse_seeds(text: &str) -> Result<Vec<u64>, Failure> {
 }
 
 pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
-    let scenario = load(&args.scenario)?;
     let seeds = parse_seeds(&args.seeds)?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
+    if args.generate || args.check {
+        let generate = args
+            .generate
+            .then(|| crate::robust::generate_options(args.robot.as_deref(), args.soak, false))
+            .transpose()?;
+        if generate.as_ref().is_some_and(|g| g.is_soak() && g.robot_urdf.is_none()) {
+            return Err(Failure::BadInput(anyhow!("--soak needs a robot: give --robot robots/isac.urdf")));
+        }
+        let robot_arg = args.robot.as_ref().map_or(String::new(), |r| format!(" --robot {}", r.display()));
+        return crate::robust::batch(args.scenario.as_deref(), generate, &seeds, jobs, &robot_arg);
+    }
+    let scenario_path = args.scenario.as_deref().ok_or_else(|| Failure::BadInput(anyhow!("no scenario given")))?;
+    let scenario = load(scenario_path)?;
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the output folder", dir.display()))
@@ -352,7 +346,7 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
             Ok(s) => summaries.push(s),
             Err(e) => {
                 eprintln!("seed {seed} failed: {e}");
-                eprintln!("  reproduce: ses run {} --seed {seed}", args.scenario.display());
+                eprintln!("  reproduce: ses run {} --seed {seed}", scenario_path.display());
                 failed.push(seed);
             }
         }

@@ -1,6 +1,7 @@
 //! Simulation in the loop for the Sensory Ego-Sphere: Rapier world, URDF robots, sources, synthetic SPMs and scenario files.
 pub mod results;
 pub mod robot;
+pub mod robustness;
 pub mod runner;
 pub mod scenario;
 pub mod sim;

@@ -1,0 +1,229 @@
+//! Invariants checked throughout a run, as an [`Observer`]: salience finite and non-negative,
+//! the focus a valid node (the most salient one) or none, no live event with Age >= 1,
+//! incremental salience equal to a from-scratch recomputation at sampled scans, and live
+//! memory bounded by what was posted within the longest age limit.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use ses_core::{EventId, EventInput, SalienceForm, Scan, Ses};
+
+use crate::runner::Observer;
+
+/// Relative error allowed between incremental and from-scratch salience.
+pub const SALIENCE_TOLERANCE: f64 = 1e-9;
+
+/// One broken invariant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// Simulation time, seconds.
+    pub t: f64,
+    /// Which invariant.
+    pub invariant: &'static str,
+    /// What was seen.
+    pub detail: String,
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "t = {} s: {}: {}", self.t, self.invariant, self.detail)
+    }
+}
+
+/// Checks invariants at every scan of a run.
+#[derive(Debug)]
+pub struct InvariantChecker {
+    rng: StdRng,
+    from_scratch_probability: f64,
+    /// Checks made, by invariant.
+    pub checks: BTreeMap<&'static str, u64>,
+    /// What broke (at most [`Self::MAX_VIOLATIONS`] kept; `violation_count` counts all).
+    pub violations: Vec<Violation>,
+    /// Every violation seen.
+    pub violation_count: u64,
+    /// Inputs the SPMs and the replay posted.
+    pub inputs: u64,
+    /// Inputs the SES accepted.
+    pub accepted: u64,
+    posted: VecDeque<f64>,
+    longest_age_limit: f64,
+    age_factor: f64,
+    /// Largest number of live events seen.
+    pub peak_live: usize,
+}
+
+impl InvariantChecker {
+    /// Violations kept in full.
+    pub const MAX_VIOLATIONS: usize = 50;
+
+    /// A checker that compares salience with a from-scratch recomputation at a share
+    /// `from_scratch_probability` of scans (drawn from `seed`, so deterministic).
+    #[must_use]
+    pub fn new(seed: u64, from_scratch_probability: f64) -> Self {
+        Self {
+            rng: StdRng::seed_from_u64(seed ^ 0x1a7a_71a7),
+            from_scratch_probability: from_scratch_probability.clamp(0.0, 1.0),
+            checks: BTreeMap::new(),
+            violations: Vec::new(),
+            violation_count: 0,
+            inputs: 0,
+            accepted: 0,
+            posted: VecDeque::new(),
+            longest_age_limit: 0.0,
+            age_factor: 1.0,
+            peak_live: 0,
+        }
+    }
+
+    /// Whether no invariant broke.
+    #[must_use]
+    pub fn ok(&self) -> bool {
+        self.violation_count == 0
+    }
+
+    /// Total checks made.
+    #[must_use]
+    pub fn total_checks(&self) -> u64 {
+        self.checks.values().sum()
+    }
+
+    fn check(&mut self, t: f64, invariant: &'static str, ok: bool, detail: impl FnOnce() -> String) {
+        *self.checks.entry(invariant).or_default() += 1;
+        if !ok {
+            self.violation_count += 1;
+            if self.violations.len() < Self::MAX_VIOLATIONS {
+                self.violations.push(Violation { t, invariant, detail: detail() });
+            }
+        }
+    }
+
+    /// Records a violation found outside the observer (the harness's own checks).
+    pub fn record(&mut self, t: f64, invariant: &'static str, ok: bool, detail: impl FnOnce() -> String) {
+        self.check(t, invariant, ok, detail);
+    }
+
+    fn check_salience(&mut self, t: f64, ses: &Ses, scan: &Scan) {
+        let salience = ses.salience();
+        let bad = salience.iter().position(|s| !(s.is_finite() && *s >= 0.0));
+        self.check(t, "salience_finite_nonnegative", bad.is_none(), || {
+            let k = bad.unwrap_or(0);
+            format!("node {k} has salience {}", salience[k])
+        });
+        let nodes = ses.dome().node_count();
+        match &scan.focus {
+            Some(focus) => {
+                let valid = (focus.node.0 as usize) < nodes && focus.salience.is_finite() && focus.salience > 0.0;
+                self.check(t, "focus_valid", valid, || {
+                    format!("focus node {:?} of {nodes} with salience {}", focus.node, focus.salience)
+                });
+                // The most salient node wins; ties go to the lowest id. (Inhibition of return
+                // picks from the inhibited map; "habit_boost" salience and age rules change
+                // the map after the focus, once binding has found what belongs together: the
+                // map read after the scan is then not the one the focus was chosen from. See
+                // ses_core's regression test for seed 257.)
+                let same_map = same_map(ses);
+                if valid && same_map {
+                    let at = salience[focus.node.0 as usize];
+                    let beaten = salience.iter().enumerate().find(|&(k, &s)| {
+                        s > at * (1.0 + 1e-12) || (k < focus.node.0 as usize && s >= at * (1.0 + 1e-12) && s > 0.0)
+                    });
+                    self.check(t, "focus_most_salient", beaten.is_none(), || {
+                        let (k, s) = beaten.unwrap_or((0, &0.0));
+                        format!("focus node {:?} has {at}, node {k} has {s}", focus.node)
+                    });
+                }
+            }
+            None => {
+                let peak = salience.iter().copied().fold(0.0_f64, f64::max);
+                self.check(t, "focus_none_only_when_nothing_salient", peak <= 0.0 || !same_map(ses), || {
+                    format!("no focus but the peak salience is {peak}")
+                });
+            }
+        }
+        if self.from_scratch_probability > 0.0 && self.rng.random_bool(self.from_scratch_probability) {
+            let scratch = ses.salience_from_scratch();
+            let scale = scratch.iter().copied().fold(0.0_f64, f64::max);
+            let floor = (1e-6 * scale).max(1e-300);
+            let mut worst = (0.0_f64, 0usize);
+            for (k, (a, b)) in salience.iter().zip(&scratch).enumerate() {
+                let e = (a - b).abs() / b.max(floor);
+                if e > worst.0 || e.is_nan() {
+                    worst = (e, k);
+                }
+            }
+            self.check(t, "salience_matches_from_scratch", worst.0 <= SALIENCE_TOLERANCE, || {
+                let k = worst.1;
+                format!(
+                    "node {k}: incremental {} vs from scratch {} (relative error {:e})",
+                    salience[k], scratch[k], worst.0
+                )
+            });
+        }
+    }
+
+    fn check_memory(&mut self, t: f64, ses: &Ses) {
+        let mut oldest: Option<(EventId, f64)> = None;
+        for e in ses.events() {
+            self.longest_age_limit = self.longest_age_limit.max(e.age_limit_secs);
+            let age = e.age(t);
+            if (age >= 1.0 || age.is_nan()) && oldest.is_none_or(|(_, a)| age > a) {
+                oldest = Some((e.id, age));
+            }
+        }
+        self.check(t, "no_live_event_past_its_age", oldest.is_none(), || {
+            let (id, age) = oldest.unwrap_or((EventId(0), 0.0));
+            format!("event {} is live with Age {age}", id.0)
+        });
+        // Every live event was posted within the longest age limit (an age rule may have
+        // lengthened it), so live memory is bounded by the posting rate times that limit.
+        let window = self.longest_age_limit * self.age_factor;
+        while self.posted.front().is_some_and(|&p| p < t - window) {
+            self.posted.pop_front();
+        }
+        let live = ses.live_count();
+        self.peak_live = self.peak_live.max(live);
+        let bound = self.posted.len();
+        self.check(t, "live_memory_bounded", live <= bound, || {
+            format!("{live} live events, but only {bound} were posted in the last {window} s")
+        });
+    }
+}
+
+/// Whether the map after a scan is the one its focus was chosen from.
+fn same_map(ses: &Ses) -> bool {
+    !ses.options().inhibition.on
+        && ses.options().salience != SalienceForm::HabitBoost
+        && ses.binding_options().age_rules.is_empty()
+}
+
+impl Observer for InvariantChecker {
+    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+        self.age_factor = ses.binding_options().age_rules.iter().map(|r| r.factor.max(1.0)).product();
+        Ok(())
+    }
+
+    fn input(&mut self, _t: f64, _input: &EventInput) {
+        self.inputs += 1;
+    }
+
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+        self.accepted += 1;
+        self.posted.push_back(t);
+        if let Some(e) = ses.event(id) {
+            self.longest_age_limit = self.longest_age_limit.max(e.age_limit_secs);
+            let node_ok = (e.node.0 as usize) < ses.dome().node_count();
+            let finite = e.az_deg.is_finite() && e.el_deg.is_none_or(f64::is_finite) && e.t_detect <= t;
+            self.check(t, "event_valid", node_ok && finite, || {
+                format!("event {} at node {:?} az {} el {:?} t_detect {}", id.0, e.node, e.az_deg, e.el_deg, e.t_detect)
+            });
+        }
+        Ok(())
+    }
+
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+        self.check_salience(t, ses, scan);
+        self.check_memory(t, ses);
+        Ok(())
+    }
+}
