@@ -126,11 +126,17 @@ struct CliObserver {
     bar: Option<indicatif::ProgressBar>,
     recorded: Option<Vec<(f64, EventInput)>>,
     recording: Option<Recording>,
+    quiet: bool,
 }
 
 impl Observer for CliObserver {
     fn start(&mut self, ses: &Ses) -> Result<(), String> {
         self.recording.as_mut().map_or(Ok(()), |r| r.start(ses))
+    }
+    fn warning(&mut self, message: &str) {
+        if !self.quiet {
+            eprintln!("warning: {message}");
+        }
     }
     fn input(&mut self, t: f64, input: &EventInput) {
         if let Some(recorded) = &mut self.recorded {
@@ -178,7 +184,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Some(path) => Some(Recording::create(path).map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?),
         None => None,
     };
-    let mut observer = CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()), recording };
+    let mut observer =
+        CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()), recording, quiet: args.quiet };
     let summary = match &args.out {
         Some(path) => {
             let (file, handle) = AtomicFile::create(path)?;
@@ -264,7 +271,11 @@ pub fn check(args: &CheckArgs) -> Result<(), Failure> {
         // A world is built too (robot, sensor mounts, sources) without being run.
         let checked = Scenario::load(path).map_err(anyhow::Error::from).and_then(|s| {
             if s.robot.is_some() || !s.sources.is_empty() {
-                ses_sim::sim::Simulation::new(&s, s.scenario.seed).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                let sim = ses_sim::sim::Simulation::new(&s, s.scenario.seed)
+                    .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                for warning in sim.warnings() {
+                    eprintln!("warning: {}: {warning}", path.display());
+                }
             }
             Ok(s)
         });

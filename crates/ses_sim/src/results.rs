@@ -64,6 +64,13 @@ struct TaskLine<'a> {
 }
 
 #[derive(Serialize)]
+struct WarningLine<'a> {
+    kind: &'static str,
+    t: f64,
+    message: &'a str,
+}
+
+#[derive(Serialize)]
 struct ContributorLine {
     event: EventId,
     share: f64,
@@ -178,6 +185,15 @@ impl<W: Write> ResultsWriter<W> {
     pub fn task(&mut self, t: f64, name: &str, value: f64) -> std::io::Result<()> {
         self.counts.task_changes += 1;
         self.line(&TaskLine { kind: "task", t, name, value })
+    }
+
+    /// A `warning` line: something the loader repaired or ignored (a mesh replaced by a
+    /// primitive, a clamped mass), so results can be read knowing it.
+    ///
+    /// # Errors
+    /// The underlying writer's.
+    pub fn warning(&mut self, t: f64, message: &str) -> std::io::Result<()> {
+        self.line(&WarningLine { kind: "warning", t, message })
     }
 
     /// A `foa` line (`None`: nothing is salient).

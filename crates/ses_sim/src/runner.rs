@@ -41,6 +41,9 @@ pub trait Observer {
     fn start(&mut self, _ses: &Ses) -> Result<(), String> {
         Ok(())
     }
+    /// Something the loaders repaired or ignored while setting up the world (also written to
+    /// the stream as a `warning` line).
+    fn warning(&mut self, _message: &str) {}
     /// An input an SPM (or the replay) posted, accepted or not.
     fn input(&mut self, _t: f64, _input: &EventInput) {}
     /// An event was registered.
@@ -161,6 +164,10 @@ pub fn run(
     } else {
         None
     };
+    for warning in sim.as_ref().map_or(&[][..], Simulation::warnings) {
+        results.warning(0.0, warning)?;
+        observer.warning(warning);
+    }
     let step_secs = sim.as_ref().map_or(f64::INFINITY, Simulation::timestep_secs);
     let mut step_index: u64 = 0;
     loop {

@@ -142,6 +142,7 @@ pub struct Simulation {
     time_secs: f64,
     ses_frame: String,
     recoveries: u64,
+    warnings: Vec<String>,
 }
 
 /// A stream seed for one named part of the run, so that adding an SPM does not change what
@@ -263,6 +264,7 @@ impl Simulation {
             sources.push(state);
         }
         let mut robot = None;
+        let mut warnings = Vec::new();
         let mut spms = Vec::new();
         let mut head = crate::scenario::HeadSpec::default();
         let mut gaze = crate::scenario::GazeSpec::default();
@@ -277,6 +279,7 @@ impl Simulation {
                 RobotModeSpec::Kinematic => RobotMode::Kinematic,
                 RobotModeSpec::Dynamic => RobotMode::Dynamic,
             };
+            warnings.extend(loaded.warnings.iter().map(|w| format!("robot.urdf: {w}")));
             let sim_robot =
                 SimRobot::new(loaded.model, &mut world, &SimRobotOptions { mode, ..SimRobotOptions::default() })
                     .map_err(|source| SimError::Robot { field: "robot".into(), source })?;
@@ -342,6 +345,7 @@ impl Simulation {
             time_secs: 0.0,
             ses_frame,
             recoveries: 0,
+            warnings,
         })
     }
 
@@ -403,7 +407,7 @@ impl Simulation {
             let world = &mut self.world;
             let stepped =
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| robot.step(world, dt.max(0.0)))).is_ok();
-            if !stepped || !robot.state_is_finite() {
+            if !stepped || (robot.mode() == RobotMode::Dynamic && !robot.state_is_finite()) {
                 self.recover_robot();
             }
         } else {
@@ -451,6 +455,13 @@ impl Simulation {
                 self.robot.as_ref().and_then(|r| r.rigidly_attached_colliders(&spm.spec.link).ok()).unwrap_or_default();
         }
         self.world.refresh_queries();
+    }
+
+    /// What the loaders repaired or ignored while setting up (a mesh replaced by a
+    /// primitive, a clamped mass), one message each.
+    #[must_use]
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// How often the dynamic solver diverged and the robot was put back.

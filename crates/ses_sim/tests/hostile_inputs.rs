@@ -225,3 +225,45 @@ fn generated_scenarios_round_trip_through_the_parser() {
             .unwrap_or_else(|e| panic!("seed {seed}: {e}\n{}", g.text));
     }
 }
+
+#[test]
+fn urdf_errors_say_where() {
+    let path = root().join("robots/isac.urdf");
+    let text = read("robots/isac.urdf");
+    let message = |text: &str| RobotModel::from_urdf_str(text, &path, &[]).map(|_| ()).unwrap_err().to_string();
+    // A link without a name: urdf-rs says only "missing field `name`".
+    let nameless = text.replacen("<link name=\"l_camera_link\"", "<link nam=\"l_camera_link\"", 1);
+    let line = nameless.lines().position(|l| l.contains("<link nam=")).unwrap() + 1;
+    let m = message(&nameless);
+    assert!(m.contains(&format!("line {line}, column")) && m.contains("<link> has no `name`"), "{m}");
+    // A number that is not one.
+    let m = message(&text.replacen("effort=\"", "effort=\"lots", 1));
+    assert!(m.contains("effort=\"lots"), "{m}");
+    // NaN parses as a float: the loader refuses it, naming the joint and its line.
+    let start = text.find("<joint name=\"l_pan\"").unwrap();
+    let xyz = start + text[start..].find("xyz=\"").unwrap() + 5;
+    let end = xyz + text[xyz..].find('"').unwrap();
+    let nan = format!("{}nan 0 0{}", &text[..xyz], &text[end..]);
+    let line = text[..start].matches('\n').count() + 1;
+    let m = message(&nan);
+    assert!(m.contains(&format!("isac.urdf:{line}:")) && m.contains("joint `l_pan` origin"), "{m}");
+    // Limits the wrong way round.
+    let m = message(&text.replacen("lower=\"-2.7\" upper=\"2.7\"", "lower=\"2.7\" upper=\"-2.7\"", 1));
+    assert!(m.contains("lower 2.7 is above upper -2.7"), "{m}");
+}
+
+#[test]
+fn repairs_reach_the_results_stream_as_warnings() {
+    let dir = std::env::temp_dir().join(format!("ses-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = read("robots/isac.urdf").replacen("<mass value=\"0.6\"", "<mass value=\"0\"", 1);
+    std::fs::write(dir.join("light.urdf"), urdf).unwrap();
+    let text = "[scenario]\nname = \"w\"\nduration = 0.5\n\n[robot]\nurdf = \"light.urdf\"\n";
+    let scenario = Scenario::parse(text, &dir.join("w.toml")).unwrap();
+    let mut out = Vec::new();
+    runner::run(&scenario, 1, None, &mut out, &mut NoObserver).unwrap();
+    let stream = String::from_utf8(out).unwrap();
+    let first = stream.lines().next().unwrap();
+    assert!(first.contains("\"kind\":\"warning\"") && first.contains("mass"), "{first}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -36,6 +36,19 @@ pub enum RobotError {
         /// What is wrong with the tree.
         message: String,
     },
+    /// A number in the file that cannot describe a robot (NaN or infinite poses, a zero
+    /// axis, limits the wrong way round), with where it is.
+    #[error("URDF file {}{}: {element}: {message}", path.display(), at.map_or(String::new(), |(l, c)| format!(":{l}:{c}")))]
+    BadValue {
+        /// The offending file.
+        path: PathBuf,
+        /// Line and column of the element, when found.
+        at: Option<(usize, usize)>,
+        /// The element, e.g. "joint `l_pan` origin".
+        element: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// A link name that the robot does not have (for example a sensor mounted on a link that
     /// is not in the URDF).
     #[error("unknown link `{name}`; the robot's links are: {}", available.join(", "))]

@@ -6,6 +6,7 @@
 //! frames sense along their +x axis (cameras: the optical axis).
 
 mod error;
+mod locate;
 mod mesh;
 mod model;
 mod sanitize;

@@ -11,7 +11,7 @@ use urdf_rs::{Geometry, JointType};
 
 use super::error::{LoadWarning, RobotError};
 use super::mesh::{self, Fallback};
-use super::sanitize;
+use super::{locate, sanitize};
 use crate::world::iso_from_pose;
 
 /// The smallest mass (kg) a simulated link may have: lighter links make a multibody go NaN
@@ -214,9 +214,12 @@ impl RobotModel {
         if empty_geometries > 0 {
             warnings.push(LoadWarning::EmptyGeometry { count: empty_geometries });
         }
-        let mut urdf = urdf_rs::read_from_string(&text)
-            .map_err(|e| RobotError::Parse { path: source_path.to_path_buf(), message: e.to_string() })?;
+        let mut urdf = urdf_rs::read_from_string(&text).map_err(|e| RobotError::Parse {
+            path: source_path.to_path_buf(),
+            message: locate::describe_parse_error(&text, &e.to_string()),
+        })?;
         let tree = Tree::check(&urdf, source_path)?;
+        locate::check_values(&urdf, &text, source_path)?;
 
         for joint in &mut urdf.joints {
             if matches!(joint.joint_type, JointType::Floating | JointType::Planar | JointType::Spherical) {
