@@ -8,7 +8,6 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dome;
-mod recording;
 mod robust;
 mod scenario_cmds;
 

@@ -6,13 +6,18 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 use ses_core::{EventId, Scan, Ses};
 use ses_rerun::{LinkShape, Recorder};
+use ses_sim::runner::Observer;
 use ses_sim::sim::{ShapeKind, Simulation};
+
+/// A drawn robot shape: its name, its link's index in the model, link_from_drawn, and the
+/// pose last logged.
+type DrawnShape = (String, usize, Isometry3<f64>, Option<Isometry3<f64>>);
 
 /// Logs what the runner reports into a recording.
 pub struct Recording {
     recorder: Recorder,
     per_modality: BTreeMap<String, u64>,
-    shapes: Vec<(String, String, Isometry3<f64>)>,
+    shapes: Vec<DrawnShape>,
     shapes_logged: bool,
     /// What was last logged of each robot shape, sensor and source: rows are written only
     /// when something moved (most links and sensors stand still most of the time).
@@ -51,10 +56,12 @@ impl Recording {
         self.recorder.finish().map_err(err)
     }
 
+    /// Logs the dome once, before the first step.
     pub fn start(&mut self, ses: &Ses) -> Result<(), String> {
         self.recorder.log_dome(ses.dome()).map_err(err)
     }
 
+    /// Logs a registered event.
     pub fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
         let Some(event) = ses.event(id) else { return Ok(()) };
         self.recorder.set_time(t);
@@ -62,16 +69,19 @@ impl Recording {
         self.recorder.log_event(event).map_err(err)
     }
 
+    /// Logs purged events.
     pub fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
         self.recorder.set_time(t);
         self.recorder.log_purge(ids).map_err(err)
     }
 
+    /// Logs a task change.
     pub fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
         self.recorder.set_time(t);
         self.recorder.log_text("INFO", &format!("task `{name}` value {value}")).map_err(err)
     }
 
+    /// Logs a scan: salience colours, focus, binding, plots.
     pub fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
         self.recorder.set_time(t);
         self.recorder.log_scan(ses, scan).map_err(err)?;
@@ -79,9 +89,11 @@ impl Recording {
         self.recorder.log_counts(&counts).map_err(err)
     }
 
+    /// Logs what moved in the world: robot links, sensors, sources.
     pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
         self.recorder.set_time(t);
         if !self.shapes_logged {
+            let names = sim.link_names();
             for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
                 let shape = match kind {
                     ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
@@ -90,25 +102,22 @@ impl Recording {
                     ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
                 };
                 self.recorder.log_link_geometry(&name, shape).map_err(err)?;
-                self.shapes.push((name, link, link_from_drawn));
+                if let Some(index) = names.iter().position(|n| *n == link) {
+                    self.shapes.push((name, index, link_from_drawn, None));
+                }
             }
             self.shapes_logged = true;
         }
-        let links: BTreeMap<String, Isometry3<f64>> = sim.link_poses().into_iter().collect();
-        let last = &mut self.last_poses;
-        let poses: Vec<(String, Isometry3<f64>)> = self
-            .shapes
-            .iter()
-            .filter_map(|(name, link, drawn)| links.get(link).map(|pose| (name.clone(), pose * drawn)))
-            .filter(|(name, pose)| {
-                let key = format!("robot/{name}");
-                let changed = moved(last.get(&key), pose);
-                if changed {
-                    last.insert(key, *pose);
-                }
-                changed
-            })
-            .collect();
+        let links = sim.link_poses_in_order();
+        let mut poses: Vec<(String, Isometry3<f64>)> = Vec::new();
+        for (name, link, drawn, last) in &mut self.shapes {
+            let Some(Some(link_pose)) = links.get(*link) else { continue };
+            let pose = link_pose * *drawn;
+            if moved(last.as_ref(), &pose) {
+                *last = Some(pose);
+                poses.push((name.clone(), pose));
+            }
+        }
         if !poses.is_empty() {
             self.recorder.log_link_poses(&poses).map_err(err)?;
         }
@@ -128,5 +137,26 @@ impl Recording {
             }
         }
         Ok(())
+    }
+}
+
+impl Observer for Recording {
+    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+        Recording::start(self, ses)
+    }
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+        Recording::event(self, t, ses, id)
+    }
+    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+        Recording::purge(self, t, ids)
+    }
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+        Recording::task(self, t, name, value)
+    }
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+        Recording::scan(self, t, ses, scan)
+    }
+    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+        Recording::world(self, t, sim)
     }
 }

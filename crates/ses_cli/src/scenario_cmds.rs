@@ -11,7 +11,7 @@ use ses_sim::runner::{self, NoObserver, Observer, RunSummary};
 use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
-use crate::recording::Recording;
+use ses_cli::recording::Recording;
 
 use crate::Failure;
 

@@ -202,6 +202,10 @@ impl Layer {
 /// Distinguishes the temporary files of several recorders in one process.
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// The incidence, task-relevance and habituation layers are recoloured every this many
+/// scans (salience every scan): at the default 10 Hz scan rate, once a second.
+pub const LAYER_EVERY: u64 = 10;
+
 /// Colour of robot links.
 const LINK_COLOUR: [u8; 3] = [170, 176, 186];
 /// Colour of sensor frusta.
@@ -253,6 +257,7 @@ pub struct Recorder {
     dome_units: Option<Vec<[f32; 3]>>,
     dome_frequency: u32,
     last_colours: [Vec<Color>; 4],
+    colour_scratch: Vec<Color>,
     live: BTreeMap<EventId, LiveEvent>,
     events_dirty: bool,
     classes: BTreeMap<ClassKey, u16>,
@@ -262,6 +267,7 @@ pub struct Recorder {
     last_focus: Option<NodeId>,
     last_binding: Option<Vec<EventId>>,
     named_series: BTreeSet<String>,
+    last_counts: BTreeMap<String, u64>,
     frusta: BTreeMap<String, (f64, f64)>,
     stats: RecordStats,
 }
@@ -317,6 +323,7 @@ impl Recorder {
             dome_units: None,
             dome_frequency: 0,
             last_colours: Default::default(),
+            colour_scratch: Vec::new(),
             live: BTreeMap::new(),
             events_dirty: false,
             classes: BTreeMap::new(),
@@ -326,6 +333,7 @@ impl Recorder {
             last_focus: None,
             last_binding: None,
             named_series: BTreeSet::new(),
+            last_counts: BTreeMap::new(),
             frusta: BTreeMap::new(),
             stats: RecordStats::default(),
         })
@@ -490,22 +498,36 @@ impl Recorder {
             return Err(RecordError::DomeMismatch { logged, ses: ses.dome().node_count() });
         }
 
-        let layers = ses.layers();
-        let value_colours = |values: &[f64]| -> Vec<Color> {
-            values.iter().map(|&x| colour::ramp_table(colour::saturate(x, SALIENCE_HALF))).collect()
+        // Salience every scan, from the SES's incremental map (O(nodes)); the toggled layers
+        // (incidence, task relevance, habituation) need a pass over every live event, so
+        // they are recomputed every LAYER_EVERY-th scan.
+        let all_layers = self.stats.scans.is_multiple_of(LAYER_EVERY);
+        let layers = if all_layers { Some(ses.layers()) } else { None };
+        let salience = match &layers {
+            Some(l) => std::borrow::Cow::Borrowed(&l.salience),
+            None => std::borrow::Cow::Owned(ses.salience()),
         };
-        let colours = [
-            value_colours(&layers.salience),
-            value_colours(&layers.incidence),
-            value_colours(&layers.task_relevance),
-            layers.habituation.iter().map(|&h| colour::ramp_table(1.0 - h)).collect(),
-        ];
-        for (i, (layer, colours)) in Layer::ALL.into_iter().zip(colours).enumerate() {
-            if self.last_colours[i] != colours {
-                self.log_at(layer.path(), &Mesh3D::update_fields().with_vertex_colors(colours.iter().copied()))?;
-                self.last_colours[i] = colours;
+        let mut scratch = std::mem::take(&mut self.colour_scratch);
+        for (i, layer) in Layer::ALL.into_iter().enumerate() {
+            let values: &[f64] = match (layer, &layers) {
+                (Layer::Salience, _) => &salience,
+                (Layer::Incidence, Some(l)) => &l.incidence,
+                (Layer::TaskRelevance, Some(l)) => &l.task_relevance,
+                (Layer::Habituation, Some(l)) => &l.habituation,
+                (_, None) => continue,
+            };
+            scratch.clear();
+            if layer == Layer::Habituation {
+                scratch.extend(values.iter().map(|&h| colour::ramp_table(1.0 - h)));
+            } else {
+                scratch.extend(values.iter().map(|&x| colour::ramp_table(colour::saturate(x, SALIENCE_HALF))));
+            }
+            if self.last_colours[i] != scratch {
+                self.log_at(layer.path(), &Mesh3D::update_fields().with_vertex_colors(scratch.iter().copied()))?;
+                std::mem::swap(&mut self.last_colours[i], &mut scratch);
             }
         }
+        self.colour_scratch = scratch;
 
         self.log_focus(ses, scan)?;
         self.log_binding(ses, scan)?;
@@ -649,7 +671,8 @@ impl Recorder {
         self.log_at(paths::LOG, &row)
     }
 
-    /// One point of each modality's event-count series, `plots/events/<modality>`.
+    /// One point of each modality's event-count series, `plots/events/<modality>`, for the
+    /// modalities whose count changed since the last call.
     ///
     /// # Errors
     /// [`RecordError::Log`] when rerun refuses a row.
@@ -662,9 +685,13 @@ impl Recorder {
                 let c = self.palette.rgb(modality);
                 let style = SeriesLines::new().with_names([modality.as_str()]).with_colors([rgb(c)]);
                 self.log_row(&path, &style, true)?;
-                self.named_series.insert(key);
+                self.named_series.insert(key.clone());
             }
-            self.log_row(&path, &Scalars::single(*count as f64), false)?;
+            // A count only changes when an event arrives: a row then, not every scan.
+            if self.last_counts.get(&key) != Some(count) {
+                self.log_row(&path, &Scalars::single(*count as f64), false)?;
+                self.last_counts.insert(key, *count);
+            }
         }
         Ok(())
     }

@@ -319,7 +319,9 @@ fn the_recording_reads_back() {
     assert_eq!(count(salience, "rows"), logged.scans, "one focus salience per scan");
     assert_eq!(instances(salience, "Scalars:scalars"), logged.scans);
     for modality in ["ir", "sound", "visual"] {
-        assert_eq!(count(entity(&report, &format!("plots/events/{modality}")), "rows"), logged.scans);
+        // A row whenever the count changed (at a scan after events of that modality).
+        let rows = count(entity(&report, &format!("plots/events/{modality}")), "rows");
+        assert!((1..=logged.scans).contains(&rows), "{modality}: {rows} rows");
     }
 
     let dome = entity(&report, paths::DOME);

@@ -864,6 +864,21 @@ impl Simulation {
             .collect()
     }
 
+    /// Current pose in the SES frame of every link, in the order of the robot model's links
+    /// (what [`Simulation::link_poses`] gives, without the names). A link whose pose cannot
+    /// be computed gets `None`.
+    #[must_use]
+    pub fn link_poses_in_order(&self) -> Vec<Option<Isometry3<f64>>> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        robot.model().links().iter().map(|l| robot.frame_pose(&l.name, &Isometry3::identity()).ok()).collect()
+    }
+
+    /// Names of the robot's links, in model order.
+    #[must_use]
+    pub fn link_names(&self) -> Vec<&str> {
+        self.robot.as_ref().map_or_else(Vec::new, |r| r.model().links().iter().map(|l| l.name.as_str()).collect())
+    }
+
     /// Current pose, full field-of-view angle (deg) and range (m) of every SPM.
     #[must_use]
     pub fn sensor_poses(&self) -> Vec<(String, Isometry3<f64>, f64, f64)> {
