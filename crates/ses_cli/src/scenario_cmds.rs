@@ -235,6 +235,14 @@ fn print_summary(s: &RunSummary) {
         s.wall_clock_secs,
         s.sim_secs / s.wall_clock_secs.max(1e-9)
     );
+    let w = &s.wall;
+    let share = |x: f64| 100.0 * x / s.wall_clock_secs.max(1e-12);
+    println!(
+        "  wall clock: simulation and SPMs {:.0} %, SES {:.0} %, output and observers {:.0} %",
+        share(w.simulation_secs),
+        share(w.ses_secs),
+        share(w.output_secs)
+    );
     println!(
         "  events {}  rejected {}  purged {}  focus changes {}  bindings {}  task changes {}  scans {}",
         c.events, c.rejected, c.purged, c.foa_changes, c.bindings, c.task_changes, c.scans

@@ -102,8 +102,22 @@ pub struct RunSummary {
     pub sim_secs: f64,
     /// Wall-clock seconds.
     pub wall_clock_secs: f64,
+    /// Where the wall-clock time went (physics and SPMs, the SES, observers).
+    pub wall: WallShares,
     /// Counts of lines and scans.
     pub counts: Counts,
+}
+
+/// Wall-clock seconds by part of the loop (not in the results stream: it is not
+/// deterministic).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WallShares {
+    /// Physics steps with the SPMs' sampling (ray casts, detection, measurement).
+    pub simulation_secs: f64,
+    /// The SES: posting, scans (focus and binding), task changes.
+    pub ses_secs: f64,
+    /// Observers (a recording, the invariant checker) and writing the results stream.
+    pub output_secs: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -170,6 +184,7 @@ pub fn run(
     }
     let step_secs = sim.as_ref().map_or(f64::INFINITY, Simulation::timestep_secs);
     let mut step_index: u64 = 0;
+    let mut shares = WallShares::default();
     loop {
         // The next thing to happen, with ties in a fixed order: a physics step, an SPM's
         // input whose latency has passed, a task change, a replayed event, the scan.
@@ -187,17 +202,21 @@ pub fn run(
         };
         match what {
             Next::Step => {
+                let started = Instant::now();
                 if let Some(sim) = &mut sim {
                     sim.step(t);
                 }
+                shares.simulation_secs += started.elapsed().as_secs_f64();
                 step_index += 1;
             }
             Next::Release => {
                 let Some((t, input)) = sim.as_mut().and_then(|s| s.pop_release(t)) else { continue };
-                post(&mut ses, &mut results, observer, t, input)?;
+                post(&mut ses, &mut results, observer, t, input, &mut shares)?;
             }
             Next::Scan => {
+                let started = Instant::now();
                 let scan = ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+                shares.ses_secs += started.elapsed().as_secs_f64();
                 results.scanned();
                 emit_purges(&mut ses, &mut results, observer, t)?;
                 let node = scan.focus.as_ref().map(|f| f.node);
@@ -212,7 +231,7 @@ pub fn run(
                 }
                 observer.scan(t, &ses, &scan).map_err(RunError::Observer)?;
                 if let Some(sim) = &mut sim {
-                    sim.on_focus(scan.focus.as_ref());
+                    sim.on_focus_at(scan.focus.as_ref(), scan.focus.as_ref().and_then(|f| focus_range(&ses, f)));
                     observer.world(t, sim).map_err(RunError::Observer)?;
                 }
                 if t - last_progress >= 1.0 {
@@ -236,7 +255,9 @@ pub fn run(
                             Err(e) => results.rejected(t, "task", &e)?,
                         }
                     }
-                    Kind::Event => post(&mut ses, &mut results, observer, t, scenario.events[i].to_input())?,
+                    Kind::Event => {
+                        post(&mut ses, &mut results, observer, t, scenario.events[i].to_input(), &mut shares)?;
+                    }
                 }
             }
         }
@@ -244,10 +265,18 @@ pub fn run(
     observer.progress(duration, duration);
     results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
     let wall_clock_secs = wall.elapsed().as_secs_f64();
+    shares.output_secs = (wall_clock_secs - shares.simulation_secs - shares.ses_secs).max(0.0);
     let counts = results.counts();
     let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
     out.flush()?;
-    Ok(RunSummary { scenario: scenario.scenario.name.clone(), seed, sim_secs: duration, wall_clock_secs, counts })
+    Ok(RunSummary {
+        scenario: scenario.scenario.name.clone(),
+        seed,
+        sim_secs: duration,
+        wall_clock_secs,
+        wall: shares,
+        counts,
+    })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -258,6 +287,18 @@ enum Next {
     Scan,
 }
 
+/// The range of a focus: the share-weighted mean range of its contributing events that
+/// carry one (`None` when none does).
+fn focus_range(ses: &Ses, focus: &ses_core::Focus) -> Option<f64> {
+    let (sum, weight) = focus
+        .contributors
+        .iter()
+        .filter_map(|c| ses.event(c.event).and_then(|e| e.range_m).map(|r| (r, c.share)))
+        .filter(|(r, w)| r.is_finite() && *r > 0.0 && *w > 0.0)
+        .fold((0.0, 0.0), |(s, w), (r, share)| (s + r * share, w + share));
+    (weight > 0.0).then(|| sum / weight)
+}
+
 /// Posts one input through the same path whatever produced it: replay or simulated SPM.
 fn post<W: Write>(
     ses: &mut Ses,
@@ -265,10 +306,14 @@ fn post<W: Write>(
     observer: &mut dyn Observer,
     t: f64,
     input: EventInput,
+    shares: &mut WallShares,
 ) -> Result<(), RunError> {
     observer.input(t, &input);
     let spm = input.spm.clone();
-    match ses.post(input, t) {
+    let started = Instant::now();
+    let posted = ses.post(input, t);
+    shares.ses_secs += started.elapsed().as_secs_f64();
+    match posted {
         Ok(id) => {
             emit_purges(ses, results, observer, t)?;
             if let Some(e) = ses.event(id) {

@@ -161,6 +161,9 @@ pub enum Detects {
     Face,
     /// Sources with a colour (colour segmentation).
     Colour,
+    /// Objects recognised by kind (Robonaut's object recognition: a wrench, a drill); the
+    /// identifier is the source's `kind`. Occluders are not objects.
+    Object,
     /// Sources near the sensor (hand proximity).
     Proximity,
     /// Sources touching the sensor (palm touch).
@@ -186,7 +189,7 @@ impl Detects {
             Self::Motion => (15.0, 0.2, 30.0, 6.8),
             Self::Sound => (15.0, 0.2, 30.0, 8.5),
             Self::Face => (0.3, 0.8, 60.0, 0.5),
-            Self::Colour => (0.3, 0.5, 60.0, 0.5),
+            Self::Colour | Self::Object => (0.3, 0.5, 60.0, 0.5),
             Self::Proximity | Self::Touch | Self::ArmStopped | Self::Gripper | Self::Force => (5.0, 0.5, 60.0, 2.0),
         }
     }

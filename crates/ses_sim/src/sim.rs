@@ -715,6 +715,7 @@ impl Simulation {
             Detects::Sound => source.spec.sound.iter().any(|iv| iv.contains(t)),
             Detects::Face => source.spec.face.is_some(),
             Detects::Colour => source.spec.colour.is_some(),
+            Detects::Object => source.spec.kind != "occluder",
             Detects::Proximity | Detects::Touch => true,
             Detects::ArmStopped | Detects::Gripper | Detects::Force => false,
         }
@@ -761,6 +762,7 @@ impl Simulation {
             identifier = match spm.spec.detects {
                 Detects::Face => src.face.clone(),
                 Detects::Colour => src.colour.clone(),
+                Detects::Object => Some(src.kind.clone()),
                 _ => None,
             };
             source_name = Some(src.name.clone());
@@ -795,15 +797,38 @@ impl Simulation {
     }
 
     /// The head controller: with `controller = "follow"`, every head turns toward the focus
-    /// of attention (within its joints' limits and velocities).
+    /// of attention (within its joints' limits and velocities), as a direction seen from the
+    /// SES frame's origin. See [`Simulation::on_focus_at`] for a focus at a known range.
     pub fn on_focus(&mut self, focus: Option<&Focus>) {
+        self.on_focus_at(focus, None);
+    }
+
+    /// As [`Simulation::on_focus`], for a focus whose events put it `range_m` from the SES
+    /// frame's origin: each head aims from its pan joint at that point, so a head mounted far
+    /// from the origin (Robonaut's, 0.8 m above its chest) looks at the thing, not parallel to
+    /// the direction in which the chest sees it.
+    pub fn on_focus_at(&mut self, focus: Option<&Focus>, range_m: Option<f64>) {
         let (Some(robot), Some(focus)) = (&mut self.robot, focus) else { return };
         if self.head.controller != HeadController::Follow {
             return;
         }
+        let range = range_m.filter(|r| r.is_finite() && *r > 0.0);
+        let target = unit_from_az_el(focus.az_deg, focus.el_deg) * range.unwrap_or(1.0);
+        let ses_from_base = robot.frame_pose(&self.ses_frame, &Isometry3::identity()).ok().map(|p| p.inverse());
         for (pan, tilt) in self.head.pan.iter().zip(&self.head.tilt) {
-            let _ = robot.set_joint_target(pan, focus.az_deg.to_radians());
-            let _ = robot.set_joint_target(tilt, focus.el_deg.to_radians());
+            let origin = range.and_then(|_| {
+                let model = robot.model();
+                let joint = &model.joints()[model.joint_index(pan).ok()?];
+                let parent = &model.links()[joint.parent_link].name;
+                let base_from_joint = robot.frame_pose(parent, &joint.parent_from_joint).ok()?;
+                Some((ses_from_base? * base_from_joint).translation.vector)
+            });
+            let (az, el) = match origin {
+                Some(origin) if (target - origin).norm() > 1e-6 => az_el_from_unit(&(target - origin)),
+                _ => (focus.az_deg, focus.el_deg),
+            };
+            let _ = robot.set_joint_target(pan, az.to_radians());
+            let _ = robot.set_joint_target(tilt, el.to_radians());
         }
     }
 
