@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod dome;
 mod recording;
+mod report;
 mod scenario_cmds;
 
 /// The Sensory Ego-Sphere testbed.
@@ -29,6 +30,8 @@ enum Command {
     Batch(scenario_cmds::BatchArgs),
     /// Node, edge and spacing statistics of a dome.
     Dome(dome::DomeArgs),
+    /// Run the seed's experiments and write a report: tables beside the seed's numbers, and plots.
+    Report(report::ReportArgs),
 }
 
 /// How a command failed, which decides the exit status.
@@ -46,6 +49,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Check(args) => scenario_cmds::check(&args),
         Command::Batch(args) => scenario_cmds::batch(&args),
         Command::Dome(args) => dome::run(&args),
+        Command::Report(args) => report::run(&args),
     }
 }
 

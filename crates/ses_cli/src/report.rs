@@ -1,0 +1,92 @@
+//! `ses report`: runs the seed's experiments and writes the report folder.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::anyhow;
+
+use crate::Failure;
+
+/// Arguments of `ses report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// The folder to write `report.md`, `report.json` and the plots into.
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// At most this many randomised trials of each kind (default: the full counts).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Seed of every trial.
+    #[arg(long, default_value_t = 2004)]
+    seed: u64,
+    /// Worker threads (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+}
+
+/// A sibling of `out` for the report being written, so that a failure leaves `out` as it was.
+fn staging(out: &Path, what: &str) -> Result<PathBuf, Failure> {
+    let name =
+        out.file_name().ok_or_else(|| Failure::BadInput(anyhow!("--out {}: not a folder name", out.display())))?;
+    let mut staged = std::ffi::OsString::from(".");
+    staged.push(name);
+    staged.push(format!(".{what}-{}", std::process::id()));
+    Ok(out.with_file_name(staged))
+}
+
+pub fn run(args: &ReportArgs) -> Result<(), Failure> {
+    let out = &args.out;
+    if out.exists() && !(out.is_dir() && (out.join("report.md").exists() || is_empty_dir(out))) {
+        return Err(Failure::BadInput(anyhow!(
+            "--out {}: exists and is not a report folder (no report.md); refusing to replace it",
+            out.display()
+        )));
+    }
+    if args.trials == Some(0) {
+        return Err(Failure::BadInput(anyhow!("--trials 0: expected at least 1")));
+    }
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| Failure::BadInput(anyhow!("{}: cannot create the folder: {e}", parent.display())))?;
+    }
+    let mut options = match args.trials {
+        Some(n) => ses_report::ReportOptions::reduced(n),
+        None => ses_report::ReportOptions::default(),
+    };
+    options.seed = args.seed;
+    options.jobs = args.jobs.unwrap_or(0);
+    let start = Instant::now();
+    let report = ses_report::run(&options).map_err(|e| Failure::Run(e.into()))?;
+    let staged = staging(out, "partial")?;
+    let _ = std::fs::remove_dir_all(&staged);
+    if let Err(e) = ses_report::write(&report, &staged) {
+        let _ = std::fs::remove_dir_all(&staged);
+        return Err(Failure::Run(e.into()));
+    }
+    // Swap the finished folder into place; an old report is moved aside first and removed
+    // only once the new one is there.
+    let old = staging(out, "old")?;
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old).map_err(|e| Failure::Run(anyhow!("{}: cannot replace it: {e}", out.display())))?;
+    }
+    if let Err(e) = std::fs::rename(&staged, out) {
+        if had_old {
+            let _ = std::fs::rename(&old, out);
+        }
+        let _ = std::fs::remove_dir_all(&staged);
+        return Err(Failure::Run(anyhow!("{}: cannot move the report into place: {e}", out.display())));
+    }
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    println!("report written to {} in {:.1} s", out.display(), start.elapsed().as_secs_f64());
+    for (name, secs) in &report.timings_secs {
+        println!("  {name:<24} {secs:>7.1} s");
+    }
+    Ok(())
+}
+
+fn is_empty_dir(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_none())
+}

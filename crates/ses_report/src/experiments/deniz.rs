@@ -1,0 +1,124 @@
+//! Experiment 7, against Deniz et al. (seed Fig. 16): a person and an object, both seen by
+//! the simulated ISAC; then the person speaks, and the sound must move the focus of attention
+//! to the person. Variants place the two at random (20-35 deg apart, both in view).
+
+use std::sync::Arc;
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+use ses_core::Dome;
+use ses_sim::scenario::{GazePoint, Scenario};
+
+use super::attention::Timeline;
+use super::position_m;
+use crate::record::{Recording, record};
+use crate::score::{self, BindingScore};
+use crate::stats::{Rate, mean};
+use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
+
+/// One run, as scored.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// The source the focus was on just before the sound started.
+    pub before: Option<String>,
+    /// Seconds from the sound's first detection to a focus on the person with the person's
+    /// face among its contributors (`None`: never).
+    pub to_person_secs: Option<f64>,
+    /// Whether the focus was on the person at the end of the run.
+    pub on_person_at_end: bool,
+}
+
+impl Outcome {
+    fn of(rec: &Recording) -> Self {
+        let onset = rec.events.iter().find(|e| e.sensor == "sound").map_or(f64::INFINITY, |e| e.t_detect);
+        let before = rec
+            .scans
+            .iter()
+            .rfind(|s| s.t < onset)
+            .and_then(|s| s.focus.as_ref())
+            .and_then(|f| rec.focus_source(f))
+            .map(str::to_owned);
+        let on_person = |scan: &crate::record::ScanRecord| {
+            scan.focus.as_ref().is_some_and(|f| {
+                rec.focus_source(f) == Some("person")
+                    && f.contributors.iter().any(|(id, _)| rec.event(*id).is_some_and(|e| e.spm == "face_detection"))
+            })
+        };
+        let to_person_secs = rec.scans.iter().filter(|s| s.t >= onset).find(|s| on_person(s)).map(|s| s.t - onset);
+        let on_person_at_end = rec.scans.last().is_some_and(on_person);
+        Self { before, to_person_secs, on_person_at_end }
+    }
+}
+
+/// Experiment 7's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DenizResult {
+    /// The file's run.
+    pub network: Timeline,
+    /// Its outcome.
+    pub outcome: Outcome,
+    /// Binding scores of the file's run.
+    pub binding: BindingScore,
+    /// Variants in which the focus was on the object before the sound.
+    pub variants_object_before: Rate,
+    /// Variants in which the focus reached the person after the sound.
+    pub variants_reached_person: Rate,
+    /// Of the variants with the focus on the object before the sound, those in which the
+    /// sound moved it to the person.
+    pub variants_moved_by_sound: Rate,
+    /// Mean seconds from the sound to the person, where reached.
+    pub mean_to_person_secs: f64,
+    /// Every variant.
+    pub variants: Vec<Outcome>,
+}
+
+fn place(base: &Scenario, seed: u64) -> Scenario {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let az_person = rng.random_range(-25.0..25.0);
+    let sep = rng.random_range(20.0..35.0);
+    let az_object = if rng.random_bool(0.5) { az_person + sep } else { az_person - sep };
+    let el_person = rng.random_range(-3.0..3.0);
+    let el_object = rng.random_range(-20.0..0.0);
+    let mut s = base.clone();
+    for source in &mut s.sources {
+        source.position = if source.name == "person" {
+            position_m(rng.random_range(1.3..2.0), az_person, el_person)
+        } else {
+            position_m(rng.random_range(0.9..1.5), az_object, el_object)
+        };
+    }
+    if let Some(robot) = &mut s.robot {
+        robot.head.script =
+            vec![GazePoint { at: 0.0, az: (az_person + az_object) / 2.0, el: (el_person + el_object) / 2.0 }];
+    }
+    s
+}
+
+/// Runs experiment 7.
+///
+/// # Errors
+/// A scenario or run failure.
+pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, ReportError> {
+    let base = load_scenario("deniz.toml")?;
+    let seed = trial_seed(options.seed, "deniz", 0);
+    let rec = record(&base, seed, dome)?;
+    let variants = par_map(options.trials.variants, options.jobs, |i| {
+        let seed = trial_seed(options.seed, "deniz-variant", i);
+        Ok(Outcome::of(&record(&place(&base, seed), seed, dome)?))
+    })?;
+    let object_before = |o: &Outcome| o.before.as_deref().is_some_and(|b| b != "person");
+    let reached: Vec<f64> = variants.iter().filter_map(|o| o.to_person_secs).collect();
+    Ok(DenizResult {
+        network: Timeline::of(&rec),
+        outcome: Outcome::of(&rec),
+        binding: score::binding(&rec),
+        variants_object_before: Rate::of(variants.iter().map(object_before)),
+        variants_reached_person: Rate::of(variants.iter().map(|o| o.to_person_secs.is_some())),
+        variants_moved_by_sound: Rate::of(
+            variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_secs.is_some()),
+        ),
+        mean_to_person_secs: mean(&reached),
+        variants,
+    })
+}

@@ -1,0 +1,199 @@
+//! Experiment 2, temporal binding (seed Table 6).
+//!
+//! Persons A and B, each moving, speaking and seen (IR, sound, face), 5, 10 or 15 deg apart;
+//! B appears first, A 1-4 s later. Each trial runs the simulated ISAC to collect each
+//! person's first event per modality, then replays the six through the whole SES (max_edges
+//! 2, T_B below the gap) once with the seed's temporal binder and once with ours. Success:
+//! A's three events bound and none of B's, as the seed counts it.
+
+use std::sync::Arc;
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+use ses_core::{Dome, TemporalBinder};
+use ses_sim::scenario::{GazePoint, Interval, Scenario};
+
+use super::position_m;
+use crate::record::{EventRecord, record, replay_scenario};
+use crate::stats::Rate;
+use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
+
+/// Separations of Table 6, degrees.
+pub const SEPARATIONS_DEG: [f64; 3] = [5.0, 10.0, 15.0];
+/// The seed's success rates (%), per separation.
+pub const SEED_SUCCESS: [f64; 3] = [50.0, 75.0, 100.0];
+/// The seed's rates of trials with falsely bound events (%).
+pub const SEED_FALSELY_BOUND: [f64; 3] = [50.0, 25.0, 0.0];
+/// The binders compared: the seed's and ours.
+pub const BINDERS: [TemporalBinder; 2] = [TemporalBinder::Dissertation, TemporalBinder::Gated];
+
+/// How one binding came out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A's three events and nothing of B's.
+    Success,
+    /// Something of B's was bound.
+    FalselyBound,
+    /// Not all of A's events were bound, and none of B's.
+    Missed,
+}
+
+/// One trial.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trial {
+    /// Separation between the persons, degrees.
+    pub separation_deg: f64,
+    /// Time between the presentations, seconds.
+    pub gap_secs: f64,
+    /// T_B used, seconds (below the gap).
+    pub t_b_secs: f64,
+    /// Outcome with the seed's binder and with ours.
+    pub outcome: [Outcome; 2],
+    /// Whether the focus was on person A, per binder (the same scan either way).
+    pub focus_on_a: bool,
+}
+
+/// One row of Table 6.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Separation, degrees.
+    pub separation_deg: f64,
+    /// Success rate, seed's binder then ours.
+    pub success: [Rate; 2],
+    /// Rate of trials with falsely bound events, seed's binder then ours.
+    pub falsely_bound: [Rate; 2],
+    /// How often the focus was on A.
+    pub focus_on_a: Rate,
+}
+
+/// Experiment 2's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TemporalResult {
+    /// Table 6.
+    pub rows: Vec<Row>,
+    /// Success rates by gap (1-2, 2-3, 3-4 s), all separations, seed's binder then ours.
+    pub by_gap: Vec<(String, [Rate; 2])>,
+    /// Trials dropped because a modality detected nothing.
+    pub incomplete: usize,
+    /// Every trial.
+    pub trials: Vec<Trial>,
+}
+
+fn collect(
+    base: &Scenario,
+    dome: &Arc<Dome>,
+    seed: u64,
+    sep: f64,
+) -> Result<Option<(Trial, Vec<EventRecord>)>, ReportError> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let gap = rng.random_range(1.0..4.0);
+    let t_b = gap * rng.random_range(0.5..0.9);
+    let az_b = rng.random_range(-45.0..45.0);
+    let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let az_a = az_b + sign * sep;
+    let el = rng.random_range(-3.0..3.0);
+    let r = rng.random_range(1.2..2.0);
+    let onset_b = 0.5;
+    let onset_a = onset_b + gap;
+    let end = onset_a + 1.5;
+    let mut s = base.clone();
+    s.scenario.duration = end;
+    for source in &mut s.sources {
+        let (az, onset) = if source.name == "person A" { (az_a, onset_a) } else { (az_b, onset_b) };
+        source.position = position_m(r, az, el);
+        source.present = Some(Interval { from: onset, to: end + 1.0 });
+        source.sound = vec![Interval { from: onset, to: end + 1.0 }];
+    }
+    if let Some(robot) = &mut s.robot {
+        robot.head.script = vec![GazePoint { at: 0.0, az: (az_a + az_b) / 2.0, el }];
+    }
+    let rec = record(&s, seed, dome)?;
+    let mut events = Vec::new();
+    for person in ["person A", "person B"] {
+        for sensor in ["ir", "sound", "visual"] {
+            match rec.events.iter().find(|e| e.sensor == sensor && e.source.as_deref() == Some(person)) {
+                Some(e) => events.push(e.clone()),
+                None => return Ok(None),
+            }
+        }
+    }
+    let trial =
+        Trial { separation_deg: sep, gap_secs: gap, t_b_secs: t_b, outcome: [Outcome::Missed; 2], focus_on_a: false };
+    Ok(Some((trial, events)))
+}
+
+fn bind(
+    base: &Scenario,
+    dome: &Arc<Dome>,
+    seed: u64,
+    trial: &mut Trial,
+    events: &[EventRecord],
+) -> Result<(), ReportError> {
+    let mut replay: Vec<_> = events.iter().map(EventRecord::to_replay).collect();
+    replay.sort_by(|a, b| a.t.total_cmp(&b.t));
+    for (k, binder) in BINDERS.iter().enumerate() {
+        let mut s = replay_scenario(base, "temporal-binding-replay", replay.clone(), Vec::new(), 0.0);
+        s.binding.temporal = *binder;
+        s.binding.t_b = trial.t_b_secs;
+        let rec = record(&s, seed, dome)?;
+        let Some(scan) = rec.last_scan() else { continue };
+        let count = |person: &str| scan.binding.iter().filter(|&&id| rec.source_of(id) == Some(person)).count();
+        let (a, b) = (count("person A"), count("person B"));
+        trial.outcome[k] = if b > 0 {
+            Outcome::FalselyBound
+        } else if a == 3 {
+            Outcome::Success
+        } else {
+            Outcome::Missed
+        };
+        trial.focus_on_a = scan.focus.as_ref().and_then(|f| rec.focus_source(f)) == Some("person A");
+    }
+    Ok(())
+}
+
+/// Runs experiment 2.
+///
+/// # Errors
+/// A scenario or run failure.
+pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, ReportError> {
+    let base = load_scenario("temporal-binding.toml")?;
+    let n = options.trials.temporal;
+    let outcomes = par_map(3 * n, options.jobs, |i| {
+        let sep = SEPARATIONS_DEG[i / n];
+        let seed = trial_seed(options.seed, "temporal", i);
+        let Some((mut trial, events)) = collect(&base, dome, seed, sep)? else { return Ok(None) };
+        bind(&base, dome, seed, &mut trial, &events)?;
+        Ok(Some(trial))
+    })?;
+    let incomplete = outcomes.iter().filter(|o| o.is_none()).count();
+    let trials: Vec<Trial> = outcomes.into_iter().flatten().collect();
+    let rows = SEPARATIONS_DEG
+        .iter()
+        .map(|&sep| {
+            let of = |f: &dyn Fn(&Trial) -> bool| Rate::of(trials.iter().filter(|t| t.separation_deg == sep).map(f));
+            Row {
+                separation_deg: sep,
+                success: [0, 1].map(|k| of(&|t| t.outcome[k] == Outcome::Success)),
+                falsely_bound: [0, 1].map(|k| of(&|t| t.outcome[k] == Outcome::FalselyBound)),
+                focus_on_a: of(&|t| t.focus_on_a),
+            }
+        })
+        .collect();
+    let by_gap = [(1.0, 2.0), (2.0, 3.0), (3.0, 4.0)]
+        .iter()
+        .map(|&(lo, hi)| {
+            let rates = [0, 1].map(|k| {
+                Rate::of(
+                    trials
+                        .iter()
+                        .filter(|t| lo <= t.gap_secs && t.gap_secs < hi)
+                        .map(|t| t.outcome[k] == Outcome::Success),
+                )
+            });
+            (format!("{lo:.0}-{hi:.0} s"), rates)
+        })
+        .collect();
+    Ok(TemporalResult { rows, by_gap, incomplete, trials })
+}

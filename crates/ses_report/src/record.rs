@@ -1,0 +1,285 @@
+//! Everything a run did, as the experiments score it: the registered events with their
+//! ground-truth sources, every attention scan with its focus and bound group, and the task
+//! changes. Filled by an [`Observer`] of `ses_sim::runner::run`, so simulated and replayed
+//! trials are recorded the same way.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use ses_core::{Dome, EventId, EventInput, NodeId, Scan, Ses};
+use ses_sim::runner::{self, Observer};
+use ses_sim::scenario::{ReplayEvent, Scenario, ScenarioSection, TaskSpec};
+
+use crate::ReportError;
+
+/// One registered event, as the SES stored it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EventRecord {
+    /// The event's id in its run.
+    pub id: EventId,
+    /// Module name.
+    pub spm: String,
+    /// Modality.
+    pub sensor: String,
+    /// Identity.
+    pub identifier: Option<String>,
+    /// Words.
+    pub tags: Vec<String>,
+    /// Azimuth, degrees.
+    pub az_deg: f64,
+    /// Elevation, degrees; `None` for a one-dimensional event.
+    pub el_deg: Option<f64>,
+    /// Registration node.
+    pub node: NodeId,
+    /// Detection time, seconds.
+    pub t_detect: f64,
+    /// Posting time, seconds.
+    pub t_posted: f64,
+    /// Age limit, seconds.
+    pub age_limit_secs: f64,
+    /// Confidence.
+    pub confidence: f64,
+    /// Range, metres.
+    pub range_m: Option<f64>,
+    /// Ground truth: the source that caused it (`None` for a false alarm).
+    pub source: Option<String>,
+    /// Habituation `H` the pre-filter gave it.
+    pub habituation: f64,
+}
+
+impl EventRecord {
+    /// The event as a replayed `[[event]]`: posted at the same time with the same latency, so
+    /// it gets the same detection time.
+    #[must_use]
+    pub fn to_replay(&self) -> ReplayEvent {
+        ReplayEvent {
+            t: self.t_posted,
+            spm: self.spm.clone(),
+            sensor: self.sensor.clone(),
+            az: self.az_deg,
+            el: self.el_deg,
+            identifier: self.identifier.clone(),
+            tags: self.tags.clone(),
+            confidence: self.confidence,
+            latency: self.t_posted - self.t_detect,
+            age_limit: self.age_limit_secs,
+            range: self.range_m,
+            source: self.source.clone(),
+            attributes: BTreeMap::new(),
+        }
+    }
+
+    /// Whether the event is live at `t`: posted and not yet expired.
+    #[must_use]
+    pub fn live_at(&self, t: f64) -> bool {
+        self.t_posted <= t && (t - self.t_detect) / self.age_limit_secs < 1.0
+    }
+}
+
+/// The focus of attention of one scan.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FocusRecord {
+    /// Winning node.
+    pub node: NodeId,
+    /// Its azimuth, degrees.
+    pub az_deg: f64,
+    /// Its elevation, degrees.
+    pub el_deg: f64,
+    /// Its salience.
+    pub salience: f64,
+    /// Contributing events and their shares, largest first.
+    pub contributors: Vec<(EventId, f64)>,
+}
+
+/// One attention scan.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ScanRecord {
+    /// Time, seconds.
+    pub t: f64,
+    /// The focus, `None` when nothing was salient.
+    pub focus: Option<FocusRecord>,
+    /// The bound group (empty when nothing was bound).
+    pub binding: Vec<EventId>,
+}
+
+/// A whole run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recording {
+    /// Registered events in posting order.
+    pub events: Vec<EventRecord>,
+    /// Every scan in time order.
+    pub scans: Vec<ScanRecord>,
+    /// Task changes: time, name, value.
+    pub tasks: Vec<(f64, String, f64)>,
+    index: BTreeMap<EventId, usize>,
+}
+
+impl Recording {
+    /// The event with this id.
+    #[must_use]
+    pub fn event(&self, id: EventId) -> Option<&EventRecord> {
+        self.index.get(&id).map(|&i| &self.events[i])
+    }
+
+    /// The ground-truth source of an event (`None` for a false alarm or an unknown id).
+    #[must_use]
+    pub fn source_of(&self, id: EventId) -> Option<&str> {
+        self.event(id).and_then(|e| e.source.as_deref())
+    }
+
+    /// The source a focus is on: the one whose events carry the largest share of the
+    /// winning node's salience (ground truth; false alarms count for no source).
+    #[must_use]
+    pub fn focus_source(&self, focus: &FocusRecord) -> Option<&str> {
+        let mut shares: BTreeMap<&str, f64> = BTreeMap::new();
+        for &(id, share) in &focus.contributors {
+            if let Some(source) = self.source_of(id) {
+                *shares.entry(source).or_insert(0.0) += share;
+            }
+        }
+        shares.into_iter().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0))).map(|(s, _)| s)
+    }
+
+    /// The source of the focus at each scan (`None` for no focus).
+    #[must_use]
+    pub fn focus_sources(&self) -> Vec<(f64, Option<&str>)> {
+        self.scans.iter().map(|s| (s.t, s.focus.as_ref().and_then(|f| self.focus_source(f)))).collect()
+    }
+
+    /// The sequence of sources the focus was on, with repeats and empty scans removed.
+    #[must_use]
+    pub fn focus_sequence(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for (_, source) in self.focus_sources() {
+            if let Some(source) = source
+                && out.last().is_none_or(|last| last != source)
+            {
+                out.push(source.to_owned());
+            }
+        }
+        out
+    }
+
+    /// The first event of each (sensor, source) pair, in posting order.
+    #[must_use]
+    pub fn first_per_sensor_and_source(&self) -> Vec<&EventRecord> {
+        let mut seen = std::collections::BTreeSet::new();
+        self.events.iter().filter(|e| seen.insert((e.sensor.clone(), e.source.clone()))).collect()
+    }
+
+    /// The last scan.
+    #[must_use]
+    pub fn last_scan(&self) -> Option<&ScanRecord> {
+        self.scans.last()
+    }
+}
+
+/// The observer that fills a [`Recording`].
+#[derive(Debug, Default)]
+struct Recorder {
+    recording: Recording,
+}
+
+impl Observer for Recorder {
+    fn event(&mut self, _t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+        if let Some(e) = ses.event(id) {
+            let r = &mut self.recording;
+            r.index.insert(id, r.events.len());
+            r.events.push(EventRecord {
+                id,
+                spm: e.spm.clone(),
+                sensor: e.sensor.clone(),
+                identifier: e.identifier.clone(),
+                tags: e.tags.clone(),
+                az_deg: e.az_deg,
+                el_deg: e.el_deg,
+                node: e.node,
+                t_detect: e.t_detect,
+                t_posted: e.t_posted,
+                age_limit_secs: e.age_limit_secs,
+                confidence: e.confidence,
+                range_m: e.range_m,
+                source: e.source.clone(),
+                habituation: e.habituation,
+            });
+        }
+        Ok(())
+    }
+
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+        self.recording.tasks.push((t, name.to_owned(), value));
+        Ok(())
+    }
+
+    fn scan(&mut self, t: f64, _ses: &Ses, scan: &Scan) -> Result<(), String> {
+        let focus = scan.focus.as_ref().map(|f| FocusRecord {
+            node: f.node,
+            az_deg: f.az_deg,
+            el_deg: f.el_deg,
+            salience: f.salience,
+            contributors: f.contributors.iter().map(|c| (c.event, c.share)).collect(),
+        });
+        let binding = scan.binding.as_ref().map(|b| b.events.clone()).unwrap_or_default();
+        self.recording.scans.push(ScanRecord { t, focus, binding });
+        Ok(())
+    }
+}
+
+/// Runs a scenario through `ses_sim::runner::run` and records it.
+///
+/// # Errors
+/// [`ReportError::Run`] when the run fails.
+pub fn record(scenario: &Scenario, seed: u64, dome: &Arc<Dome>) -> Result<Recording, ReportError> {
+    let mut recorder = Recorder::default();
+    runner::run(scenario, seed, Some(Arc::clone(dome)), std::io::sink(), &mut recorder)
+        .map_err(|e| ReportError::Run { scenario: scenario.scenario.name.clone(), message: e.to_string() })?;
+    Ok(recorder.recording)
+}
+
+/// A replay-only scenario: `events` posted as recorded, `tasks` as given, options from
+/// `base`, and a duration that ends with the first scan after the last event (plus `extra`
+/// seconds).
+#[must_use]
+pub fn replay_scenario(
+    base: &Scenario,
+    name: &str,
+    events: Vec<ReplayEvent>,
+    tasks: Vec<TaskSpec>,
+    extra: f64,
+) -> Scenario {
+    let last = events.iter().map(|e| e.t).fold(0.0, f64::max);
+    // The runner scans at k / scan_hz; end at the first such time after the last event.
+    let k = (last * base.ses.scan_hz).floor() + 1.0;
+    let duration = k / base.ses.scan_hz + extra;
+    Scenario {
+        path: PathBuf::from(format!("{name}.toml")),
+        scenario: ScenarioSection { name: name.to_owned(), duration, seed: base.scenario.seed, physics_hz: 60.0 },
+        ses: base.ses.clone(),
+        binding: base.binding.clone(),
+        robot: None,
+        sources: Vec::new(),
+        tasks,
+        events,
+    }
+}
+
+/// An input as a replayed event posted at `t`.
+#[must_use]
+pub fn replay_of(t: f64, input: &EventInput) -> ReplayEvent {
+    ReplayEvent {
+        t,
+        spm: input.spm.clone(),
+        sensor: input.sensor.clone(),
+        az: input.az_deg,
+        el: input.el_deg,
+        identifier: input.identifier.clone(),
+        tags: input.tags.clone(),
+        confidence: input.confidence,
+        latency: input.latency_secs,
+        age_limit: input.age_limit_secs,
+        range: input.range_m,
+        source: input.source.clone(),
+        attributes: BTreeMap::new(),
+    }
+}
