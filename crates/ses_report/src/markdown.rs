@@ -1,8 +1,649 @@
-//! `report.md`.
+//! `report.md`: our numbers beside the seed's, with the difference and why.
 
-use crate::experiments::Report;
+use std::fmt::Write;
+
+use crate::experiments::{Report, attention, habituation, lang, robonaut, spatial, task_relevance, temporal};
+use crate::stats::{Boundary, Rate};
+
+fn pct(r: &Rate) -> String {
+    r.percent()
+}
+
+fn diff_pp(ours: &Rate, seed_percent: f64) -> String {
+    if ours.n == 0 {
+        return "n/a".into();
+    }
+    format!("{:+.1}", 100.0 * ours.p - seed_percent)
+}
+
+fn opt_secs(x: Option<f64>) -> String {
+    x.map_or_else(|| "never".into(), |s| format!("{s:.1} s"))
+}
+
+fn boundary(b: &Boundary) -> String {
+    match b {
+        Boundary::AtOrBelow(x) => format!("<= {x:.2}"),
+        Boundary::At(x) => format!("{x:.2}"),
+        Boundary::Above(x) => format!("> {x:.2}"),
+    }
+}
 
 /// The report as Markdown.
-pub(crate) fn render(report: &Report) -> String {
-    format!("# Report\n\n{report:?}\n")
+pub(crate) fn render(r: &Report) -> String {
+    let mut out = String::new();
+    header(&mut out, r);
+    spatial_section(&mut out, &r.spatial);
+    temporal_section(&mut out, &r.temporal);
+    task_relevance_section(&mut out, &r.task_relevance);
+    habituation_section(&mut out, &r.habituation);
+    attention_section(&mut out, &r.attention);
+    lang_section(&mut out, &r.lang);
+    deniz_section(&mut out, &r.deniz);
+    robonaut_section(&mut out, &r.robonaut);
+    scores_section(&mut out, r);
+    caveats(&mut out);
+    out
+}
+
+fn header(out: &mut String, r: &Report) {
+    let t = &r.options.trials;
+    let total: f64 = r.timings_secs.iter().map(|(_, s)| s).sum();
+    let _ = write!(
+        out,
+        "# The seed's chapter V, reproduced\n\n\
+         Made by `ses report` (seed {seed}; trials: spatial binding {sp} per group, temporal binding {te} per \
+         separation, task relevance {tr} per row, {va} randomised variants of each attention experiment) in \
+         {total:.1} s. The same seed gives the same numbers.\n\n\
+         Every trial goes through `ses_sim::runner::run`: where the seed used ISAC, a simulated ISAC (Rapier, \
+         `robots/isac.urdf`) with the seed's sensor resolutions, latencies, age limits and azimuth errors makes the \
+         events; where the seed replayed recorded data (Lang et al., Robonaut), replayed `[[event]]`s do. The \
+         scenario files are in `scenarios/experiments/`; the trials vary them in code. Every event carries the \
+         name of the source that caused it, which attention and binding never read, so each outcome is scored \
+         against ground truth. Rates are given with their 95% Wilson interval in brackets; \"Δ\" is ours minus \
+         the seed's, in percentage points for rates.\n\n",
+        seed = r.options.seed,
+        sp = t.spatial,
+        te = t.temporal,
+        tr = t.task_relevance,
+        va = t.variants,
+    );
+    out.push_str("| experiment | took |\n|---|---|\n");
+    for (name, secs) in &r.timings_secs {
+        let _ = writeln!(out, "| {name} | {secs:.1} s |");
+    }
+    out.push('\n');
+}
+
+fn spatial_table(out: &mut String, rows: &[spatial::Row], hits: bool) {
+    out.push_str("| max_edges |");
+    for p in spatial::PAIRS {
+        let _ = write!(out, " {p}: ours | seed | Δ |");
+    }
+    out.push_str("\n|---|");
+    out.push_str(&"---|---|---|".repeat(3));
+    out.push('\n');
+    for (m, row) in rows.iter().enumerate() {
+        let _ = write!(out, "| {} |", row.max_edges);
+        for c in 0..3 {
+            let (ours, seed) = if hits {
+                (&row.hits[c], spatial::SEED_HITS[m][c])
+            } else {
+                (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c])
+            };
+            let _ = write!(out, " {} | {seed}% | {} |", pct(ours), diff_pp(ours, seed));
+        }
+        out.push('\n');
+    }
+    out.push('\n');
+}
+
+fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
+    let _ = write!(
+        out,
+        "## 1. Spatial binding (Table 5, Fig. 10-12)\n\n\
+         Group A: one rattle makes an IR, a sound and an orange colour event ({a} trials); group B: three \
+         presentations, the IR and sound ones each 15-30 deg to either side of the colour one, one event each \
+         ({b} trials; {inc} trials dropped because a module saw nothing). Each trial's first event per modality \
+         is registered in a fresh SES (a_I = 200) with max_edges 1, 2 and 3; every event reaching the winning \
+         node is bound. The seed had 16 trials per group.\n\n\
+         Our azimuth errors against the visual event (group A): IR {ir_m:.2} ± {ir_s:.2} deg, sound {so_m:.2} \
+         ± {so_s:.2} deg; the seed measured {sir_m} ± {sir_s} and {sso_m} ± {sso_s}.\n\n\
+         **Hits (group A), one-dimensional events on the horizon:**\n\n",
+        a = s.trials_a,
+        b = s.trials_b,
+        inc = s.incomplete,
+        ir_m = s.ir_error.0,
+        ir_s = s.ir_error.1,
+        so_m = s.sound_error.0,
+        so_s = s.sound_error.1,
+        sir_m = spatial::SEED_IR_ERROR.0,
+        sir_s = spatial::SEED_IR_ERROR.1,
+        sso_m = spatial::SEED_SOUND_ERROR.0,
+        sso_s = spatial::SEED_SOUND_ERROR.1,
+    );
+    spatial_table(out, &s.rows, true);
+    out.push_str("**False alarms (group B):**\n\n");
+    spatial_table(out, &s.rows, false);
+    let within_n = s.rows.first().map_or(0, |r| r.hits_within_resolution[0].n);
+    let _ = write!(
+        out,
+        "The seed kept for group A only trials whose IR and sound events lay within their 15 deg resolution \
+         (8 of its 57, plus 8 it corrected by 15 deg). On our {within_n} such trials the hits are:\n\n\
+         | max_edges | IR + vision | sound + vision | IR + sound + vision |\n|---|---|---|---|\n"
+    );
+    for row in &s.rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} |",
+            row.max_edges,
+            pct(&row.hits_within_resolution[0]),
+            pct(&row.hits_within_resolution[1]),
+            pct(&row.hits_within_resolution[2])
+        );
+    }
+    let e2 = s.rows.get(1);
+    // How many of our 18 cells lie inside the seed's own 95% interval (k of 16).
+    let mut inside = 0;
+    for (m, row) in s.rows.iter().enumerate() {
+        for c in 0..3 {
+            for (ours, seed) in
+                [(&row.hits[c], spatial::SEED_HITS[m][c]), (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c])]
+            {
+                let (lo, hi) = crate::stats::wilson((seed / 100.0 * 16.0).round() as usize, 16);
+                if lo <= ours.p && ours.p <= hi {
+                    inside += 1;
+                }
+            }
+        }
+    }
+    let rising = (0..3).all(|c| s.rows.windows(2).all(|w| w[1].false_alarms[c].p >= w[0].false_alarms[c].p));
+    let _ = write!(
+        out,
+        "\n**Why the numbers differ.** The seed's rates rest on 16 trials per group, so each of its cells has \
+         a 95% interval some 40 points wide (15 of 16 is 72-99%); {inside} of our 18 cells lie inside the \
+         seed's own interval for that cell. At max_edges 2, hits ({h2}) against false alarms ({f2}) for IR + \
+         vision. Our false alarms for all three events together are lower than the seed's because binding all \
+         three needs both the IR and the sound presentation, each 15-30 deg from the colour one, to reach one \
+         node; in the seed's group B the three may have been closer (its text gives only the 15-30 deg range). \
+         The seed's anomaly (fewer false alarms at max_edges 3 than at 2) {anomaly}.\n\n\
+         **With the seed's first design for one-dimensional events** (`one_d = \"band\"`: incidence spread from \
+         every node along el -45..10 with a_I halved), on the same events:\n\n",
+        h2 = e2.map_or_else(String::new, |r| pct(&r.hits[0])),
+        f2 = e2.map_or_else(String::new, |r| pct(&r.false_alarms[0])),
+        anomaly = if rising {
+            "does not appear: with many trials the false-alarm rate grows with the spread, as it must"
+        } else {
+            "appears in our numbers too, in at least one column"
+        },
+    );
+    out.push_str("| max_edges | IR + vision hits | sound + vision hits | all three hits | IR + vision false alarms |\n|---|---|---|---|---|\n");
+    for row in &s.rows_band {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} |",
+            row.max_edges,
+            pct(&row.hits[0]),
+            pct(&row.hits[1]),
+            pct(&row.hits[2]),
+            pct(&row.false_alarms[0])
+        );
+    }
+    let _ = write!(
+        out,
+        "\nThe band binds far less: `ses_core` sums the kernels of all band nodes at each node, so a single \
+         one-dimensional event reaches a salience of about 3.5-4 somewhere along the band (where the dome's \
+         nodes happen to pack most band nodes, often near el -30), against 1 for a point event; the winner is \
+         then decided by the band's shape, not by the visual event, which is often not among its contributors. \
+         The seed dropped the band after its attention experiment (\"there was no need to spread incidence \
+         from one-dimensional sensors along a longitudinal axis\"), and our main table uses the horizon.\n\n\
+         **The probabilistic baseline** (eq 5.1-5.2): for each trial, the probability that the IR (sound) event \
+         actually lay within e of the visual one, given its detected offset, with the error modelled as normal \
+         with the mean and sd of the error magnitude measured on our group A (as the seed took its from its data) \
+         and either sign equally likely; the product for all three (eq 5.2). Averaged over group A it gives the \
+         hit probability, over group B the false-alarm probability; e runs over 0..62 deg. Areas under the curves: \
+         {a0:.3}, {a1:.3}, {a2:.3}. At our false-alarm rate the baseline's hit rate would be:\n\n\
+         | max_edges | IR + vision: ours / baseline | sound + vision | all three |\n|---|---|---|---|\n",
+        a0 = s.roc_auc[0],
+        a1 = s.roc_auc[1],
+        a2 = s.roc_auc[2],
+    );
+    for row in &s.rows {
+        let _ = writeln!(
+            out,
+            "| {} | {:.1}% / {:.1}% | {:.1}% / {:.1}% | {:.1}% / {:.1}% |",
+            row.max_edges,
+            100.0 * row.hits[0].p,
+            100.0 * row.baseline_hit_at_our_false_alarm[0],
+            100.0 * row.hits[1].p,
+            100.0 * row.baseline_hit_at_our_false_alarm[1],
+            100.0 * row.hits[2].p,
+            100.0 * row.baseline_hit_at_our_false_alarm[2],
+        );
+    }
+    let above = s
+        .rows
+        .iter()
+        .map(|row| (0..3).filter(|&c| row.hits[c].p >= row.baseline_hit_at_our_false_alarm[c] - 1e-9).count())
+        .sum::<usize>();
+    let _ = write!(
+        out,
+        "\n{above} of our 9 points lie on or above the baseline's curve (the seed found its points \"almost \
+         exactly on the ROC curve\", one below it): binding by the dome's neighbourhood does at least as well as \
+         thresholding the error model at the same false-alarm rate, and needs no error model at run time.\n\n\
+         ![ROC](spatial_roc.png)\n\n",
+    );
+}
+
+fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
+    let n = t.rows.first().map_or(0, |r| r.success[0].n);
+    let _ = write!(
+        out,
+        "## 2. Temporal binding (Table 6)\n\n\
+         Persons A and B, each moving, speaking and seen (IR, sound, face), {n} trials per separation; B appears \
+         first, A 1-4 s later (uniform); T_B is drawn between 0.5 and 0.9 of the gap, below it as in the seed. \
+         Each person's first event per modality is replayed through the whole SES (max_edges 2) with the seed's \
+         temporal binder (`dissertation`) and with ours (`gated`: latency-corrected detection times split where \
+         consecutive ones differ by more than 3 sigma of the modules' latency jitter, the group with most of the \
+         focus's salience wins). {inc} trials dropped.\n\n\
+         **The seed's criterion** (A's three events bound and none of B's), all trials:\n\n\
+         | separation | seed | seed's binder, our trials | Δ | our binder | Δ |\n|---|---|---|---|---|---|\n",
+        inc = t.incomplete,
+    );
+    for (i, row) in t.rows.iter().enumerate() {
+        let seed = temporal::SEED_SUCCESS[i];
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {seed}% | {} | {} | {} | {} |",
+            row.separation_deg,
+            pct(&row.success[0]),
+            diff_pp(&row.success[0], seed),
+            pct(&row.success[1]),
+            diff_pp(&row.success[1], seed),
+        );
+    }
+    out.push_str(
+        "\n**The seed's premise** (\"Person A was always detected after Person B so that Person A always had the \
+         highest salience\"): only the trials where the focus was on A:\n\n\
+         | separation | focus on A | seed's binder | our binder | ours − seed's |\n|---|---|---|---|---|\n",
+    );
+    for row in &t.rows {
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {} | {} | {} | {:+.1} |",
+            row.separation_deg,
+            pct(&row.focus_on_a),
+            pct(&row.success_focus_on_a[0]),
+            pct(&row.success_focus_on_a[1]),
+            100.0 * (row.success_focus_on_a[1].p - row.success_focus_on_a[0].p),
+        );
+    }
+    out.push_str(
+        "\n**Against ground truth**: the bound group is all of the focused person's events and nothing else \
+         (whichever person the focus is on); and the seed's \"trials with falsely bound events\" (both persons \
+         in one group):\n\n\
+         | separation | whole focused person: seed's binder | our binder | ours − seed's | mixed: seed | seed's binder | our binder |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (i, row) in t.rows.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {} | {} | {:+.1} | {}% | {} | {} |",
+            row.separation_deg,
+            pct(&row.focused_person_whole[0]),
+            pct(&row.focused_person_whole[1]),
+            100.0 * (row.focused_person_whole[1].p - row.focused_person_whole[0].p),
+            temporal::SEED_FALSELY_BOUND[i],
+            pct(&row.mixed[0]),
+            pct(&row.mixed[1]),
+        );
+    }
+    out.push_str("\nBy gap (all separations, the seed's criterion): ");
+    for (gap, rates) in &t.by_gap {
+        let _ = write!(out, "{gap}: seed's binder {}, ours {}; ", pct(&rates[0]), pct(&rates[1]));
+    }
+    let beats = |f: &dyn Fn(&temporal::Row) -> [Rate; 2]| -> Vec<String> {
+        t.rows
+            .iter()
+            .filter(|row| {
+                let r = f(row);
+                r[1].p > r[0].p
+            })
+            .map(|row| format!("{:.0}", row.separation_deg))
+            .collect()
+    };
+    let overall = beats(&|r| r.success);
+    let premise = beats(&|r| r.success_focus_on_a);
+    let truth = beats(&|r| r.focused_person_whole);
+    let list =
+        |v: &[String]| if v.is_empty() { "at no separation".to_owned() } else { format!("at {} deg", v.join(", ")) };
+    let _ = write!(
+        out,
+        "\n\nOur binder beats the seed's: on the seed's criterion over all trials {}; under the seed's premise {}; \
+         against ground truth {}.",
+        list(&overall),
+        list(&premise),
+        list(&truth)
+    );
+    out.push_str(
+        "\n\n**Why.** The focus is often on B, not A: A's IR and sound events are habituated by the pre-filter \
+         when they land on the node B's did, from the same module, within the 2-s window (gaps under 2 s), and \
+         the 15-deg IR and sound readings of the two persons overlap, so the node of most salience is not \
+         always A's. When the focus is on B our binder binds B's three events, which is right (they are what \
+         made the focus) but fails the seed's criterion; the seed's binder, which looks only at time \
+         differences, often binds A's three events at B's focus, which passes it. That is why on the seed's \
+         criterion over all trials our binder cannot beat the seed's, while under the seed's own premise (focus \
+         on A) and against ground truth it can. Neither binder mixes the persons here: our \
+         simulated modules report one person within about 0.2 s, a gap of 1 s or more apart; on the seed's \
+         ISAC the visual modules waited about 2 s for the head, which spreads one person's events over the gap \
+         and is what made the seed's binder mix them.\n\n\
+         ![temporal binding](temporal_binding.png)\n\n",
+    );
+}
+
+fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceResult) {
+    let n = t.rows.first().map_or(0, |r| r.boundaries.len() + r.incomplete);
+    let _ = write!(
+        out,
+        "## 3. Task relevance vs incidence (Table 7)\n\n\
+         Two sources at least 15 deg apart in front of the simulated ISAC ({n} random placements per row); the \
+         task matches the task-relevant source's events. The boundary is the smallest a_TR at which that source \
+         becomes the focus after all events are registered (bisection to 0.005, up to {max}).\n\n\
+         | row | task-relevant | other | seed a_TR | ours: median | mean ± sd | Δ (median) | won with no task | ours + 1 |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        max = task_relevance::MAX_A_TR,
+    );
+    for (i, row) in t.rows.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {:.2} | {:.2} ± {:.2} | {:+.2} | {} of {} | {:.2} |",
+            i + 1,
+            row.spec.task_relevant,
+            row.spec.other,
+            row.spec.seed_a_tr,
+            row.median,
+            row.mean,
+            row.sd,
+            row.median - row.spec.seed_a_tr,
+            row.won_without_task,
+            row.boundaries.len(),
+            row.median + 1.0,
+        );
+    }
+    let lower: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median).collect();
+    let _ = write!(
+        out,
+        "\nThe seed's boundaries are {:.2} above ours on average (from {:.2} to {:.2} by row).",
+        crate::stats::mean(&lower),
+        lower.iter().copied().fold(f64::INFINITY, f64::min),
+        lower.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    out.push_str(
+        "\n\n**Why.** The trend is the seed's: the boundary grows with the number of other events against the \
+         task-relevant ones (rows 1, 2, 3: one task-relevant event against 1, 2, 3 others; rows 4 and 5: two \
+         against 2 and 3). The spec makes a_TR a weight in TR = a_TR g(E) \
+         exp(-D²/a_I), added to the incidence, so one task-relevant event overtakes one other event as soon as \
+         a_TR > 0 (row 1), and k other events need roughly a_TR = k − 1 less what spatial spread and decay take \
+         from them. Had the seed's task-relevant events carried a_TR · I instead of I + a_TR · I, its boundaries \
+         would be ours plus 1 (last column), which is close to the seed's for rows 3 and 4; the seed's text does \
+         not say which it did. Rows where the other events are spread over several nodes (IR and sound at 15 \
+         deg resolution) need less.\n\n\
+         ![task relevance](task_relevance.png)\n\n",
+    );
+}
+
+fn habituation_section(out: &mut String, h: &habituation::HabituationResult) {
+    out.push_str(
+        "## 4. Habituation (Fig. 13)\n\n\
+         A hand waving in front of the simulated ISAC's IR sensors for 10 s (10 samples a second); one run per \
+         b_H with the same events. The seed's figure shows salience falling faster as b_H grows.\n\n\
+         | b_H | mean salience at the hand, last 8 s | mean H of the events after 1 s | events | pre-filter resets |\n\
+         |---|---|---|---|---|\n",
+    );
+    for s in &h.series {
+        let _ = writeln!(
+            out,
+            "| {} | {:.2} | {:.3} | {} | {} |",
+            s.b_h.map_or_else(|| "off".into(), |b| format!("{b}")),
+            s.mean_salience,
+            s.mean_h,
+            s.events,
+            s.resets
+        );
+    }
+    let falling = h
+        .series
+        .iter()
+        .filter(|s| s.b_h.is_some())
+        .collect::<Vec<_>>()
+        .windows(2)
+        .all(|w| w[1].mean_salience < w[0].mean_salience);
+    let fresh = h.series.first().map_or(0.0, |s| s.resets as f64 / s.events.max(1) as f64);
+    let _ = write!(
+        out,
+        "\nSalience {} with b_H. It does not fall to nothing: the IR module's 15-deg quantisation and noise move \
+         the hand's reading to a neighbouring node now and then, and every change of node resets the \
+         pre-filter's count S (spec 5), so {:.0}% of the events come in fresh (H = 1).",
+        if falling { "falls steadily" } else { "does not fall steadily" },
+        100.0 * fresh
+    );
+    out.push_str(
+        " The seed's figure has no such resets; a still hand read by a steadier sensor would approach it.\n\n\
+         ![habituation](habituation.png)\n\n",
+    );
+}
+
+fn seq(s: &[String]) -> String {
+    s.join(" → ")
+}
+
+fn attention_section(out: &mut String, a: &attention::AttentionResult) {
+    let net = a.network.sequence();
+    let db = a.database.sequence();
+    let _ = write!(
+        out,
+        "## 5. Attention network vs database search (Table 8, Fig. 14)\n\n\
+         Eight sources every 4 s (grasp at 37 s), tasks \"look at person\" (a_TR 3), \"look at green block\" \
+         (a_TR 2) at 28 s, \"look at red block\" (a_TR 2) at 34 s, T_B 3 s; replayed events \
+         (`scenarios/experiments/attention-vs-database.toml`).\n\n\
+         - Seed, attention network: {seed}\n\
+         - Ours, attention network: {net}\n\
+         - Seed, database search: {sdb}\n\
+         - Ours, database search: {db}\n\n\
+         Over {n} randomised variants (each source moved up to 5 deg and 0.5 s, every event's error redrawn from \
+         its sensor's model): the expected sequence (with or without the rattle's brief capture) {exp}; exactly \
+         the seed's, with the rattle taking the focus and giving it back, {seedseq}; the door took the focus in \
+         {door}; the database search gave the seed's sequence in {dbx}.\n\n\
+         | current task | target | share of time on it: network | database search |\n|---|---|---|---|\n",
+        seed = attention::EXPECTED_SEED.join(" → "),
+        net = seq(&net),
+        sdb = attention::EXPECTED_DATABASE.join(" → "),
+        db = seq(&db),
+        n = a.variants_expected.n,
+        exp = pct(&a.variants_expected),
+        seedseq = pct(&a.variants_seed_sequence),
+        door = pct(&a.variants_door_took_focus),
+        dbx = pct(&a.variants_database_expected),
+    );
+    for (task, target, network, database) in &a.dwell {
+        let _ = writeln!(out, "| {task} | {target} | {:.0}% | {:.0}% |", 100.0 * network, 100.0 * database);
+    }
+    out.push_str(
+        "\n(The red block's period ends when the grasp is presented; the network then attends to the grasp, as \
+         the seed's did, while the database search stays on the red block.)\n\n\
+         **Why.** The rattle does not take the focus from person B here: person B's three events all match the \
+         person task (a_TR 3) and the rattle has only two task-relevant events (IR, sound) plus its visual motion, \
+         so the rattle's area stays below the person's unless the rattle's events land closer together than B's. \
+         In the variants where the rattle does win, it keeps the focus until the task changes (our decay is \
+         linear over 30-60 s; the seed's \"until the next pass\" suggests its rattle events faded at once). The \
+         door wins only when its IR and sound readings fall on one node and B's are spread.\n",
+    );
+    if !a.unexpected.is_empty() {
+        out.push_str("\nSome unexpected sequences:\n\n");
+        for s in a.unexpected.iter().take(5) {
+            let _ = writeln!(out, "- {}", seq(s));
+        }
+    }
+    out.push_str("\n![attention vs database](attention_vs_database.png)\n\n");
+}
+
+fn lang_section(out: &mut String, l: &lang::LangResult) {
+    out.push_str(
+        "## 6. Against Lang et al. (Fig. 15)\n\n\
+         Four people at az 45, 0, -30, -60, each speaking 10 s in turn (sound located twice a second), faces seen \
+         first; max_edges 1; the seed's binder with T_B = 180 min (replayed, as the seed replayed).\n\n\
+         | interval | speaker | focus on the speaker | reached after | face and sound bound (seed's binder) | (our binder) |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for (k, &(who, az, from, to)) in lang::INTERVALS.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "| {from:.0}-{to:.0} s | {who} ({az:.0}°) | {:.0}% | {} | {} | {} |",
+            100.0 * l.intervals.dwell[k],
+            opt_secs(l.intervals.to_focus_secs[k]),
+            if l.intervals.face_and_sound_bound[k] { "yes" } else { "no" },
+            if l.intervals_gated.face_and_sound_bound[k] { "yes" } else { "no" },
+        );
+    }
+    let e = &l.variants_exact;
+    let s = &l.variants_sound_error;
+    let _ = write!(
+        out,
+        "\nSeed: the focus was on the speaker in every interval, and face and sound were bound. Ours, on the \
+         file: the same (the focus reaches each new speaker within a second). Over {n} variants with jittered \
+         timing: {e_ok} as expected, mean share of interval time on the speaker {e_d:.0}%, face and sound bound \
+         in {e_b} of intervals. With every sound drawn from the sound module's error model (15 deg, ISAC's error), \
+         which the seed's replay did not have: {s_ok} as expected, {s_d:.0}% of the time on the speaker, reached \
+         after {s_t:.1} s on average, face and sound bound in {s_b} of intervals: with max_edges 1 (about 4.5 deg) \
+         a sound read 15 deg off does not reach the face.\n\n\
+         Our binder does not bind face and sound here: they are detected many seconds apart, which is the \
+         seed's own complaint about temporal binding (\"cannot bind two events as co-occurring that were \
+         detected far apart temporally\"); the seed's binder binds them only because T_B is 180 min.\n\n\
+         ![Lang](lang.png)\n\n",
+        n = e.as_expected.n,
+        e_ok = pct(&e.as_expected),
+        e_d = 100.0 * e.mean_dwell,
+        e_b = pct(&e.bound_intervals),
+        s_ok = pct(&s.as_expected),
+        s_d = 100.0 * s.mean_dwell,
+        s_t = s.mean_to_focus_secs,
+        s_b = pct(&s.bound_intervals),
+    );
+}
+
+fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
+    let _ = write!(
+        out,
+        "## 7. Against Deniz et al. (Fig. 16)\n\n\
+         A person and an object (a coat rack), both seen by the simulated ISAC (face detection, then colour \
+         segmentation, taking turns with the cameras), then the person speaks. Seed: the sound moves the focus \
+         to the person, the visual event closest to it.\n\n\
+         - The file's run: before the sound the focus was on {before}; it reached the person's face {to} after \
+         the sound's detection.\n\
+         - {n} random placements (20-35 deg apart): focus on the object before the sound in {ob}; of those, the \
+         sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after {t:.2} s \
+         on average where it did.\n\n\
+         **Why not always.** The sound is read at 15-deg resolution on the horizon; when it lands more than two \
+         edges (about 9 deg) from the face it makes its own salient area, which is the person's (ground truth) \
+         but does not include the face. And the face sometimes holds the focus before the sound: its readings \
+         straddle two nodes, and each change of node resets habituation, so its events keep more salience than \
+         the object's.\n\n\
+         ![Deniz](deniz.png)\n\n",
+        before = d.outcome.before.as_deref().unwrap_or("nothing"),
+        to = opt_secs(d.outcome.to_person_secs),
+        n = d.variants_object_before.n,
+        ob = pct(&d.variants_object_before),
+        mv = pct(&d.variants_moved_by_sound),
+        mva = pct(&d.variants_moved_by_sound_any),
+        t = d.mean_to_person_secs,
+    );
+}
+
+fn robonaut_section(out: &mut String, r: &robonaut::RobonautResult) {
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    let values: Vec<f64> = r.variant_boundaries.iter().map(Boundary::value).collect();
+    let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let _ = write!(
+        out,
+        "## 8. Robonaut\n\n\
+         Replayed events, as the seed replayed its recorded data through RoboImitate: object recognition of a \
+         wrench, the expected force on the arm, the hand opening; then the same with a drill inserted more than \
+         15 deg away. Habituation off, as in the seed.\n\n\
+         | check | seed | ours, seed's binder (T_B 10 s) | ours, our binder |\n|---|---|---|---|\n\
+         | focus on the wrench throughout | yes | {f0} | {f1} |\n\
+         | visual bound with force | yes | {v0} | {v1} |\n\
+         | visual bound with hand | yes | {h0} | {h1} |\n\
+         | all three, over {n} variants | | {c0} | {c1} |\n\n\
+         Boundary a_TR at which the drill becomes the focus (within {w} s of its report): seed {seed}; ours \
+         {b} on the file, {m:.2} ± {s:.2} over the variants (range {lo:.2}-{hi:.2}), Δ {d:+.2}.\n\n\
+         **Why.** The drill's single event, weighted by 1 + a_TR, must outweigh the wrench's area, which holds \
+         the wrench's report, the force and the opening (three events, slightly decayed and spread over nearby \
+         nodes): that takes about 1.6. The seed's 1.4 is what one gets if the wrench's area held a little less, \
+         for instance if its force and hand events had decayed more or been registered further from the \
+         wrench; its replay's timing is not given. Our binder does not bind the wrench's report with the force: \
+         they are seconds apart, beyond its latency gate, while the seed's binder with T_B 10 s binds them. (The \
+         wrench is reported once: a tracker's report of a still object stands; repeated reports with habituation \
+         off would pile up salience and raise the boundary without limit.)\n\n\
+         ![Robonaut](robonaut.png)\n\n",
+        f0 = yes(r.checks[0].focus_on_wrench),
+        f1 = yes(r.checks[1].focus_on_wrench),
+        v0 = yes(r.checks[0].visual_with_force),
+        v1 = yes(r.checks[1].visual_with_force),
+        h0 = yes(r.checks[0].visual_with_hand),
+        h1 = yes(r.checks[1].visual_with_hand),
+        n = r.variants_checks[0].n,
+        c0 = pct(&r.variants_checks[0]),
+        c1 = pct(&r.variants_checks[1]),
+        w = robonaut::WINDOW_SECS,
+        seed = robonaut::SEED_A_TR,
+        b = boundary(&r.boundary),
+        m = r.mean,
+        s = r.sd,
+        d = r.mean - robonaut::SEED_A_TR,
+    );
+}
+
+fn scores_section(out: &mut String, r: &Report) {
+    out.push_str(
+        "## Ground-truth scores\n\n\
+         Binding: over every distinct bound group of a run, a bound pair is right when both events came from one \
+         source; recall counts the same-source pairs among the live events of the sources in the group. Onset: \
+         detection of a source's first event to the first scan with the focus on it.\n\n\
+         | run | bound pairs right / wrong | precision | recall | F1 |\n|---|---|---|---|---|\n",
+    );
+    let rows = [
+        ("attention vs database (file)", &r.attention.binding),
+        ("attention vs database (variants)", &r.attention.variants_binding),
+        ("Lang (file), seed's binder", &r.lang.binding[0]),
+        ("Lang (file), our binder", &r.lang.binding[1]),
+        ("Deniz (file), our binder", &r.deniz.binding),
+        ("Robonaut wrench, seed's binder", &r.robonaut.binding[0]),
+        ("Robonaut wrench, our binder", &r.robonaut.binding[1]),
+    ];
+    for (name, b) in rows {
+        let _ = writeln!(
+            out,
+            "| {name} | {} / {} | {:.3} | {:.3} | {:.3} |",
+            b.true_pairs, b.false_pairs, b.precision, b.recall, b.f1
+        );
+    }
+    out.push_str("\nOnset to focus, attention vs database search (file):\n\n| source | onset | focus reached after |\n|---|---|---|\n");
+    for o in &r.attention.onsets {
+        let _ = writeln!(out, "| {} | {:.1} s | {} |", o.source, o.onset_secs, opt_secs(o.to_focus_secs));
+    }
+    out.push('\n');
+}
+
+fn caveats(out: &mut String) {
+    out.push_str(
+        "## What this does not reproduce\n\n\
+         - The seed's own recorded data: every event here is simulated or replayed from a scenario file, with the \
+         seed's sensor numbers; where the seed's text leaves a protocol open (group B's spacing, the order of \
+         Table 8's grasp, the Robonaut replay's timing, the sound module's rate) the scenario files say what we \
+         chose.\n\
+         - Lang's and Deniz's own systems (their halves of Fig. 15 and 16) are not simulated; only the seed's \
+         claims about them are checked.\n\
+         - The Robonaut trials are replayed events (as the seed's were); `ses_sim` has no object-recognition, \
+         arm-force or hand-state module, and Table 8's grasp (hand proximity, arm velocity, hand closed) is \
+         replayed for the same reason.\n",
+    );
 }

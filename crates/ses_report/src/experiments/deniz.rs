@@ -25,7 +25,10 @@ pub struct Outcome {
     /// Seconds from the sound's first detection to a focus on the person with the person's
     /// face among its contributors (`None`: never).
     pub to_person_secs: Option<f64>,
-    /// Whether the focus was on the person at the end of the run.
+    /// Seconds from the sound's first detection to a focus whose largest share is the
+    /// person's (face or sound), `None`: never.
+    pub to_person_any_secs: Option<f64>,
+    /// Whether the focus was on the person (with the face) at the end of the run.
     pub on_person_at_end: bool,
 }
 
@@ -46,8 +49,14 @@ impl Outcome {
             })
         };
         let to_person_secs = rec.scans.iter().filter(|s| s.t >= onset).find(|s| on_person(s)).map(|s| s.t - onset);
+        let to_person_any_secs = rec
+            .scans
+            .iter()
+            .filter(|s| s.t >= onset)
+            .find(|s| s.focus.as_ref().and_then(|f| rec.focus_source(f)) == Some("person"))
+            .map(|s| s.t - onset);
         let on_person_at_end = rec.scans.last().is_some_and(on_person);
-        Self { before, to_person_secs, on_person_at_end }
+        Self { before, to_person_secs, to_person_any_secs, on_person_at_end }
     }
 }
 
@@ -67,6 +76,8 @@ pub struct DenizResult {
     /// Of the variants with the focus on the object before the sound, those in which the
     /// sound moved it to the person.
     pub variants_moved_by_sound: Rate,
+    /// The same, counting a focus on the sound alone (the person's, but away from the face).
+    pub variants_moved_by_sound_any: Rate,
     /// Mean seconds from the sound to the person, where reached.
     pub mean_to_person_secs: f64,
     /// Every variant.
@@ -117,6 +128,9 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
         variants_reached_person: Rate::of(variants.iter().map(|o| o.to_person_secs.is_some())),
         variants_moved_by_sound: Rate::of(
             variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_secs.is_some()),
+        ),
+        variants_moved_by_sound_any: Rate::of(
+            variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_any_secs.is_some()),
         ),
         mean_to_person_secs: mean(&reached),
         variants,

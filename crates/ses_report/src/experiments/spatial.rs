@@ -12,7 +12,7 @@ use std::sync::Arc;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
-use ses_core::Dome;
+use ses_core::{Dome, OneD};
 use ses_sim::scenario::{GazePoint, Scenario};
 
 use super::{angle_diff_deg, position_m};
@@ -26,6 +26,9 @@ pub const PAIRS: [&str; 3] = ["IR + vision", "sound + vision", "IR + sound + vis
 pub const SEED_HITS: [[f64; 3]; 3] = [[75.0, 62.5, 37.5], [100.0, 93.75, 93.75], [100.0, 100.0, 100.0]];
 /// The seed's Table 5, group B (false alarms, %).
 pub const SEED_FALSE_ALARMS: [[f64; 3]; 3] = [[6.25, 12.5, 18.75], [31.25, 25.0, 50.0], [25.0, 12.5, 37.5]];
+/// How one-dimensional events are spread: the horizon (what the seed switched to, and our
+/// main table) and the band (the seed's first design).
+pub const MODES: [OneD; 2] = [OneD::Horizon, OneD::Band];
 /// The seed's measured IR error magnitude, mean and sd, degrees.
 pub const SEED_IR_ERROR: (f64, f64) = (6.658, 3.996);
 /// The seed's measured sound error magnitude, mean and sd, degrees.
@@ -40,8 +43,9 @@ pub struct Trial {
     pub ir_offset_deg: f64,
     /// Sound azimuth minus visual azimuth, degrees.
     pub sound_offset_deg: f64,
-    /// `bound[m - 1][c]`: whether column `c` of [`PAIRS`] was bound at max_edges `m`.
-    pub bound: [[bool; 3]; 3],
+    /// `bound[mode][m - 1][c]`: whether column `c` of [`PAIRS`] was bound at max_edges `m`,
+    /// with one-dimensional events spread as [`MODES`]`[mode]`.
+    pub bound: [[[bool; 3]; 3]; 2],
 }
 
 /// One row of Table 5.
@@ -69,8 +73,10 @@ pub struct SpatialResult {
     pub trials_b: usize,
     /// Trials dropped because a modality detected nothing.
     pub incomplete: usize,
-    /// Table 5, max_edges 1..3.
+    /// Table 5, max_edges 1..3, one-dimensional events on the horizon.
     pub rows: Vec<Row>,
+    /// The same with one-dimensional events spread along the elevation band.
+    pub rows_band: Vec<Row>,
     /// Our IR error magnitude against the visual event, mean and sd, degrees (group A).
     pub ir_error: (f64, f64),
     /// Our sound error magnitude, mean and sd, degrees (group A).
@@ -103,7 +109,7 @@ fn aim_head(s: &mut Scenario, az_deg: f64, el_deg: f64) {
 fn collect_a(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Collected>, ReportError> {
     let mut rng = StdRng::seed_from_u64(seed);
     let az = rng.random_range(-60.0..60.0);
-    let el = rng.random_range(-25.0..5.0);
+    let el = rng.random_range(-5.0..5.0);
     let r = rng.random_range(0.9..1.6);
     let mut s = base.clone();
     for source in &mut s.sources {
@@ -117,35 +123,31 @@ fn collect_a(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
     })
 }
 
-/// Group B: three presentations 15-30 deg apart, one event each, in a random order.
+/// Group B: three presentations, the IR and the sound ones each 15-30 deg to either side of
+/// the colour one (so the IR and sound presentations may be close to each other), one event
+/// each.
 fn collect_b(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Collected>, ReportError> {
     let mut rng = StdRng::seed_from_u64(seed);
-    let s1 = rng.random_range(15.0..30.0);
-    let s2 = rng.random_range(15.0..30.0);
-    let start = rng.random_range(-60.0..(60.0 - s1 - s2));
-    let el = rng.random_range(-25.0..5.0);
+    let colour_az = rng.random_range(-45.0..45.0);
+    let side = |rng: &mut StdRng| {
+        let d = rng.random_range(15.0..30.0);
+        if rng.random_bool(0.5) { d } else { -d }
+    };
+    let ir_az = colour_az + side(&mut rng);
+    let sound_az = colour_az + side(&mut rng);
+    let el = rng.random_range(-5.0..5.0);
     let r = rng.random_range(0.9..1.6);
-    let azimuths = [start, start + s1, start + s1 + s2];
-    // Which presentation makes which event: a random permutation.
-    let mut order = [0usize, 1, 2];
-    for i in (1..3).rev() {
-        let j = rng.random_range(0..=i);
-        order.swap(i, j);
-    }
+    let azimuths = [ir_az, sound_az, colour_az];
     let mut s = base.clone();
     let names = ["rattle ir", "rattle sound", "rattle colour"];
-    let mut colour_az = 0.0;
     for (k, name) in names.iter().enumerate() {
-        let az = azimuths[order[k]];
+        let az = azimuths[k];
         let source = s
             .sources
             .iter_mut()
             .find(|src| src.name == *name)
             .ok_or_else(|| ReportError::Setup(format!("spatial-binding-b.toml has no source `{name}`")))?;
         source.position = position_m(r, az, el);
-        if k == 2 {
-            colour_az = az;
-        }
     }
     aim_head(&mut s, colour_az, el);
     let rec = record(&s, seed, dome)?;
@@ -162,12 +164,19 @@ fn collect_b(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
 }
 
 /// Registers the three events with max_edges 1..3 and reads what the winner bound.
-fn bind(base: &Scenario, dome: &Arc<Dome>, c: &Collected, seed: u64) -> Result<[[bool; 3]; 3], ReportError> {
+fn bind(
+    base: &Scenario,
+    dome: &Arc<Dome>,
+    c: &Collected,
+    seed: u64,
+    one_d: OneD,
+) -> Result<[[bool; 3]; 3], ReportError> {
     let mut out = [[false; 3]; 3];
     for (m, row) in out.iter_mut().enumerate() {
         let events = vec![c.ir.to_replay(), c.sound.to_replay(), c.visual.to_replay()];
         let mut s = replay_scenario(base, "spatial-binding-replay", events, Vec::new(), 0.0);
         s.ses.max_edges = m as u32 + 1;
+        s.ses.one_d = one_d;
         let rec = record(&s, seed, dome)?;
         let bound: Vec<&str> = rec
             .last_scan()
@@ -217,7 +226,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<SpatialResult, R
         let seed = trial_seed(options.seed, if group == 'A' { "spatial-a" } else { "spatial-b" }, i % n);
         let collected = if group == 'A' { collect_a(&base_a, dome, seed)? } else { collect_b(&base_b, dome, seed)? };
         let Some(c) = collected else { return Ok(None) };
-        let bound = bind(&base_a, dome, &c, seed)?;
+        let bound = [bind(&base_a, dome, &c, seed, MODES[0])?, bind(&base_a, dome, &c, seed, MODES[1])?];
         Ok(Some(Trial {
             group,
             ir_offset_deg: angle_diff_deg(c.ir.az_deg, c.visual.az_deg),
@@ -265,20 +274,32 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<SpatialResult, R
     }
 
     let within = |t: &&&Trial| t.ir_offset_deg.abs() <= 15.0 && t.sound_offset_deg.abs() <= 15.0;
-    let rows = (0..3)
-        .map(|m| {
-            let hits = [0, 1, 2].map(|c| Rate::of(a.iter().map(|t| t.bound[m][c])));
-            let hits_within_resolution = [0, 1, 2].map(|c| Rate::of(a.iter().filter(within).map(|t| t.bound[m][c])));
-            let false_alarms = [0, 1, 2].map(|c| Rate::of(b.iter().map(|t| t.bound[m][c])));
-            let baseline_hit_at_our_false_alarm = [0, 1, 2].map(|c| hit_at(&roc[c], false_alarms[c].p));
-            Row { max_edges: m as u32 + 1, hits, hits_within_resolution, false_alarms, baseline_hit_at_our_false_alarm }
-        })
-        .collect();
+    let table = |mode: usize| -> Vec<Row> {
+        (0..3)
+            .map(|m| {
+                let hits = [0, 1, 2].map(|c| Rate::of(a.iter().map(|t| t.bound[mode][m][c])));
+                let hits_within_resolution =
+                    [0, 1, 2].map(|c| Rate::of(a.iter().filter(within).map(|t| t.bound[mode][m][c])));
+                let false_alarms = [0, 1, 2].map(|c| Rate::of(b.iter().map(|t| t.bound[mode][m][c])));
+                let baseline_hit_at_our_false_alarm = [0, 1, 2].map(|c| hit_at(&roc[c], false_alarms[c].p));
+                Row {
+                    max_edges: m as u32 + 1,
+                    hits,
+                    hits_within_resolution,
+                    false_alarms,
+                    baseline_hit_at_our_false_alarm,
+                }
+            })
+            .collect()
+    };
+    let rows = table(0);
+    let rows_band = table(1);
     Ok(SpatialResult {
         trials_a: a.len(),
         trials_b: b.len(),
         incomplete,
         rows,
+        rows_band,
         ir_error,
         sound_error,
         roc,

@@ -28,16 +28,34 @@ pub const SEED_FALSELY_BOUND: [f64; 3] = [50.0, 25.0, 0.0];
 /// The binders compared: the seed's and ours.
 pub const BINDERS: [TemporalBinder; 2] = [TemporalBinder::Dissertation, TemporalBinder::Gated];
 
-/// How one binding came out.
+/// What one binder bound at the focus after the six events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// A's three events and nothing of B's.
-    Success,
-    /// Something of B's was bound.
-    FalselyBound,
-    /// Not all of A's events were bound, and none of B's.
-    Missed,
+pub struct Bound {
+    /// Events of person A in the bound group.
+    pub a: usize,
+    /// Events of person B in the bound group.
+    pub b: usize,
+}
+
+impl Bound {
+    /// The seed's success: A's three events and none of B's.
+    #[must_use]
+    pub fn success(&self) -> bool {
+        self.a == 3 && self.b == 0
+    }
+
+    /// The seed's "falsely bound": events of both persons in one group.
+    #[must_use]
+    pub fn mixed(&self) -> bool {
+        self.a > 0 && self.b > 0
+    }
+
+    /// Against ground truth: the bound group is the whole of the focused person's events
+    /// and nothing else.
+    #[must_use]
+    pub fn focused_person_whole(&self, focus_on_a: bool) -> bool {
+        if focus_on_a { self.a == 3 && self.b == 0 } else { self.a == 0 && self.b == 3 }
+    }
 }
 
 /// One trial.
@@ -49,9 +67,9 @@ pub struct Trial {
     pub gap_secs: f64,
     /// T_B used, seconds (below the gap).
     pub t_b_secs: f64,
-    /// Outcome with the seed's binder and with ours.
-    pub outcome: [Outcome; 2],
-    /// Whether the focus was on person A, per binder (the same scan either way).
+    /// What the seed's binder and ours bound.
+    pub bound: [Bound; 2],
+    /// Whether the focus was on person A (the seed's premise: A, the newer, is the focus).
     pub focus_on_a: bool,
 }
 
@@ -60,10 +78,14 @@ pub struct Trial {
 pub struct Row {
     /// Separation, degrees.
     pub separation_deg: f64,
-    /// Success rate, seed's binder then ours.
+    /// The seed's success (A alone bound), seed's binder then ours.
     pub success: [Rate; 2],
-    /// Rate of trials with falsely bound events, seed's binder then ours.
-    pub falsely_bound: [Rate; 2],
+    /// The same, only trials with the focus on A (the seed's premise).
+    pub success_focus_on_a: [Rate; 2],
+    /// Trials with events of both persons bound together.
+    pub mixed: [Rate; 2],
+    /// Trials whose bound group is the focused person's three events and nothing else.
+    pub focused_person_whole: [Rate; 2],
     /// How often the focus was on A.
     pub focus_on_a: Rate,
 }
@@ -119,8 +141,13 @@ fn collect(
             }
         }
     }
-    let trial =
-        Trial { separation_deg: sep, gap_secs: gap, t_b_secs: t_b, outcome: [Outcome::Missed; 2], focus_on_a: false };
+    let trial = Trial {
+        separation_deg: sep,
+        gap_secs: gap,
+        t_b_secs: t_b,
+        bound: [Bound { a: 0, b: 0 }; 2],
+        focus_on_a: false,
+    };
     Ok(Some((trial, events)))
 }
 
@@ -140,14 +167,7 @@ fn bind(
         let rec = record(&s, seed, dome)?;
         let Some(scan) = rec.last_scan() else { continue };
         let count = |person: &str| scan.binding.iter().filter(|&&id| rec.source_of(id) == Some(person)).count();
-        let (a, b) = (count("person A"), count("person B"));
-        trial.outcome[k] = if b > 0 {
-            Outcome::FalselyBound
-        } else if a == 3 {
-            Outcome::Success
-        } else {
-            Outcome::Missed
-        };
+        trial.bound[k] = Bound { a: count("person A"), b: count("person B") };
         trial.focus_on_a = scan.focus.as_ref().and_then(|f| rec.focus_source(f)) == Some("person A");
     }
     Ok(())
@@ -173,10 +193,17 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
         .iter()
         .map(|&sep| {
             let of = |f: &dyn Fn(&Trial) -> bool| Rate::of(trials.iter().filter(|t| t.separation_deg == sep).map(f));
+            let on_a = |k: usize| {
+                Rate::of(
+                    trials.iter().filter(|t| t.separation_deg == sep && t.focus_on_a).map(|t| t.bound[k].success()),
+                )
+            };
             Row {
                 separation_deg: sep,
-                success: [0, 1].map(|k| of(&|t| t.outcome[k] == Outcome::Success)),
-                falsely_bound: [0, 1].map(|k| of(&|t| t.outcome[k] == Outcome::FalselyBound)),
+                success: [0, 1].map(|k| of(&|t| t.bound[k].success())),
+                success_focus_on_a: [0, 1].map(on_a),
+                mixed: [0, 1].map(|k| of(&|t| t.bound[k].mixed())),
+                focused_person_whole: [0, 1].map(|k| of(&|t| t.bound[k].focused_person_whole(t.focus_on_a))),
                 focus_on_a: of(&|t| t.focus_on_a),
             }
         })
@@ -185,12 +212,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
         .iter()
         .map(|&(lo, hi)| {
             let rates = [0, 1].map(|k| {
-                Rate::of(
-                    trials
-                        .iter()
-                        .filter(|t| lo <= t.gap_secs && t.gap_secs < hi)
-                        .map(|t| t.outcome[k] == Outcome::Success),
-                )
+                Rate::of(trials.iter().filter(|t| lo <= t.gap_secs && t.gap_secs < hi).map(|t| t.bound[k].success()))
             });
             (format!("{lo:.0}-{hi:.0} s"), rates)
         })
