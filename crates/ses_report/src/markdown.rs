@@ -541,12 +541,15 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
          the sound's detection.\n\
          - {n} random placements (20-35 deg apart): focus on the object before the sound in {ob}; of those, the \
          sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after {t:.2} s \
-         on average where it did.\n\n\
-         **Why not always.** The sound is read at 15-deg resolution on the horizon; when it lands more than two \
-         edges (about 9 deg) from the face it makes its own salient area, which is the person's (ground truth) \
-         but does not include the face. And the face sometimes holds the focus before the sound: its readings \
-         straddle two nodes, and each change of node resets habituation, so its events keep more salience than \
-         the object's.\n\n\
+         on average where it did: in {near} when the sound was read within {nd} deg (two edges) of the face, in \
+         {far} when further.\n\n\
+         **Why not always.** The object's colour readings (0.3-deg resolution, 0.5-deg noise) straddle two \
+         nodes in many placements, and each change of node resets the pre-filter's habituation count (spec 5): \
+         on average {fresh:.0}% of the object's colour events came in fresh (H = 1), so after its 4-s turn with \
+         the cameras the object's area holds many times a single event's salience, which the person's face and \
+         a habituating sound cannot outweigh. Where at most a quarter of the object's events came in fresh, the \
+         sound moved the focus to the face in {hab}. A sound read more than two edges (about 9 deg) from the face \
+         also makes its own salient area, the person's by ground truth but without the face.\n\n\
          ![Deniz](deniz.png)\n\n",
         before = d.outcome.before.as_deref().unwrap_or("nothing"),
         to = opt_secs(d.outcome.to_person_secs),
@@ -555,6 +558,11 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
         mv = pct(&d.variants_moved_by_sound),
         mva = pct(&d.variants_moved_by_sound_any),
         t = d.mean_to_person_secs,
+        near = pct(&d.variants_moved_when_near),
+        far = pct(&d.variants_moved_when_far),
+        nd = crate::experiments::deniz::NEAR_DEG,
+        fresh = 100.0 * d.mean_object_fresh_share,
+        hab = pct(&d.variants_moved_when_habituated),
     );
 }
 

@@ -17,6 +17,10 @@ use crate::score::{self, BindingScore};
 use crate::stats::{Rate, mean};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
+/// Two edges of the N = 14 dome, degrees: how far a sound reading can be from the face and
+/// still reach its node at max_edges 2.
+pub const NEAR_DEG: f64 = 9.0;
+
 /// One run, as scored.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Outcome {
@@ -30,6 +34,11 @@ pub struct Outcome {
     pub to_person_any_secs: Option<f64>,
     /// Whether the focus was on the person (with the face) at the end of the run.
     pub on_person_at_end: bool,
+    /// Azimuth of the first sound event minus that of the person's first face event, degrees.
+    pub sound_error_deg: f64,
+    /// Share of the object's colour events that came in fresh (H = 1: the pre-filter's count
+    /// reset, mostly because the reading moved to a neighbouring node).
+    pub object_fresh_share: f64,
 }
 
 impl Outcome {
@@ -56,7 +65,12 @@ impl Outcome {
             .find(|s| s.focus.as_ref().and_then(|f| rec.focus_source(f)) == Some("person"))
             .map(|s| s.t - onset);
         let on_person_at_end = rec.scans.last().is_some_and(on_person);
-        Self { before, to_person_secs, to_person_any_secs, on_person_at_end }
+        let az = |spm: &str| rec.events.iter().find(|e| e.spm == spm).map_or(f64::NAN, |e| e.az_deg);
+        let sound_error_deg = super::angle_diff_deg(az("sound_localization"), az("face_detection"));
+        let colour: Vec<f64> =
+            rec.events.iter().filter(|e| e.spm == "colour_segmentation").map(|e| e.habituation).collect();
+        let object_fresh_share = colour.iter().filter(|&&h| h >= 0.999).count() as f64 / colour.len().max(1) as f64;
+        Self { before, to_person_secs, to_person_any_secs, on_person_at_end, sound_error_deg, object_fresh_share }
     }
 }
 
@@ -78,13 +92,25 @@ pub struct DenizResult {
     pub variants_moved_by_sound: Rate,
     /// The same, counting a focus on the sound alone (the person's, but away from the face).
     pub variants_moved_by_sound_any: Rate,
+    /// Of the variants with the focus on the object before the sound and the sound read within
+    /// two edges (9 deg) of the face, those in which the sound moved the focus to the face.
+    pub variants_moved_when_near: Rate,
+    /// The same with the sound read further than 9 deg from the face.
+    pub variants_moved_when_far: Rate,
     /// Mean seconds from the sound to the person, where reached.
     pub mean_to_person_secs: f64,
+    /// Mean share of the object's colour events that came in fresh, over the variants.
+    pub mean_object_fresh_share: f64,
+    /// Of the object-first variants, the sound moved the focus to the face in this many when
+    /// at most a quarter of the object's events came in fresh.
+    pub variants_moved_when_habituated: Rate,
     /// Every variant.
     pub variants: Vec<Outcome>,
 }
 
-fn place(base: &Scenario, seed: u64) -> Scenario {
+/// The world of the variant with this seed: the person and the object placed at random.
+#[must_use]
+pub fn place(base: &Scenario, seed: u64) -> Scenario {
     let mut rng = StdRng::seed_from_u64(seed);
     let az_person = rng.random_range(-25.0..25.0);
     let sep = rng.random_range(20.0..35.0);
@@ -132,7 +158,26 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
         variants_moved_by_sound_any: Rate::of(
             variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_any_secs.is_some()),
         ),
+        variants_moved_when_near: Rate::of(
+            variants
+                .iter()
+                .filter(|o| object_before(o) && o.sound_error_deg.abs() <= NEAR_DEG)
+                .map(|o| o.to_person_secs.is_some()),
+        ),
+        variants_moved_when_far: Rate::of(
+            variants
+                .iter()
+                .filter(|o| object_before(o) && o.sound_error_deg.abs() > NEAR_DEG)
+                .map(|o| o.to_person_secs.is_some()),
+        ),
         mean_to_person_secs: mean(&reached),
+        mean_object_fresh_share: mean(&variants.iter().map(|o| o.object_fresh_share).collect::<Vec<_>>()),
+        variants_moved_when_habituated: Rate::of(
+            variants
+                .iter()
+                .filter(|o| object_before(o) && o.object_fresh_share <= 0.25)
+                .map(|o| o.to_person_secs.is_some()),
+        ),
         variants,
     })
 }

@@ -1,0 +1,220 @@
+//! The qualitative outcome of each of the seed's experiments (spec section 9), asserted on a
+//! fixed seed with reduced trial counts, and the whole report written into a temporary folder.
+
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
+use std::sync::Arc;
+
+use ses_core::Dome;
+use ses_report::experiments::{attention, deniz, habituation, lang, robonaut, spatial, task_relevance, temporal};
+use ses_report::{ReportOptions, Trials};
+
+fn options(trials: Trials) -> ReportOptions {
+    ReportOptions { trials, seed: 2004, jobs: 1 }
+}
+
+fn few() -> ReportOptions {
+    options(Trials { spatial: 40, temporal: 30, task_relevance: 10, variants: 20 })
+}
+
+fn dome() -> Arc<Dome> {
+    ses_report::dome(14).unwrap()
+}
+
+#[test]
+fn every_experiment_scenario_parses() {
+    for name in ses_report::scenario_names() {
+        ses_report::load_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    assert!(ses_report::load_scenario("no-such.toml").is_err());
+}
+
+#[test]
+fn spatial_hits_at_max_edges_2_are_well_above_false_alarms() {
+    let r = spatial::run(&few(), &dome()).unwrap();
+    assert_eq!(r.trials_a + r.trials_b + r.incomplete, 80);
+    assert!(
+        r.trials_a >= 30 && r.trials_b >= 30,
+        "most trials see all three modalities: {} {}",
+        r.trials_a,
+        r.trials_b
+    );
+    let e2 = &r.rows[1];
+    for c in 0..3 {
+        assert!(
+            e2.hits[c].p > e2.false_alarms[c].p + 0.4,
+            "{}: hits {} vs false alarms {}",
+            spatial::PAIRS[c],
+            e2.hits[c].percent(),
+            e2.false_alarms[c].percent()
+        );
+        // More spread binds more: hits and false alarms grow from max_edges 1 to 3.
+        assert!(r.rows[2].hits[c].p >= r.rows[0].hits[c].p, "{}", spatial::PAIRS[c]);
+        assert!(r.rows[2].false_alarms[c].p >= r.rows[0].false_alarms[c].p, "{}", spatial::PAIRS[c]);
+        // The baseline's ROC runs from (0, 0) towards (1, 1), monotonically.
+        let curve = &r.roc[c];
+        assert!(curve.windows(2).all(|w| w[1].1 >= w[0].1 - 1e-12 && w[1].2 >= w[0].2 - 1e-12));
+        assert!(curve[0].1 < 0.01 && curve[0].2 < 0.01);
+        assert!(curve.last().unwrap().2 > 0.99);
+        // Our point is not below the baseline at its false-alarm rate by more than noise.
+        assert!(e2.hits[c].p >= e2.baseline_hit_at_our_false_alarm[c] - 0.1, "{}", spatial::PAIRS[c]);
+    }
+    // The measured errors are of the seed's size (mean error magnitude 6.7 deg IR, 7.9 sound).
+    assert!(
+        (3.0..10.0).contains(&r.ir_error.0) && (3.0..11.0).contains(&r.sound_error.0),
+        "{:?} {:?}",
+        r.ir_error,
+        r.sound_error
+    );
+}
+
+#[test]
+fn our_temporal_binder_beats_the_seeds_at_5_and_10_degrees() {
+    let r = temporal::run(&few(), &dome()).unwrap();
+    for row in &r.rows[..2] {
+        let [seed, ours] = row.focused_person_whole;
+        assert!(
+            ours.p > seed.p,
+            "{} deg, bound group = the focused person's events: ours {} vs seed's {}",
+            row.separation_deg,
+            ours.percent(),
+            seed.percent()
+        );
+    }
+    // Under the seed's premise (the focus on A), pooled over 5 and 10 deg.
+    let pooled = |k: usize| -> (usize, usize) {
+        r.rows[..2]
+            .iter()
+            .fold((0, 0), |(a, n), row| (a + row.success_focus_on_a[k].k, n + row.success_focus_on_a[k].n))
+    };
+    let (seed, ours) = (pooled(0), pooled(1));
+    assert!(ours.1 > 0 && ours.0 * seed.1 >= seed.0 * ours.1, "focus on A: ours {ours:?} vs seed's {seed:?}");
+}
+
+#[test]
+fn the_task_relevance_boundary_grows_with_the_number_of_other_events() {
+    let r = task_relevance::run(&few(), &dome()).unwrap();
+    let median: Vec<f64> = r.rows.iter().map(|row| row.median).collect();
+    assert!(r.rows.iter().all(|row| row.incomplete == 0 && !row.boundaries.is_empty()));
+    // One task-relevant event against one, two, three others.
+    assert!(median[0] < median[1] && median[1] < median[2], "{median:?}");
+    // Two against two, then three.
+    assert!(median[3] < median[4], "{median:?}");
+    // Three others need a real weight, but nothing absurd.
+    assert!((0.5..5.0).contains(&median[2]), "{median:?}");
+}
+
+#[test]
+fn salience_falls_faster_with_a_larger_habituation_rate() {
+    let r = habituation::run(&few(), &dome()).unwrap();
+    let rated: Vec<&habituation::Series> = r.series.iter().filter(|s| s.b_h.is_some()).collect();
+    assert_eq!(rated.len(), habituation::RATES.len());
+    for w in rated.windows(2) {
+        assert!(w[1].mean_salience < w[0].mean_salience, "b_H {:?} vs {:?}", w[1].b_h, w[0].b_h);
+        assert!(w[1].mean_h < w[0].mean_h);
+    }
+    let off = r.series.iter().find(|s| s.b_h.is_none()).unwrap();
+    assert!(rated.iter().all(|s| s.mean_salience < off.mean_salience));
+}
+
+#[test]
+fn attention_follows_the_newest_source_the_person_the_tasks_and_the_grasp() {
+    let r = attention::run(&few(), &dome()).unwrap();
+    let seq = r.network.sequence();
+    let expected: Vec<String> = attention::EXPECTED.iter().map(|s| (*s).to_owned()).collect();
+    let with_rattle: Vec<String> = attention::EXPECTED_SEED.iter().map(|s| (*s).to_owned()).collect();
+    assert!(seq == expected || seq == with_rattle, "{seq:?}");
+    assert!(!seq.iter().any(|s| s == "door"), "the door never takes the focus");
+    let db = r.database.sequence();
+    assert_eq!(db, attention::EXPECTED_DATABASE.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>());
+    // The database search never attends to the grasp; the network does.
+    assert_eq!(r.network.points.last().and_then(|p| p.1.as_deref()), Some("grasp"));
+    assert_eq!(r.database.points.last().and_then(|p| p.1.as_deref()), Some("red block"));
+    assert!(r.binding.precision > 0.99, "{:?}", r.binding);
+    assert!(r.variants_expected.p > 0.5, "{}", r.variants_expected.percent());
+}
+
+#[test]
+fn lang_focus_is_on_the_speaker_in_every_interval_with_face_and_sound_bound() {
+    let r = lang::run(&few(), &dome()).unwrap();
+    assert!(r.intervals.as_expected(), "{:?}", r.intervals);
+    assert!(r.intervals.to_focus_secs.iter().all(|t| t.is_some_and(|t| t < 3.0)), "{:?}", r.intervals);
+    assert!(r.variants_exact.as_expected.p > 0.9, "{}", r.variants_exact.as_expected.percent());
+    // The seed's own complaint: a binder gated by latency cannot bind a face seen long before
+    // the sound.
+    assert!(r.intervals_gated.face_and_sound_bound.iter().all(|b| !b));
+    // With the sound module's real error and max_edges 1, the sound often misses the face.
+    assert!(r.variants_sound_error.mean_dwell < r.variants_exact.mean_dwell);
+}
+
+#[test]
+fn deniz_a_sound_near_the_person_moves_the_focus_to_the_person() {
+    let o = options(Trials { spatial: 1, temporal: 1, task_relevance: 1, variants: 40 });
+    let r = deniz::run(&o, &dome()).unwrap();
+    assert!(r.variants_object_before.k >= 5, "{}", r.variants_object_before.percent());
+    // A sound read near the face moves the focus there more often than one read far from it.
+    assert!(
+        r.variants_moved_when_near.p > r.variants_moved_when_far.p,
+        "near {} vs far {}",
+        r.variants_moved_when_near.percent(),
+        r.variants_moved_when_far.percent()
+    );
+    assert!(r.variants_moved_by_sound.k > 0);
+    // Where the object's readings stayed on one node (habituation working), the sound wins
+    // more often than overall.
+    assert!(
+        r.variants_moved_when_habituated.n == 0 || r.variants_moved_when_habituated.p >= r.variants_moved_by_sound.p,
+        "habituated {} vs all {}",
+        r.variants_moved_when_habituated.percent(),
+        r.variants_moved_by_sound.percent()
+    );
+}
+
+#[test]
+fn robonaut_binds_the_wrench_and_the_drill_needs_a_task_weight_near_the_seeds() {
+    let r = robonaut::run(&few(), &dome()).unwrap();
+    assert!(r.checks[0].all(), "{:?}", r.checks[0]);
+    assert!(r.variants_checks[0].p > 0.95);
+    let b = r.boundary.value();
+    assert!(matches!(r.boundary, ses_report::stats::Boundary::At(_)), "{:?}", r.boundary);
+    assert!((0.8..2.5).contains(&b), "boundary {b} (seed 1.4)");
+    assert!((0.8..2.5).contains(&r.mean), "variants' mean boundary {} (seed 1.4)", r.mean);
+}
+
+#[test]
+fn the_same_seed_gives_the_same_numbers() {
+    let o = options(Trials { spatial: 4, temporal: 2, task_relevance: 2, variants: 2 });
+    let d = dome();
+    let a = spatial::run(&o, &d).unwrap();
+    let b = spatial::run(&ReportOptions { jobs: 2, ..o.clone() }, &d).unwrap();
+    assert_eq!(a, b, "thread count must not change the result");
+    let other = spatial::run(&ReportOptions { seed: 7, ..o }, &d).unwrap();
+    assert_ne!(a.trials, other.trials, "another seed gives other trials");
+}
+
+#[test]
+fn the_whole_report_is_written_with_its_tables_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let report = ses_report::run(&ReportOptions { jobs: 0, ..ReportOptions::reduced(3) }).unwrap();
+    ses_report::write(&report, &out).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for heading in ["## 1. Spatial binding", "## 2. Temporal binding", "## 3. Task relevance", "## 4. Habituation"] {
+        assert!(md.contains(heading), "{heading}");
+    }
+    for heading in ["## 5. Attention network", "## 6. Against Lang", "## 7. Against Deniz", "## 8. Robonaut"] {
+        assert!(md.contains(heading), "{heading}");
+    }
+    // Tables are filled: the seed's numbers beside ours, no empty cells.
+    assert!(md.contains("| 2 | ") && md.contains("93.75%") && md.contains("| 5° | 50% |"));
+    assert!(!md.contains("|  |") && !md.contains("NaN"), "an empty or NaN cell");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(json["spatial"]["rows"].as_array().unwrap().len(), 3);
+    assert_eq!(json["task_relevance"]["rows"].as_array().unwrap().len(), 5);
+    for png in ses_report::experiments::PLOTS {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert!(bytes.len() > 5000 && bytes.starts_with(b"\x89PNG"), "{png}");
+        assert!(md.contains(png), "report.md shows {png}");
+    }
+}
