@@ -47,7 +47,7 @@ pub(super) fn all(report: &Report, dir: &Path) -> Result<(), ReportError> {
         let duration = 42.0;
         timeline(
             &top,
-            "A: attention network (focus of attention, black)",
+            "A: attention network: focus of attention (black), presentations (blue)",
             &lanes,
             duration,
             &report.attention.network,
@@ -57,7 +57,7 @@ pub(super) fn all(report: &Report, dir: &Path) -> Result<(), ReportError> {
         )?;
         timeline(
             &bottom,
-            "B: database search (current task's first match)",
+            "B: database search: the current task's first match (black)",
             &lanes,
             duration,
             &report.attention.database,
