@@ -161,8 +161,8 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
         out,
         "\n**Why the numbers differ.** The seed's rates rest on 16 trials per group, so each of its cells has \
          a 95% interval some 40 points wide (15 of 16 is 72-99%); {inside} of our 18 cells lie inside the \
-         seed's own interval for that cell. At max_edges 2, hits ({h2}) against false alarms ({f2}) for IR + \
-         vision. Our false alarms for all three events together are lower than the seed's because binding all \
+         seed's own interval for that cell. At max_edges 2, the default, IR + vision is bound in {h2} of group A \
+         and falsely in {f2} of group B. Our false alarms for all three events together are lower than the seed's because binding all \
          three needs both the IR and the sound presentation, each 15-30 deg from the colour one, to reach one \
          node; in the seed's group B the three may have been closer (its text gives only the 15-30 deg range). \
          The seed's anomaly (fewer false alarms at max_edges 3 than at 2) {anomaly}.\n\n\
@@ -297,10 +297,12 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
             pct(&row.mixed[1]),
         );
     }
-    out.push_str("\nBy gap (all separations, the seed's criterion): ");
-    for (gap, rates) in &t.by_gap {
-        let _ = write!(out, "{gap}: seed's binder {}, ours {}; ", pct(&rates[0]), pct(&rates[1]));
-    }
+    let gaps: Vec<String> = t
+        .by_gap
+        .iter()
+        .map(|(gap, rates)| format!("{gap}: seed's binder {}, ours {}", pct(&rates[0]), pct(&rates[1])))
+        .collect();
+    let _ = write!(out, "\nBy gap (all separations, the seed's criterion): {}.", gaps.join("; "));
     let beats = |f: &dyn Fn(&temporal::Row) -> [Rate; 2]| -> Vec<String> {
         t.rows
             .iter()
@@ -385,8 +387,7 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
          a_TR > 0 (row 1), and k other events need roughly a_TR = k − 1 less what spatial spread and decay take \
          from them. Had the seed's task-relevant events carried a_TR · I instead of I + a_TR · I, its boundaries \
          would be ours plus 1 (last column), which is close to the seed's for rows 3 and 4; the seed's text does \
-         not say which it did. Rows where the other events are spread over several nodes (IR and sound at 15 \
-         deg resolution) need less.\n\n\
+         not say which it did.\n\n\
          ![task relevance](task_relevance.png)\n\n",
     );
 }
@@ -541,15 +542,13 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
          the sound's detection.\n\
          - {n} random placements (20-35 deg apart): focus on the object before the sound in {ob}; of those, the \
          sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after {t:.2} s \
-         on average where it did: in {near} when the sound was read within {nd} deg (two edges) of the face, in \
-         {far} when further.\n\n\
+         on average where it did (sound read within {nd} deg, two edges, of the face: {near}; further: {far}).\n\n\
          **Why not always.** The object's colour readings (0.3-deg resolution, 0.5-deg noise) straddle two \
          nodes in many placements, and each change of node resets the pre-filter's habituation count (spec 5): \
          on average {fresh:.0}% of the object's colour events came in fresh (H = 1), so after its 4-s turn with \
          the cameras the object's area holds many times a single event's salience, which the person's face and \
-         a habituating sound cannot outweigh. Where at most a quarter of the object's events came in fresh, the \
-         sound moved the focus to the face in {hab}. A sound read more than two edges (about 9 deg) from the face \
-         also makes its own salient area, the person's by ground truth but without the face.\n\n\
+         a habituating sound cannot outweigh. Where at most a quarter of the object's events came in fresh \
+         (habituation working as the seed's did), the sound moved the focus to the face in {hab}.\n\n\
          ![Deniz](deniz.png)\n\n",
         before = d.outcome.before.as_deref().unwrap_or("nothing"),
         to = opt_secs(d.outcome.to_person_secs),
@@ -585,7 +584,7 @@ fn robonaut_section(out: &mut String, r: &robonaut::RobonautResult) {
          {b} on the file, {m:.2} ± {s:.2} over the variants (range {lo:.2}-{hi:.2}), Δ {d:+.2}.\n\n\
          **Why.** The drill's single event, weighted by 1 + a_TR, must outweigh the wrench's area, which holds \
          the wrench's report, the force and the opening (three events, slightly decayed and spread over nearby \
-         nodes): that takes about 1.6. The seed's 1.4 is what one gets if the wrench's area held a little less, \
+         nodes): that takes about {m:.1}. The seed's 1.4 is what one gets if the wrench's area held a little less, \
          for instance if its force and hand events had decayed more or been registered further from the \
          wrench; its replay's timing is not given. Our binder does not bind the wrench's report with the force: \
          they are seconds apart, beyond its latency gate, while the seed's binder with T_B 10 s binds them. (The \

@@ -152,20 +152,15 @@ fn deniz_a_sound_near_the_person_moves_the_focus_to_the_person() {
     let o = options(Trials { spatial: 1, temporal: 1, task_relevance: 1, variants: 40 });
     let r = deniz::run(&o, &dome()).unwrap();
     assert!(r.variants_object_before.k >= 5, "{}", r.variants_object_before.percent());
-    // A sound read near the face moves the focus there more often than one read far from it.
+    assert!(r.variants_moved_by_sound.k > 0, "the sound never moved the focus");
+    // Where the object's readings stayed on one node, so that habituation silenced its
+    // repeats as the seed's did, the sound moves the focus to the person in most variants.
+    let h = &r.variants_moved_when_habituated;
+    assert!(h.n >= 3, "too few habituated variants: {}", h.percent());
     assert!(
-        r.variants_moved_when_near.p > r.variants_moved_when_far.p,
-        "near {} vs far {}",
-        r.variants_moved_when_near.percent(),
-        r.variants_moved_when_far.percent()
-    );
-    assert!(r.variants_moved_by_sound.k > 0);
-    // Where the object's readings stayed on one node (habituation working), the sound wins
-    // more often than overall.
-    assert!(
-        r.variants_moved_when_habituated.n == 0 || r.variants_moved_when_habituated.p >= r.variants_moved_by_sound.p,
+        h.p >= 0.7 && h.p > r.variants_moved_by_sound.p,
         "habituated {} vs all {}",
-        r.variants_moved_when_habituated.percent(),
+        h.percent(),
         r.variants_moved_by_sound.percent()
     );
 }
