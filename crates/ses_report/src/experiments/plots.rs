@@ -213,11 +213,11 @@ fn bar(chart_x: f64, width: f64, rate: (f64, f64, f64), colour: RGBColor) -> Vec
 
 fn temporal_bars(root: &Area<'_>, t: &temporal::TemporalResult) -> Result<(), String> {
     let mut chart = ChartBuilder::on(root)
-        .caption("Temporal binding (Table 6): success rate by separation", (FONT, 22))
+        .caption("Temporal binding (Table 6): A bound alone (the seed's criterion)", (FONT, 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(55)
-        .build_cartesian_2d(0.0..3.0, 0.0..105.0)
+        .build_cartesian_2d(-0.5..2.5, 0.0..105.0)
         .map_err(e)?;
     chart
         .configure_mesh()
@@ -236,13 +236,20 @@ fn temporal_bars(root: &Area<'_>, t: &temporal::TemporalResult) -> Result<(), St
         .label_style((FONT, 14))
         .draw()
         .map_err(e)?;
+    // The separations under their groups, placed by hand (the mesh's own labels would sit on
+    // round numbers, not on the groups).
+    for (i, row) in t.rows.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64, 0.0));
+        root.draw(&Text::new(format!("{:.0}°", row.separation_deg), (px - 10, py + 8), (FONT, 16).into_font()))
+            .map_err(e)?;
+    }
     let width = 0.22;
     let names = ["seed (published, 4 trials each)", "seed's binder, our trials", "our gated binder"];
     for (k, name) in names.iter().enumerate() {
         let colour = [SERIES[5], SERIES[1], SERIES[2]][k];
         let mut rects = Vec::new();
         for (i, row) in t.rows.iter().enumerate() {
-            let x = i as f64 + 0.5 + (k as f64 - 1.0) * (width + 0.03);
+            let x = i as f64 + (k as f64 - 1.0) * (width + 0.03);
             let p = if k == 0 { temporal::SEED_SUCCESS[i] } else { 100.0 * row.success[k - 1].p };
             rects.push(Rectangle::new([(x - width / 2.0, 0.0), (x + width / 2.0, p)], colour.filled()));
         }
@@ -253,7 +260,7 @@ fn temporal_bars(root: &Area<'_>, t: &temporal::TemporalResult) -> Result<(), St
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
         if k > 0 {
             for (i, row) in t.rows.iter().enumerate() {
-                let x = i as f64 + 0.5 + (k as f64 - 1.0) * (width + 0.03);
+                let x = i as f64 + (k as f64 - 1.0) * (width + 0.03);
                 let r = &row.success[k - 1];
                 chart.draw_series(bar(x, width, (100.0 * r.p, 100.0 * r.lo, 100.0 * r.hi), colour)).map_err(e)?;
             }
