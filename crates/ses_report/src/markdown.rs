@@ -538,7 +538,7 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
          A person and an object (a coat rack), both seen by the simulated ISAC (face detection, then colour \
          segmentation, taking turns with the cameras), then the person speaks. Seed: the sound moves the focus \
          to the person, the visual event closest to it.\n\n\
-         - The file's run: before the sound the focus was on {before}; it reached the person's face {to} after \
+         - The file's run: before the sound the focus was on the {before}; it reached the person's face {to} after \
          the sound's detection.\n\
          - {n} random placements (20-35 deg apart): focus on the object before the sound in {ob}; of those, the \
          sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after {t:.2} s \
