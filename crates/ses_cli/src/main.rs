@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dome;
+mod report;
 mod robust;
 mod scenario_cmds;
 
@@ -31,6 +32,8 @@ enum Command {
     Dome(dome::DomeArgs),
     /// Write a random scenario with faults (the robustness generator) for a seed.
     Generate(robust::GenerateArgs),
+    /// Run the seed's experiments and write a report: tables beside the seed's numbers, and plots.
+    Report(report::ReportArgs),
 }
 
 /// How a command failed, which decides the exit status.
@@ -49,6 +52,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Batch(args) => scenario_cmds::batch(&args),
         Command::Dome(args) => dome::run(&args),
         Command::Generate(args) => robust::generate(&args),
+        Command::Report(args) => report::run(&args),
     }
 }
 
