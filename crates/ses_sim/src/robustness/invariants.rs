@@ -98,6 +98,16 @@ impl InvariantChecker {
         }
     }
 
+    /// Adds the checks and violations another checker recorded (the stream's, say).
+    pub fn absorb(&mut self, other: &Self) {
+        for (name, n) in &other.checks {
+            *self.checks.entry(name).or_default() += n;
+        }
+        self.violation_count += other.violation_count;
+        let room = Self::MAX_VIOLATIONS.saturating_sub(self.violations.len());
+        self.violations.extend(other.violations.iter().take(room).cloned());
+    }
+
     /// Records a violation found outside the observer (the harness's own checks).
     pub fn record(&mut self, t: f64, invariant: &'static str, ok: bool, detail: impl FnOnce() -> String) {
         self.check(t, invariant, ok, detail);
