@@ -2,7 +2,7 @@
 //! invariant checker and run twice to compare the streams; and the faults themselves, each
 //! shown to reach the results stream as the fault it is.
 //!
-//! `SES_ROBUSTNESS_SEEDS=A..B` changes the seeds (default `0..160`, about two minutes on two
+//! `SES_ROBUSTNESS_SEEDS=A..B` changes the seeds (default `0..300`, about two minutes on two
 //! cores in release); the long soak (a simulated day at high event rates) is ignored by
 //! default: `cargo test --release --test robustness -- --ignored soak`, or
 //! `ses batch --generate --soak --seeds 0..1`.
@@ -23,7 +23,7 @@ fn isac() -> PathBuf {
 }
 
 fn seeds() -> std::ops::Range<u64> {
-    let text = std::env::var("SES_ROBUSTNESS_SEEDS").unwrap_or_else(|_| "0..160".into());
+    let text = std::env::var("SES_ROBUSTNESS_SEEDS").unwrap_or_else(|_| "0..300".into());
     let (a, b) = text.split_once("..").expect("SES_ROBUSTNESS_SEEDS is A..B");
     a.parse().unwrap()..b.parse().unwrap()
 }

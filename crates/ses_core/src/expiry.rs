@@ -72,6 +72,13 @@ impl ExpiryWheel {
     pub(crate) fn advance(&mut self, t: f64, mut check: impl FnMut(EventId) -> Option<f64>) {
         let limit = t + margin(t);
         let now_bucket = bucket_of(limit);
+        if self.len == 0 && self.overflow.is_empty() && self.buckets.iter().all(Vec::is_empty) {
+            // Nothing scheduled: the wheel starts at the present, wherever it is (times may
+            // be negative; a wheel left at bucket 0 would hold them until t = 0).
+            self.buckets.clear();
+            self.base = now_bucket;
+            self.front_sorted = false;
+        }
         let mut again: Vec<Entry> = Vec::new();
         while let Some(entry) = self.overflow.first_entry() {
             let due = *entry.key() < now_bucket;
@@ -144,6 +151,26 @@ impl ExpiryWheel {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn negative_times_expire_on_time() {
+        // Found by the bad-input property test: posted at t = -90 with a 21 s age limit, the
+        // event outlived its age because the empty wheel still started at t = 0.
+        let mut wheel = ExpiryWheel::default();
+        wheel.advance(-90.0, |_| None);
+        wheel.insert(EventId(1), -90.0 + 20.97);
+        let mut purged = Vec::new();
+        wheel.advance(-70.0, |id| {
+            purged.push(id);
+            None
+        });
+        assert!(purged.is_empty(), "not yet");
+        wheel.advance(-56.7, |id| {
+            purged.push(id);
+            None
+        });
+        assert_eq!(purged, [EventId(1)]);
+    }
+
     use super::*;
 
     #[test]
