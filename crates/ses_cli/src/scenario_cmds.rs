@@ -238,8 +238,9 @@ fn print_summary(s: &RunSummary) {
     let w = &s.wall;
     let share = |x: f64| 100.0 * x / s.wall_clock_secs.max(1e-12);
     println!(
-        "  wall clock: simulation and SPMs {:.0} %, SES {:.0} %, output and observers {:.0} %",
-        share(w.simulation_secs),
+        "  wall clock: physics {:.0} %, SPMs {:.0} %, SES {:.0} %, output and observers {:.0} %",
+        share(w.physics_secs),
+        share(w.spm_secs),
         share(w.ses_secs),
         share(w.output_secs)
     );

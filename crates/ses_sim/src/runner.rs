@@ -112,8 +112,10 @@ pub struct RunSummary {
 /// deterministic).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WallShares {
-    /// Physics steps with the SPMs' sampling (ray casts, detection, measurement).
-    pub simulation_secs: f64,
+    /// Physics steps (sources moving, the robot, Rapier), the SPMs' sampling excluded.
+    pub physics_secs: f64,
+    /// The SPMs' sampling: detection, ray casts, measurement, faults.
+    pub spm_secs: f64,
     /// The SES: posting, scans (focus and binding), task changes.
     pub ses_secs: f64,
     /// Observers (a recording, the invariant checker) and writing the results stream.
@@ -206,7 +208,7 @@ pub fn run(
                 if let Some(sim) = &mut sim {
                     sim.step(t);
                 }
-                shares.simulation_secs += started.elapsed().as_secs_f64();
+                shares.physics_secs += started.elapsed().as_secs_f64();
                 step_index += 1;
             }
             Next::Release => {
@@ -265,7 +267,9 @@ pub fn run(
     observer.progress(duration, duration);
     results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
     let wall_clock_secs = wall.elapsed().as_secs_f64();
-    shares.output_secs = (wall_clock_secs - shares.simulation_secs - shares.ses_secs).max(0.0);
+    shares.spm_secs = sim.as_ref().map_or(0.0, Simulation::sensing_secs);
+    shares.physics_secs = (shares.physics_secs - shares.spm_secs).max(0.0);
+    shares.output_secs = (wall_clock_secs - shares.physics_secs - shares.spm_secs - shares.ses_secs).max(0.0);
     let counts = results.counts();
     let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
     out.flush()?;

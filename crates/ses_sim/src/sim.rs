@@ -143,6 +143,7 @@ pub struct Simulation {
     ses_frame: String,
     recoveries: u64,
     warnings: Vec<String>,
+    sensing_secs: f64,
 }
 
 /// A stream seed for one named part of the run, so that adding an SPM does not change what
@@ -346,6 +347,7 @@ impl Simulation {
             ses_frame,
             recoveries: 0,
             warnings,
+            sensing_secs: 0.0,
         })
     }
 
@@ -414,6 +416,7 @@ impl Simulation {
             self.world.step();
         }
         self.time_secs = t;
+        let sensing = std::time::Instant::now();
         for i in 0..self.spms.len() {
             if self.spms[i].next_sample <= t {
                 let period = 1.0 / self.spms[i].spec.rate;
@@ -425,6 +428,7 @@ impl Simulation {
                 }
             }
         }
+        self.sensing_secs += sensing.elapsed().as_secs_f64();
     }
 
     /// The dynamic solver diverged (NaN or infinite joint state, as a source driven deep into
@@ -462,6 +466,13 @@ impl Simulation {
     #[must_use]
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// Wall-clock seconds the SPMs spent sampling (detection, ray casts, measurement) so far;
+    /// the rest of [`Simulation::step`] is physics.
+    #[must_use]
+    pub fn sensing_secs(&self) -> f64 {
+        self.sensing_secs
     }
 
     /// How often the dynamic solver diverged and the robot was put back.
