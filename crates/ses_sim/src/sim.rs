@@ -69,6 +69,9 @@ pub enum ShapeKind {
     },
 }
 
+/// Head targets closer than this to the current ones are left alone (0.5 deg).
+const HEAD_DEADBAND_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
 /// Speed above which a source counts as moving for motion detection, m/s.
 const MOTION_SPEED_M_PER_S: f64 = 0.02;
 
@@ -838,8 +841,17 @@ impl Simulation {
                 Some(origin) if (target - origin).norm() > 1e-6 => az_el_from_unit(&(target - origin)),
                 _ => (focus.az_deg, focus.el_deg),
             };
-            let _ = robot.set_joint_target(pan, az.to_radians());
-            let _ = robot.set_joint_target(tilt, el.to_radians());
+            // A deadband: sub-degree changes (a focus whose events' ranges vary) would keep a
+            // dynamic robot awake, re-solving its whole multibody every step.
+            let (pan_target, tilt_target) = (az.to_radians(), el.to_radians());
+            let unchanged = |joint: &str, target: f64| {
+                robot.joint_target(joint).is_ok_and(|now| (now - target).abs() < HEAD_DEADBAND_RAD)
+            };
+            if unchanged(pan, pan_target) && unchanged(tilt, tilt_target) {
+                continue;
+            }
+            let _ = robot.set_joint_target(pan, pan_target);
+            let _ = robot.set_joint_target(tilt, tilt_target);
         }
     }
 
