@@ -7,74 +7,16 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use ses_core::{Dome, EventId, EventInput, NodeId, Scan, Ses};
+use ses_core::{Dome, Event, EventId, NodeId, Scan, Ses};
 use ses_sim::runner::{self, Observer};
 use ses_sim::scenario::{ReplayEvent, Scenario, ScenarioSection, TaskSpec};
 
 use crate::ReportError;
 
-/// One registered event, as the SES stored it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct EventRecord {
-    /// The event's id in its run.
-    pub id: EventId,
-    /// Module name.
-    pub spm: String,
-    /// Modality.
-    pub sensor: String,
-    /// Identity.
-    pub identifier: Option<String>,
-    /// Words.
-    pub tags: Vec<String>,
-    /// Azimuth, degrees.
-    pub az_deg: f64,
-    /// Elevation, degrees; `None` for a one-dimensional event.
-    pub el_deg: Option<f64>,
-    /// Registration node.
-    pub node: NodeId,
-    /// Detection time, seconds.
-    pub t_detect: f64,
-    /// Posting time, seconds.
-    pub t_posted: f64,
-    /// Age limit, seconds.
-    pub age_limit_secs: f64,
-    /// Confidence.
-    pub confidence: f64,
-    /// Range, metres.
-    pub range_m: Option<f64>,
-    /// Ground truth: the source that caused it (`None` for a false alarm).
-    pub source: Option<String>,
-    /// Habituation `H` the pre-filter gave it.
-    pub habituation: f64,
-}
-
-impl EventRecord {
-    /// The event as a replayed `[[event]]`: posted at the same time with the same latency, so
-    /// it gets the same detection time.
-    #[must_use]
-    pub fn to_replay(&self) -> ReplayEvent {
-        ReplayEvent {
-            t: self.t_posted,
-            spm: self.spm.clone(),
-            sensor: self.sensor.clone(),
-            az: self.az_deg,
-            el: self.el_deg,
-            identifier: self.identifier.clone(),
-            tags: self.tags.clone(),
-            confidence: self.confidence,
-            latency: self.t_posted - self.t_detect,
-            age_limit: self.age_limit_secs,
-            range: self.range_m,
-            source: self.source.clone(),
-            attributes: BTreeMap::new(),
-        }
-    }
-
-    /// Whether the event is live at `t`: posted and not yet expired.
-    #[must_use]
-    pub fn live_at(&self, t: f64) -> bool {
-        self.t_posted <= t && (t - self.t_detect) / self.age_limit_secs < 1.0
-    }
+/// Whether `event` is live at `t`: posted and not yet expired.
+#[must_use]
+pub fn live_at(event: &Event, t: f64) -> bool {
+    event.t_posted <= t && event.age(t) < 1.0
 }
 
 /// The focus of attention of one scan.
@@ -107,7 +49,7 @@ pub struct ScanRecord {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Recording {
     /// Registered events in posting order.
-    pub events: Vec<EventRecord>,
+    pub events: Vec<Event>,
     /// Every scan in time order.
     pub scans: Vec<ScanRecord>,
     /// Task changes: time, name, value.
@@ -118,7 +60,7 @@ pub struct Recording {
 impl Recording {
     /// The event with this id.
     #[must_use]
-    pub fn event(&self, id: EventId) -> Option<&EventRecord> {
+    pub fn event(&self, id: EventId) -> Option<&Event> {
         self.index.get(&id).map(|&i| &self.events[i])
     }
 
@@ -163,7 +105,7 @@ impl Recording {
 
     /// The first event of each (sensor, source) pair, in posting order.
     #[must_use]
-    pub fn first_per_sensor_and_source(&self) -> Vec<&EventRecord> {
+    pub fn first_per_sensor_and_source(&self) -> Vec<&Event> {
         let mut seen = std::collections::BTreeSet::new();
         self.events.iter().filter(|e| seen.insert((e.sensor.clone(), e.source.clone()))).collect()
     }
@@ -186,23 +128,7 @@ impl Observer for Recorder {
         if let Some(e) = ses.event(id) {
             let r = &mut self.recording;
             r.index.insert(id, r.events.len());
-            r.events.push(EventRecord {
-                id,
-                spm: e.spm.clone(),
-                sensor: e.sensor.clone(),
-                identifier: e.identifier.clone(),
-                tags: e.tags.clone(),
-                az_deg: e.az_deg,
-                el_deg: e.el_deg,
-                node: e.node,
-                t_detect: e.t_detect,
-                t_posted: e.t_posted,
-                age_limit_secs: e.age_limit_secs,
-                confidence: e.confidence,
-                range_m: e.range_m,
-                source: e.source.clone(),
-                habituation: e.habituation,
-            });
+            r.events.push(e.clone());
         }
         Ok(())
     }
@@ -261,25 +187,5 @@ pub fn replay_scenario(
         sources: Vec::new(),
         tasks,
         events,
-    }
-}
-
-/// An input as a replayed event posted at `t`.
-#[must_use]
-pub fn replay_of(t: f64, input: &EventInput) -> ReplayEvent {
-    ReplayEvent {
-        t,
-        spm: input.spm.clone(),
-        sensor: input.sensor.clone(),
-        az: input.az_deg,
-        el: input.el_deg,
-        identifier: input.identifier.clone(),
-        tags: input.tags.clone(),
-        confidence: input.confidence,
-        latency: input.latency_secs,
-        age_limit: input.age_limit_secs,
-        range: input.range_m,
-        source: input.source.clone(),
-        attributes: BTreeMap::new(),
     }
 }

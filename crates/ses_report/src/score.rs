@@ -75,7 +75,11 @@ pub fn binding(rec: &Recording) -> BindingScore {
         }
         let present: BTreeSet<&str> = sources.iter().flatten().copied().collect();
         for source in present {
-            let live = rec.events.iter().filter(|e| e.source.as_deref() == Some(source) && e.live_at(scan.t)).count();
+            let live = rec
+                .events
+                .iter()
+                .filter(|e| e.source.as_deref() == Some(source) && crate::record::live_at(e, scan.t))
+                .count();
             possible += live * live.saturating_sub(1) / 2;
         }
     }

@@ -5,7 +5,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use ses_core::{BindingOptions, EventInput, SesOptions};
+use ses_core::{BindingOptions, Event, EventInput, SesOptions};
 
 /// Why a scenario file was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -128,6 +128,47 @@ fn thirty() -> f64 {
 }
 
 impl ReplayEvent {
+    /// The replayed event that posts `input` at `t` (the inverse of [`ReplayEvent::to_input`]).
+    #[must_use]
+    pub fn from_input(t: f64, input: &EventInput) -> Self {
+        Self {
+            t,
+            spm: input.spm.clone(),
+            sensor: input.sensor.clone(),
+            az: input.az_deg,
+            el: input.el_deg,
+            identifier: input.identifier.clone(),
+            tags: input.tags.clone(),
+            confidence: input.confidence,
+            latency: input.latency_secs,
+            age_limit: input.age_limit_secs,
+            range: input.range_m,
+            source: input.source.clone(),
+            attributes: input.attributes.clone(),
+        }
+    }
+
+    /// The replayed event that registers as `event` did: posted at the same time with the
+    /// same latency, so it gets the same detection time.
+    #[must_use]
+    pub fn from_event(event: &Event) -> Self {
+        Self {
+            t: event.t_posted,
+            spm: event.spm.clone(),
+            sensor: event.sensor.clone(),
+            az: event.az_deg,
+            el: event.el_deg,
+            identifier: event.identifier.clone(),
+            tags: event.tags.clone(),
+            confidence: event.confidence,
+            latency: event.t_posted - event.t_detect,
+            age_limit: event.age_limit_secs,
+            range: event.range_m,
+            source: event.source.clone(),
+            attributes: event.attributes.clone(),
+        }
+    }
+
     /// The SPM input this replayed event stands for.
     #[must_use]
     pub fn to_input(&self) -> EventInput {

@@ -15,7 +15,7 @@ use ses_core::Dome;
 use ses_sim::scenario::Scenario;
 
 use super::perturb;
-use crate::record::{Recording, record};
+use crate::record::{Recording, live_at, record};
 use crate::score::{self, BindingScore, Onset};
 use crate::stats::Rate;
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
@@ -122,14 +122,14 @@ pub fn database_search(scenario: &Scenario, rec: &Recording) -> Timeline {
             continue;
         };
         if let Some((task, i)) = &held
-            && (task != name || !rec.events[*i].live_at(t))
+            && (task != name || !live_at(&rec.events[*i], t))
         {
             held = None;
         }
         if held.is_none() {
             let matches = |i: &usize| {
                 let e = &rec.events[*i];
-                e.live_at(t)
+                live_at(e, t)
                     && words.iter().any(|w| {
                         e.spm == *w || e.sensor == *w || e.identifier.as_deref() == Some(w) || e.tags.contains(w)
                     })

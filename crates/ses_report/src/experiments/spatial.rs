@@ -16,7 +16,10 @@ use ses_core::{Dome, OneD};
 use ses_sim::scenario::{GazePoint, Scenario};
 
 use super::{angle_diff_deg, position_m};
-use crate::record::{EventRecord, record, replay_scenario};
+use ses_core::Event;
+use ses_sim::scenario::ReplayEvent;
+
+use crate::record::{record, replay_scenario};
 use crate::stats::{Rate, mean, normal_cdf, sd};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -90,12 +93,12 @@ pub struct SpatialResult {
 }
 
 struct Collected {
-    ir: EventRecord,
-    sound: EventRecord,
-    visual: EventRecord,
+    ir: Event,
+    sound: Event,
+    visual: Event,
 }
 
-fn first(events: &[EventRecord], sensor: &str, source: Option<&str>) -> Option<EventRecord> {
+fn first(events: &[Event], sensor: &str, source: Option<&str>) -> Option<Event> {
     events.iter().find(|e| e.sensor == sensor && source.is_none_or(|s| e.source.as_deref() == Some(s))).cloned()
 }
 
@@ -173,7 +176,8 @@ fn bind(
 ) -> Result<[[bool; 3]; 3], ReportError> {
     let mut out = [[false; 3]; 3];
     for (m, row) in out.iter_mut().enumerate() {
-        let events = vec![c.ir.to_replay(), c.sound.to_replay(), c.visual.to_replay()];
+        let events =
+            vec![ReplayEvent::from_event(&c.ir), ReplayEvent::from_event(&c.sound), ReplayEvent::from_event(&c.visual)];
         let mut s = replay_scenario(base, "spatial-binding-replay", events, Vec::new(), 0.0);
         s.ses.max_edges = m as u32 + 1;
         s.ses.one_d = one_d;

@@ -18,7 +18,10 @@ use ses_sim::scenario::{GazePoint, Interval, Scenario, ShapeSpec, SourceSpec, Ta
 use ses_sim::sim::Simulation;
 
 use super::position_m;
-use crate::record::{EventRecord, record, replay_scenario};
+use ses_core::Event;
+use ses_sim::scenario::ReplayEvent;
+
+use crate::record::{record, replay_scenario};
 use crate::stats::{Boundary, bisect, mean, sd};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -198,7 +201,7 @@ fn collect(
     row: &RowSpec,
     hand_position: [f64; 3],
     seed: u64,
-) -> Result<Option<Vec<EventRecord>>, ReportError> {
+) -> Result<Option<Vec<Event>>, ReportError> {
     let mut rng = StdRng::seed_from_u64(seed);
     let has_face = row.other_thing == Thing::Person;
     let duration = if has_face { 11.0 } else { 4.5 };
@@ -260,8 +263,8 @@ fn collect(
 }
 
 /// Whether the task-relevant source is the focus after all events, with the task at `a_tr`.
-fn wins(base: &Scenario, dome: &Arc<Dome>, events: &[EventRecord], a_tr: f64, seed: u64) -> Result<bool, ReportError> {
-    let mut replay: Vec<_> = events.iter().map(EventRecord::to_replay).collect();
+fn wins(base: &Scenario, dome: &Arc<Dome>, events: &[Event], a_tr: f64, seed: u64) -> Result<bool, ReportError> {
+    let mut replay: Vec<_> = events.iter().map(ReplayEvent::from_event).collect();
     replay.sort_by(|a, b| a.t.total_cmp(&b.t));
     let task =
         TaskSpec { name: "look at the target".into(), words: vec!["target".into()], value: a_tr, change: Vec::new() };

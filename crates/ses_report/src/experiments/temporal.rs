@@ -15,7 +15,10 @@ use ses_core::{Dome, TemporalBinder};
 use ses_sim::scenario::{GazePoint, Interval, Scenario};
 
 use super::position_m;
-use crate::record::{EventRecord, record, replay_scenario};
+use ses_core::Event;
+use ses_sim::scenario::ReplayEvent;
+
+use crate::record::{record, replay_scenario};
 use crate::stats::Rate;
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -103,12 +106,7 @@ pub struct TemporalResult {
     pub trials: Vec<Trial>,
 }
 
-fn collect(
-    base: &Scenario,
-    dome: &Arc<Dome>,
-    seed: u64,
-    sep: f64,
-) -> Result<Option<(Trial, Vec<EventRecord>)>, ReportError> {
+fn collect(base: &Scenario, dome: &Arc<Dome>, seed: u64, sep: f64) -> Result<Option<(Trial, Vec<Event>)>, ReportError> {
     let mut rng = StdRng::seed_from_u64(seed);
     let gap = rng.random_range(1.0..4.0);
     let t_b = gap * rng.random_range(0.5..0.9);
@@ -151,14 +149,8 @@ fn collect(
     Ok(Some((trial, events)))
 }
 
-fn bind(
-    base: &Scenario,
-    dome: &Arc<Dome>,
-    seed: u64,
-    trial: &mut Trial,
-    events: &[EventRecord],
-) -> Result<(), ReportError> {
-    let mut replay: Vec<_> = events.iter().map(EventRecord::to_replay).collect();
+fn bind(base: &Scenario, dome: &Arc<Dome>, seed: u64, trial: &mut Trial, events: &[Event]) -> Result<(), ReportError> {
+    let mut replay: Vec<_> = events.iter().map(ReplayEvent::from_event).collect();
     replay.sort_by(|a, b| a.t.total_cmp(&b.t));
     for (k, binder) in BINDERS.iter().enumerate() {
         let mut s = replay_scenario(base, "temporal-binding-replay", replay.clone(), Vec::new(), 0.0);
