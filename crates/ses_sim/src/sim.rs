@@ -517,9 +517,7 @@ impl Simulation {
         }
         if faults.stuck.iter().any(|iv| iv.contains(t)) {
             if let Some(input) = self.spms[i].last_report.clone() {
-                let release = t + self.spms[i].latency_secs;
-                self.seq += 1;
-                self.pending.push(Pending { release, seq: self.seq, input });
+                self.enqueue(t + self.spms[i].latency_secs, input);
             }
             return;
         }
@@ -574,16 +572,25 @@ impl Simulation {
         Self::storm(&mut self.spms[i], t, &ses_from_sensor, &mut detections);
         for (position, source) in detections {
             let input = self.measure(i, t, &ses_from_sensor, &position, source);
-            let spm = &mut self.spms[i];
-            let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
-            let mut release = t + (spm.latency_secs + jitter).max(0.0);
-            spm.last_report = Some(input.clone());
-            let copies = Self::corrupt(spm, &mut release, input);
-            for input in copies {
-                self.seq += 1;
-                self.pending.push(Pending { release, seq: self.seq, input });
-            }
+            self.report(i, t, input);
         }
+    }
+
+    /// Queues a report of SPM `i` sensed at `t`: released after its latency and jitter,
+    /// remembered for a stuck fault, and passed through its other faults.
+    fn report(&mut self, i: usize, t: f64, input: EventInput) {
+        let spm = &mut self.spms[i];
+        let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
+        let mut release = t + (spm.latency_secs + jitter).max(0.0);
+        spm.last_report = Some(input.clone());
+        for input in Self::corrupt(spm, &mut release, input) {
+            self.enqueue(release, input);
+        }
+    }
+
+    fn enqueue(&mut self, release: f64, input: EventInput) {
+        self.seq += 1;
+        self.pending.push(Pending { release, seq: self.seq, input });
     }
 
     /// A module that reads the robot's own joints (grasp: the arm stopping, the hand closing
@@ -663,13 +670,7 @@ impl Simulation {
             input.source = Some(src.name.clone());
         }
         input.attributes.insert("t_sampled".into(), format!("{t}"));
-        let spm = &mut self.spms[i];
-        let mut release = t + spm.latency_secs;
-        spm.last_report = Some(input.clone());
-        for input in Self::corrupt(spm, &mut release, input) {
-            self.seq += 1;
-            self.pending.push(Pending { release, seq: self.seq, input });
-        }
+        self.report(i, t, input);
     }
 
     /// False alarms of a storm fault in progress: directions in the field of view.
