@@ -11,7 +11,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use serde_json::Value;
 use ses_testbed::ses_sim::robustness::{self, CheckOptions, GenerateOptions, Outcome};
@@ -30,8 +29,8 @@ fn seeds() -> std::ops::Range<u64> {
 
 fn check_generated(seed: u64, options: &GenerateOptions, check: CheckOptions) -> (Outcome, Vec<(&'static str, u64)>) {
     let generated = robustness::generate(seed, options);
-    let path = PathBuf::from(format!("<generated seed {seed}>"));
-    let scenario = Scenario::parse(&generated.text, &path)
+    let scenario = generated
+        .scenario(seed)
         .unwrap_or_else(|e| panic!("seed {seed}: the generator wrote an invalid scenario: {e}\n{}", generated.text));
     (robustness::check_scenario(&scenario, seed, None, check), generated.faults)
 }
@@ -40,20 +39,9 @@ fn check_generated(seed: u64, options: &GenerateOptions, check: CheckOptions) ->
 fn generated_scenarios_with_faults_keep_every_invariant() {
     let options = GenerateOptions { robot_urdf: Some(isac()), ..GenerateOptions::default() };
     let seeds: Vec<u64> = seeds().collect();
-    let queue = Mutex::new(seeds.iter().copied());
-    let results = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                while let Some(seed) = queue.lock().unwrap().next() {
-                    let r = check_generated(seed, &options, CheckOptions::default());
-                    results.lock().unwrap().push((seed, r));
-                }
-            });
-        }
+    let results = ses_testbed::ses_sim::par::par_map(seeds.len(), 2, |k| {
+        (seeds[k], check_generated(seeds[k], &options, CheckOptions::default()))
     });
-    let mut results = results.into_inner().unwrap();
-    results.sort_by_key(|r| r.0);
     let mut faults: BTreeMap<&str, u64> = BTreeMap::new();
     let mut checks: BTreeMap<&str, u64> = BTreeMap::new();
     let mut failures = Vec::new();

@@ -4,7 +4,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 use anyhow::{Context, anyhow};
 use ses_sim::robustness::{self, CheckOptions, GenerateOptions, Outcome};
@@ -85,29 +84,17 @@ fn check_seeds(
     scenario_for: &(dyn Fn(u64) -> Seeded + Sync),
     options: CheckOptions,
 ) -> Vec<(u64, Result<SeedResult, String>)> {
-    let queue = Mutex::new(seeds.iter().copied());
-    let results = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.min(seeds.len().max(1)) {
-            scope.spawn(|| {
-                while let Some(seed) = queue.lock().ok().and_then(|mut q| q.next()) {
-                    // check_scenario catches the run's panics; this catches the generator's.
-                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| scenario_for(seed)))
-                        .unwrap_or_else(|_| Err("the generator panicked".into()))
-                        .map(|(scenario, faults)| SeedResult {
-                            outcome: robustness::check_scenario(&scenario, seed, None, options),
-                            faults,
-                        });
-                    if let Ok(mut r) = results.lock() {
-                        r.push((seed, result));
-                    }
-                }
+    ses_sim::par::par_map(seeds.len(), jobs, |k| {
+        let seed = seeds[k];
+        // check_scenario catches the run's panics; this catches the generator's.
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| scenario_for(seed)))
+            .unwrap_or_else(|_| Err("the generator panicked".into()))
+            .map(|(scenario, faults)| SeedResult {
+                outcome: robustness::check_scenario(&scenario, seed, None, options),
+                faults,
             });
-        }
-    });
-    let mut results = results.into_inner().unwrap_or_default();
-    results.sort_by_key(|(seed, _)| *seed);
-    results
+        (seed, result)
+    })
 }
 
 /// `ses batch --check` (a scenario file) or `ses batch --generate` (random scenarios).
@@ -127,9 +114,7 @@ pub fn batch(
         match (&generate, &loaded) {
             (Some(g), _) => {
                 let generated = robustness::generate(seed, g);
-                let path = PathBuf::from(format!("<generated seed {seed}>"));
-                let s = Scenario::parse(&generated.text, &path)
-                    .map_err(|e| format!("generator wrote an invalid scenario: {e}"))?;
+                let s = generated.scenario(seed).map_err(|e| format!("generator wrote an invalid scenario: {e}"))?;
                 Ok((s, generated.faults))
             }
             (None, Some(s)) => Ok((s.clone(), Vec::new())),

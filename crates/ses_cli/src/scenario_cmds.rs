@@ -3,7 +3,7 @@
 use std::fs::File;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use anyhow::{Context, anyhow};
 use ses_core::{Dome, EventId, EventInput, Scan, Ses};
@@ -343,22 +343,10 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
     }
     let dome =
         Arc::new(Dome::new(scenario.ses.frequency).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}")))?);
-    let queue = Mutex::new(seeds.iter().copied());
-    let results: Mutex<Vec<(u64, Result<RunSummary, String>)>> = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.min(seeds.len().max(1)) {
-            scope.spawn(|| {
-                while let Some(seed) = queue.lock().ok().and_then(|mut q| q.next()) {
-                    let outcome = run_one(&scenario, seed, &dome, args.out.as_deref());
-                    if let Ok(mut r) = results.lock() {
-                        r.push((seed, outcome));
-                    }
-                }
-            });
-        }
+    let results = ses_sim::par::par_map(seeds.len(), jobs, |k| {
+        let seed = seeds[k];
+        (seed, run_one(&scenario, seed, &dome, args.out.as_deref()))
     });
-    let mut results = results.into_inner().map_err(|_| Failure::Run(anyhow!("a batch worker panicked")))?;
-    results.sort_by_key(|(seed, _)| *seed);
     let mut failed = Vec::new();
     let mut summaries = Vec::new();
     for (seed, outcome) in results {

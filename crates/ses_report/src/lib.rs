@@ -203,28 +203,7 @@ pub fn par_map<T: Send, F>(n: usize, jobs: usize, f: F) -> Result<Vec<T>, Report
 where
     F: Fn(usize) -> Result<T, ReportError> + Sync,
 {
-    let jobs = if jobs == 0 { std::thread::available_parallelism().map_or(1, usize::from) } else { jobs };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<Result<T, ReportError>>>> =
-        std::sync::Mutex::new((0..n).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, n.max(1)) {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if i >= n {
-                        break;
-                    }
-                    let r = f(i);
-                    if let Ok(mut all) = results.lock() {
-                        all[i] = Some(r);
-                    }
-                }
-            });
-        }
-    });
-    let all = results.into_inner().map_err(|_| ReportError::Setup("a trial worker panicked".into()))?;
-    all.into_iter().map(|r| r.unwrap_or_else(|| Err(ReportError::Setup("a trial did not run".into())))).collect()
+    ses_sim::par::par_map(n, jobs, f).into_iter().collect()
 }
 
 /// The shared N = 14 dome.

@@ -57,6 +57,16 @@ pub struct Generated {
     pub faults: Vec<(&'static str, u64)>,
 }
 
+impl Generated {
+    /// The scenario the text describes, parsed as a file named `<generated seed N>`.
+    ///
+    /// # Errors
+    /// What the parser says: a generator bug, since it writes only valid files.
+    pub fn scenario(&self, seed: u64) -> Result<crate::scenario::Scenario, crate::scenario::ScenarioError> {
+        crate::scenario::Scenario::parse(&self.text, &PathBuf::from(format!("<generated seed {seed}>")))
+    }
+}
+
 struct Gen {
     rng: StdRng,
     faults: std::collections::BTreeMap<&'static str, u64>,
