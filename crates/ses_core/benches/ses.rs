@@ -78,6 +78,38 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             black_box(ses.focus(t).expect("time moves forward"))
         });
     });
+    group.bench_function("focus_node", |b| {
+        b.iter(|| {
+            t += 1e-6;
+            black_box(ses.focus_node(t).expect("time moves forward"))
+        });
+    });
+    // Between scans a running robot registers events, each raising the bounds of the blocks
+    // it reaches: one short-lived post before every search (the post's own cost is in
+    // `register_and_purge`).
+    let posts: Vec<EventInput> = (0..4096)
+        .map(|_| {
+            EventInput::new("ir_motion", "ir", rng.random_range(-180.0..180.0), Some(rng.random_range(-60.0..60.0)))
+                .with_age_limit(1e-3)
+        })
+        .collect();
+    let mut i = 0;
+    group.bench_function("post_then_focus_node", |b| {
+        b.iter_batched(
+            || {
+                i = (i + 1) % posts.len();
+                posts[i].clone()
+            },
+            |input| {
+                t += 1e-5;
+                black_box(ses.post(input, t).expect("valid event"));
+                black_box(ses.focus_node(t).expect("time moves forward"))
+            },
+            BatchSize::SmallInput,
+        );
+    });
+    let contributors = ses.focus(t).ok().flatten().map_or(0, |f| f.contributors.len());
+    eprintln!("N={frequency}: the focus has {contributors} contributors");
     group.bench_function("reference_focus_from_scratch", |b| {
         b.iter(|| {
             let s = ses.salience_from_scratch();

@@ -46,6 +46,15 @@ fn two_prod(a: f64, b: f64) -> (f64, f64) {
 }
 
 impl Dd {
+    /// Adds a term as an accumulator does: an error-free two-sum into `hi`, its rounding
+    /// error into `lo` (left unnormalised), so a term later added again negated cancels.
+    #[inline]
+    pub(crate) fn accumulate(&mut self, x: f64) {
+        let (s, e) = two_sum(self.hi, x);
+        self.hi = s;
+        self.lo += e;
+    }
+
     /// The nearest `f64`.
     #[must_use]
     #[inline]

@@ -30,7 +30,14 @@ pub(crate) struct ExpiryWheel {
     front_sorted: bool,
     overflow: BTreeMap<i64, Vec<Entry>>,
     len: usize,
+    /// Reused buffer of the candidates an advance schedules again.
+    again: Vec<Entry>,
+    /// Emptied buckets kept for their allocations, so a steady stream reuses them.
+    spare: Vec<Vec<Entry>>,
 }
+
+/// Emptied buckets kept for reuse.
+const SPARE_BUCKETS: usize = 64;
 
 fn bucket_of(t: f64) -> i64 {
     // The saturating float-to-int cast keeps absurd times from wrapping.
@@ -56,7 +63,8 @@ impl ExpiryWheel {
 
     fn push(&mut self, offset: usize, entry: Entry) {
         if self.buckets.len() <= offset {
-            self.buckets.resize_with(offset + 1, Vec::new);
+            let spare = &mut self.spare;
+            self.buckets.resize_with(offset + 1, || spare.pop().unwrap_or_default());
         }
         let bucket = &mut self.buckets[offset];
         if offset == 0 && self.front_sorted {
@@ -79,7 +87,8 @@ impl ExpiryWheel {
             self.base = now_bucket;
             self.front_sorted = false;
         }
-        let mut again: Vec<Entry> = Vec::new();
+        let mut again = std::mem::take(&mut self.again);
+        again.clear();
         while let Some(entry) = self.overflow.first_entry() {
             let due = *entry.key() < now_bucket;
             if !due && entry.key().saturating_sub(self.base) >= HORIZON_BUCKETS {
@@ -115,7 +124,11 @@ impl ExpiryWheel {
                         again.push((t_expiry, id));
                     }
                 }
-                self.buckets.pop_front();
+                if let Some(spent) = self.buckets.pop_front()
+                    && self.spare.len() < SPARE_BUCKETS
+                {
+                    self.spare.push(spent);
+                }
                 self.base += 1;
                 self.front_sorted = false;
                 continue;
@@ -136,11 +149,12 @@ impl ExpiryWheel {
             }
             break;
         }
-        for (t_expiry, id) in again {
+        for &(t_expiry, id) in &again {
             // Not yet expired by the exact test (rounding, or an age limit that changed):
             // scheduled again; if it is still due, it waits for the next advance.
             self.insert(id, t_expiry.max(limit + margin(limit)));
         }
+        self.again = again;
     }
 
     /// Number of scheduled checks (for memory accounting).

@@ -248,8 +248,6 @@ struct Hot {
     alpha: f64,
     /// Multiplier of the spread in the constant (task relevance) part.
     beta: f64,
-    /// Position in the registration node's event list.
-    node_pos: u32,
     /// Kernel table of a table spread; `None` for an explicit spread.
     table: Option<u16>,
 }
@@ -291,40 +289,21 @@ struct ExpClass {
     live: usize,
 }
 
-/// Compensated accumulators in struct-of-arrays form, so the focus scan streams through
-/// plain `f64` arrays. Every term is added with an error-free two-sum, its rounding error
-/// kept in `lo`: a term later subtracted with the same bits cancels to within ~1e-32 of the
-/// largest sum the node has held, however many events came and went.
-#[derive(Debug, Clone, Default)]
-struct DdArray {
-    hi: Vec<f64>,
-    lo: Vec<f64>,
-}
-
-impl DdArray {
-    fn new(n: usize) -> Self {
-        Self { hi: vec![0.0; n], lo: vec![0.0; n] }
-    }
-    #[inline]
-    fn get(&self, k: usize) -> Dd {
-        Dd { hi: self.hi[k], lo: self.lo[k] }
-    }
-    #[inline]
-    fn add(&mut self, k: usize, x: f64) {
-        let (s, e) = crate::dd::two_sum(self.hi[k], x);
-        self.hi[k] = s;
-        self.lo[k] += e;
-    }
-    #[inline]
-    fn set(&mut self, k: usize, x: Dd) {
-        self.hi[k] = x.hi;
-        self.lo[k] = x.lo;
-    }
-    #[inline]
-    fn clear(&mut self, k: usize) {
-        self.hi[k] = 0.0;
-        self.lo[k] = 0.0;
-    }
+/// A node's compensated sums, side by side in one cache line: a registration reads and
+/// writes one line per node it reaches. Every term is added with an error-free two-sum, its
+/// rounding error kept in `lo`: a term later subtracted with the same bits cancels to within
+/// ~1e-32 of the largest sum the node has held, however many events came and went.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(align(64))]
+struct NodeSums {
+    /// Linear decay: `P = sum w alpha ((t_detect - epoch) / L + 1)`.
+    p: Dd,
+    /// Linear decay: `Q = sum w alpha / L`.
+    q: Dd,
+    /// The constant (task relevance) part.
+    c: Dd,
+    /// Live events whose spread reaches the node.
+    reach: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -394,24 +373,25 @@ pub struct Ses {
     by_sensor: FxHashMap<String, IdList>,
     by_identifier: FxHashMap<String, IdList>,
     by_tag: FxHashMap<String, IdList>,
-    by_node: Vec<Vec<u32>>,
+    /// Per node, the (id, slot) of every live event registered there, in id order (ids only
+    /// grow, and purges are mostly of the oldest, which a deque removes in O(1)).
+    by_node: Vec<VecDeque<(EventId, u32)>>,
 
     hot: Vec<Hot>,
-    /// Live events whose spread reaches each node.
-    reach_count: Vec<u32>,
     /// Slots of live events with an explicit spread.
     explicit_slots: Vec<u32>,
     /// Upper bound on the salience of each block of [`BLOCK`] nodes.
     block_bound: Vec<f64>,
-    /// Reused buffer of (node, weight) pairs while terms are applied.
-    touched: Vec<(usize, f64)>,
-    linear_p: DdArray,
-    linear_q: DdArray,
+    /// Per-node sums of the linear decay form and of the constant part.
+    sums: Vec<NodeSums>,
     /// Time origin of the linear-decay terms, seconds.
     epoch: f64,
-    constant: DdArray,
     exp_classes: Vec<ExpClass>,
     scratch: Vec<f64>,
+    /// Reused buffers of the focus search: decay factors of the exponential classes, and the
+    /// blocks scanned with their best.
+    factors: Vec<f64>,
+    scanned: Vec<(usize, f64)>,
 
     neighbourhoods: Option<Neighbourhoods>,
     expiry: ExpiryWheel,
@@ -419,6 +399,8 @@ pub struct Ses {
     tasks: TaskTable,
     rejected: BTreeMap<&'static str, u64>,
     purged: Vec<EventId>,
+    /// Reused buffer of the slots expiring at one clock step.
+    expired: Vec<u32>,
 
     inhibition_factor: Vec<f64>,
     inhibited: Vec<InhibitedRegion>,
@@ -475,24 +457,23 @@ impl Ses {
             by_sensor: FxHashMap::default(),
             by_identifier: FxHashMap::default(),
             by_tag: FxHashMap::default(),
-            by_node: vec![Vec::new(); n],
+            by_node: vec![VecDeque::new(); n],
             hot: Vec::new(),
-            reach_count: vec![0; n],
             explicit_slots: Vec::new(),
             block_bound: vec![0.0; n.div_ceil(BLOCK)],
-            touched: Vec::new(),
-            linear_p: DdArray::new(n),
-            linear_q: DdArray::new(n),
+            sums: vec![NodeSums::default(); n],
             epoch: 0.0,
-            constant: DdArray::new(n),
             exp_classes: Vec::new(),
             scratch: vec![0.0; n],
+            factors: Vec::new(),
+            scanned: Vec::new(),
             neighbourhoods,
             expiry: ExpiryWheel::default(),
             history: FxHashMap::default(),
             tasks: TaskTable::default(),
             rejected: BTreeMap::new(),
             purged: Vec::new(),
+            expired: Vec::new(),
             inhibition_factor: vec![1.0; n],
             inhibited: Vec::new(),
             dwell: None,
@@ -626,9 +607,7 @@ impl Ses {
             self.hot.push(Hot::default());
             (self.records.len() - 1) as u32
         });
-        let node_list = &mut self.by_node[node.index()];
-        let node_pos = node_list.len() as u32;
-        node_list.push(slot);
+        self.by_node[node.index()].push_back((id, slot));
         if matches!(spread, Spread::Explicit(_)) {
             self.explicit_slots.push(slot);
         }
@@ -654,7 +633,6 @@ impl Ses {
             age_limit_secs: event.age_limit_secs,
             alpha: habituation,
             beta: 0.0,
-            node_pos,
             table: match spread {
                 Spread::Table(table) => Some(table),
                 Spread::Explicit(_) => None,
@@ -685,17 +663,24 @@ impl Ses {
             }
             _ => 0,
         };
-        let entry = History {
-            node: event.node,
-            identifier: event.identifier.clone(),
-            band,
-            t_detect: event.t_detect,
-            t_posted: event.t_posted,
-            count,
-        };
         match self.history.get_mut(&event.spm) {
-            Some(h) => *h = entry,
+            Some(h) => {
+                h.node = event.node;
+                h.identifier.clone_from(&event.identifier);
+                h.band = band;
+                h.t_detect = event.t_detect;
+                h.t_posted = event.t_posted;
+                h.count = count;
+            }
             None => {
+                let entry = History {
+                    node: event.node,
+                    identifier: event.identifier.clone(),
+                    band,
+                    t_detect: event.t_detect,
+                    t_posted: event.t_posted,
+                    count,
+                };
                 self.history.insert(event.spm.clone(), entry);
             }
         }
@@ -892,8 +877,6 @@ impl Ses {
     /// nodes left with nothing reaching them are reset to an exact zero, so no rounding
     /// residue outlives the events that caused it.
     fn apply_terms(&mut self, slot: u32, sign: f64) {
-        let mut touched = std::mem::take(&mut self.touched);
-        touched.clear();
         let Some(record) = self.records[slot as usize].as_ref() else { return };
         let terms = self.terms(record);
         let class = match self.options.decay {
@@ -903,62 +886,36 @@ impl Ses {
             }
             Decay::Linear => None,
         };
-        self.for_each_reach(&record.spread, record.event.node.0, |k, w| touched.push((k, w)));
-        let hot = Hot {
-            alpha: record.alpha,
-            beta: terms.beta,
-            t_detect: record.event.t_detect,
-            age_limit_secs: record.event.age_limit_secs,
-            ..self.hot[slot as usize]
-        };
-        self.hot[slot as usize] = hot;
-        let decay = self.options.decay;
-        for &(k, weight) in &touched {
-            match decay {
-                Decay::Linear => {
-                    // The same bits are subtracted as were added: `sign` only flips the sign.
-                    self.linear_p.add(k, sign * (weight * terms.v));
-                    self.linear_q.add(k, sign * (weight * terms.u));
-                }
-                Decay::Exponential => {
-                    if let Some(c) = class {
-                        let class = &mut self.exp_classes[c];
-                        let (s, e) = crate::dd::two_sum(class.hi[k], sign * (weight * terms.w));
-                        class.hi[k] = s;
-                        class.lo[k] += e;
-                    }
-                }
-            }
-            if terms.beta != 0.0 {
-                self.constant.add(k, sign * (weight * terms.beta));
-            }
-            if sign > 0.0 {
-                self.reach_count[k] += 1;
-                let mut bound = self.linear_p.hi[k] + self.constant.hi[k];
-                for class in &self.exp_classes {
-                    // Exponential terms only shrink from their value at the class's reference
-                    // time, and the reference time is never in the future.
-                    bound += class.hi[k];
-                }
-                let block = &mut self.block_bound[k / BLOCK];
-                let bound = bound * (1.0 + 1e-9) + f64::MIN_POSITIVE;
-                if bound > *block {
-                    *block = bound;
-                }
-            } else {
-                self.reach_count[k] -= 1;
-                if self.reach_count[k] == 0 {
-                    self.linear_p.clear(k);
-                    self.linear_q.clear(k);
-                    self.constant.clear(k);
-                    for class in &mut self.exp_classes {
-                        class.hi[k] = 0.0;
-                        class.lo[k] = 0.0;
-                    }
-                }
-            }
+        if self.options.decay == Decay::Exponential && class.is_none() {
+            return; // never linked: no class, nothing to add or take away
         }
-        self.touched = touched;
+        let hot = &mut self.hot[slot as usize];
+        hot.alpha = record.alpha;
+        hot.beta = terms.beta;
+        hot.t_detect = record.event.t_detect;
+        hot.age_limit_secs = record.event.age_limit_secs;
+        // Borrowed field by field, so that the loop keeps every array at hand instead of
+        // reloading it through `self` after each store.
+        let Self { records, neighbourhoods, sums, exp_classes, block_bound, factors, now, epoch, .. } = self;
+        let Some(record) = records[slot as usize].as_ref() else { return };
+        // The exponential classes' decay factors now, for the new bounds.
+        factors.clear();
+        factors.extend(exp_classes.iter().map(|c| (-(*now - c.t_ref) / c.age_limit_secs).exp()));
+        let mut accumulators =
+            Accumulators { sums, block_bound, exp_classes, factors, dt: *now - *epoch, class, terms };
+        let adding = sign > 0.0;
+        match &record.spread {
+            Spread::Table(table) => {
+                if let Some(hood) = neighbourhoods {
+                    let weights = &hood.kernels[usize::from(*table)].1;
+                    let node = record.event.node.index();
+                    let range = hood.offsets[node] as usize..hood.offsets[node + 1] as usize;
+                    let reach = hood.nodes[range.clone()].iter().zip(&weights[range]).map(|(&k, &w)| (k as usize, w));
+                    accumulators.apply(adding, reach);
+                }
+            }
+            Spread::Explicit(entries) => accumulators.apply(adding, entries.iter().map(|&(k, w)| (k as usize, w))),
+        }
     }
 
     /// Moves the linear-decay epoch to `t`, rewriting `P` as `P - (t - epoch) Q`, so that
@@ -969,10 +926,9 @@ impl Ses {
             return;
         }
         let shift = t - self.epoch;
-        for k in 0..self.reach_count.len() {
-            if self.reach_count[k] != 0 {
-                let p = self.linear_p.get(k).sub(self.linear_q.get(k).mul_f64(shift));
-                self.linear_p.set(k, p);
+        for node in &mut self.sums {
+            if node.reach != 0 {
+                node.p = node.p.sub(node.q.mul_f64(shift));
             }
         }
         self.epoch = t;
@@ -1040,7 +996,8 @@ impl Ses {
     fn advance_unchecked(&mut self, t: f64) {
         self.now = t;
         self.maybe_move_epoch(t);
-        let mut expired = Vec::new();
+        let mut expired = std::mem::take(&mut self.expired);
+        expired.clear();
         let records = &self.records;
         let slot_of = &self.slot_of;
         let first_id = self.first_id;
@@ -1058,9 +1015,10 @@ impl Ses {
             }
         });
         expired.sort_unstable_by_key(|&slot| self.records[slot as usize].as_ref().map(|r| r.event.id));
-        for slot in expired {
+        for &slot in &expired {
             self.remove_slot(slot);
         }
+        self.expired = expired;
         if self.options.decay == Decay::Exponential {
             for c in 0..self.exp_classes.len() {
                 self.maybe_rebase(c, t);
@@ -1074,10 +1032,8 @@ impl Ses {
         let id = record.event.id;
         let node = record.event.node.index();
         let list = &mut self.by_node[node];
-        let pos = self.hot[slot as usize].node_pos as usize;
-        list.swap_remove(pos);
-        if let Some(&moved) = list.get(pos) {
-            self.hot[moved as usize].node_pos = pos as u32;
+        if let Ok(pos) = list.binary_search_by_key(&id, |e| e.0) {
+            list.remove(pos);
         }
         if let Spread::Explicit(_) = record.spread
             && let Some(i) = self.explicit_slots.iter().position(|&x| x == slot)
@@ -1224,14 +1180,15 @@ impl Ses {
 
     /// Exact incremental salience of node `k` at the current time.
     fn exact_salience(&self, k: usize) -> f64 {
-        if self.reach_count[k] == 0 {
+        let node = &self.sums[k];
+        if node.reach == 0 {
             return 0.0;
         }
         let t = self.now;
-        let mut s = self.constant.get(k);
+        let mut s = node.c;
         match self.options.decay {
             Decay::Linear => {
-                s = s.add(self.linear_p.get(k)).sub(self.linear_q.get(k).mul_f64(t - self.epoch));
+                s = s.add(node.p).sub(node.q.mul_f64(t - self.epoch));
             }
             Decay::Exponential => {
                 for class in &self.exp_classes {
@@ -1299,14 +1256,24 @@ impl Ses {
     /// # Errors
     /// A clock going backwards or a non-finite time (counted).
     pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
-        self.check_clock(t)?;
-        self.advance_unchecked(t);
-        self.expire_inhibition(t);
-        let Some((k, salience)) = self.winner() else { return Ok(None) };
-        let node = NodeId(k as u32);
+        let Some((node, salience)) = self.focus_node(t)? else { return Ok(None) };
+        let k = node.index();
         let contributors = self.contributors_of(k, self.exact_salience(k));
         let n = self.dome.node(node);
         Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
+    }
+
+    /// Where to look: the node and salience [`Ses::focus`] would give at time `t`, without
+    /// collecting its contributors (which costs more than finding the node when many events
+    /// reach it). For a head that follows the focus faster than events are bound.
+    ///
+    /// # Errors
+    /// A clock going backwards or a non-finite time (counted).
+    pub fn focus_node(&mut self, t: f64) -> Result<Option<(NodeId, f64)>, Rejection> {
+        self.check_clock(t)?;
+        self.advance_unchecked(t);
+        self.expire_inhibition(t);
+        Ok(self.winner().map(|(k, salience)| (NodeId(k as u32), salience)))
     }
 
     /// Finds the winning node. Nodes come in blocks of [`BLOCK`], each with an upper bound
@@ -1326,13 +1293,16 @@ impl Ses {
                 first = b;
             }
         }
-        let factors: Vec<f64> = match self.options.decay {
-            Decay::Linear => Vec::new(),
-            Decay::Exponential => self.exp_classes.iter().map(|c| (-(t - c.t_ref) / c.age_limit_secs).exp()).collect(),
-        };
+        let mut factors = std::mem::take(&mut self.factors);
+        factors.clear();
+        if self.options.decay == Decay::Exponential {
+            factors.extend(self.exp_classes.iter().map(|c| (-(t - c.t_ref) / c.age_limit_secs).exp()));
+        }
         let mut best = f64::NEG_INFINITY;
         let mut magnitude = 0.0_f64;
-        let mut scanned: Vec<usize> = Vec::new();
+        // Scanned blocks with their best.
+        let mut scanned = std::mem::take(&mut self.scanned);
+        scanned.clear();
         for b in std::iter::once(first).chain((0..blocks).filter(|&b| b != first)) {
             if self.block_bound[b] <= 0.0 || self.block_bound[b] < best * (1.0 - 1e-9) {
                 continue;
@@ -1342,17 +1312,20 @@ impl Ses {
             self.block_bound[b] = bound;
             best = best.max(block_best);
             magnitude = magnitude.max(block_magnitude);
-            scanned.push(b);
+            scanned.push((b, block_best));
         }
         // The leading parts differ from the exact sums by at most a few ulps of the largest
         // term; every node that close to the best is a candidate and is evaluated exactly.
         let tolerance = 16.0 * f64::EPSILON * magnitude.max(best.abs());
         let threshold = best - tolerance;
         let mut winner: Option<(usize, f64)> = None;
-        scanned.sort_unstable();
-        for b in scanned {
+        scanned.sort_unstable_by_key(|&(b, _)| b);
+        for &(b, block_best) in &scanned {
+            if block_best < threshold {
+                continue;
+            }
             for k in b * BLOCK..((b + 1) * BLOCK).min(n) {
-                if self.scratch[k] < threshold || self.reach_count[k] == 0 {
+                if self.scratch[k] < threshold || self.sums[k].reach == 0 {
                     continue;
                 }
                 let s = self.exact_salience(k) * self.inhibition_factor[k];
@@ -1361,6 +1334,8 @@ impl Ses {
                 }
             }
         }
+        self.factors = factors;
+        self.scanned = scanned;
         winner.filter(|&(_, s)| s > 0.0)
     }
 
@@ -1368,32 +1343,39 @@ impl Ses {
     /// a bound on the magnitude of its terms, and its new upper bound.
     fn scan_block(&mut self, range: std::ops::Range<usize>, t: f64, factors: &[f64]) -> (f64, f64, f64) {
         let scratch = &mut self.scratch[range.clone()];
-        let c = &self.constant.hi[range.clone()];
+        let sums = &self.sums[range.clone()];
         let (magnitude, bound) = match self.options.decay {
             Decay::Linear => {
-                let p = &self.linear_p.hi[range.clone()];
-                let q = &self.linear_q.hi[range.clone()];
                 let dt = t - self.epoch;
-                for (k, s) in scratch.iter_mut().enumerate() {
-                    *s = p[k] - dt * q[k] + c[k];
+                // Largest leading parts of P, Q and C in the block.
+                let (mut p_max, mut q_max, mut c_max) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+                for (s, node) in scratch.iter_mut().zip(sums) {
+                    *s = node.p.hi - dt * node.q.hi + node.c.hi;
+                    p_max = if node.p.hi > p_max { node.p.hi } else { p_max };
+                    q_max = if node.q.hi > q_max { node.q.hi } else { q_max };
+                    c_max = if node.c.hi > c_max { node.c.hi } else { c_max };
                 }
                 // The sums are non-negative up to rounding, so this bounds every node's terms
                 // (the trailing parts, dropped here, are below an ulp of each).
-                let magnitude = max_lanes(p).abs() + (dt * max_lanes(q)).abs() + max_lanes(c).abs();
-                let bound = p.iter().zip(c).map(|(p, c)| p + c).fold(0.0, f64::max);
+                let magnitude = p_max.abs() + (dt * q_max).abs() + c_max.abs();
+                // Salience only falls while nothing is registered (`Q >= 0`), and every
+                // registration raises the bound again, so the block's present best, within
+                // the leading parts' error, bounds it from now on.
+                let bound = (max_lanes(scratch) + 16.0 * f64::EPSILON * magnitude).max(0.0);
                 (magnitude, bound)
             }
             Decay::Exponential => {
-                scratch.copy_from_slice(c);
-                let mut bound_terms = c.to_vec();
+                for (s, node) in scratch.iter_mut().zip(sums) {
+                    *s = node.c.hi;
+                }
                 for (class, f) in self.exp_classes.iter().zip(factors) {
-                    for (i, r) in class.hi[range.clone()].iter().enumerate() {
-                        scratch[i] += r * f;
-                        bound_terms[i] += r * f;
+                    for (s, r) in scratch.iter_mut().zip(&class.hi[range.clone()]) {
+                        *s += r * f;
                     }
                 }
+                // Exponential terms only shrink, so the present best bounds the block too.
                 let best = max_lanes(scratch);
-                (best.abs() * (1.0 + 1e-6), max_lanes(&bound_terms).max(0.0))
+                (best.abs() * (1.0 + 1e-6), best.max(0.0))
             }
         };
         if self.options.inhibition.on {
@@ -1410,16 +1392,20 @@ impl Ses {
     /// registered within `max_edges` of it, and the weight of `j -> k` is that of `k -> j`.
     fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
         let t = self.now;
-        let mut out: Vec<Contributor> = Vec::new();
+        // Each contributor as one integer whose order is the list's: the share's total order
+        // inverted (largest first), then the id. Sorting plain integers is several times
+        // faster than sorting structs by a float comparison, and the key decodes exactly.
+        let mut keys: Vec<u128> = Vec::new();
         let mut emit = |hot: &Hot, weight: f64| {
             let decay = self.decay_factor(event::age(t, hot.t_detect, hot.age_limit_secs));
             let s = weight * (hot.alpha * decay + hot.beta);
-            out.push(Contributor { event: hot.id, share: if total > 0.0 { s / total } else { 0.0 } });
+            let share = if total > 0.0 { s / total } else { 0.0 };
+            keys.push((u128::from(!total_order_key(share)) << 64) | u128::from(hot.id.0));
         };
         if let Some(hood) = &self.neighbourhoods {
             let (start, end) = (hood.offsets[k] as usize, hood.offsets[k + 1] as usize);
             for i in start..end {
-                for &slot in &self.by_node[hood.nodes[i] as usize] {
+                for &(_, slot) in &self.by_node[hood.nodes[i] as usize] {
                     let hot = &self.hot[slot as usize];
                     if let Some(table) = hot.table {
                         emit(hot, hood.kernels[usize::from(table)].1[i]);
@@ -1434,8 +1420,10 @@ impl Ses {
                 emit(&self.hot[slot as usize], entries[i].1);
             }
         }
-        out.sort_by(|a, b| b.share.total_cmp(&a.share).then(a.event.cmp(&b.event)));
-        out
+        keys.sort_unstable();
+        keys.iter()
+            .map(|&key| Contributor { event: EventId(key as u64), share: from_total_order_key(!((key >> 64) as u64)) })
+            .collect()
     }
 
     fn expire_inhibition(&mut self, t: f64) {
@@ -1610,15 +1598,18 @@ impl Ses {
         out
     }
 
-    /// Ids of the events registered within `rings` rings of the node nearest a direction, in
-    /// id order, written into `out` (cleared first): the allocation-free location query.
+    /// Ids of the events registered within `rings` rings of the node nearest a direction,
+    /// written into `out` (cleared first): the allocation-free location query. Nearest first:
+    /// the centre node's events, then ring 1's, and so on; within a ring by node id, within a
+    /// node by event id. ([`Ses::query`] with [`Query::near`] gives them in id order.)
     pub fn events_near(&self, az_deg: f64, el_deg: f64, rings: u32, out: &mut Vec<EventId>) {
         out.clear();
         let centre = self.dome.nearest_az_el(az_deg, el_deg, self.options.metric);
         self.for_each_ring_node(centre, rings, |k| {
-            out.extend(self.by_node[k].iter().map(|&slot| self.hot[slot as usize].id));
+            let (front, back) = self.by_node[k].as_slices();
+            out.extend(front.iter().map(|e| e.0));
+            out.extend(back.iter().map(|e| e.0));
         });
-        out.sort_unstable();
     }
 
     fn for_each_ring_node(&self, centre: NodeId, rings: u32, mut f: impl FnMut(usize)) {
@@ -1666,12 +1657,12 @@ impl Ses {
         };
         if let Some(near) = q.near {
             let centre = self.dome.nearest_az_el(near.az_deg, near.el_deg, self.options.metric);
-            self.for_each_ring_node(centre, near.rings, |k| self.by_node[k].iter().for_each(|&s| by_slot(s)));
+            self.for_each_ring_node(centre, near.rings, |k| self.by_node[k].iter().for_each(|&(_, s)| by_slot(s)));
             return;
         }
         if let Some(node) = q.node {
             if let Some(list) = self.by_node.get(node.index()) {
-                list.iter().for_each(|&s| by_slot(s));
+                list.iter().for_each(|&(_, s)| by_slot(s));
             }
             return;
         }
@@ -1685,7 +1676,7 @@ impl Ses {
             let edge_deg = 63.434_948_822_922 / f64::from(self.options.frequency) / 1.6;
             let rings = ((cone.half_angle_deg.max(0.0) / edge_deg).ceil() as u32).saturating_add(2);
             for r in self.dome.ring_neighbourhood(centre, rings) {
-                self.by_node[r.node.index()].iter().for_each(|&s| by_slot(s));
+                self.by_node[r.node.index()].iter().for_each(|&(_, s)| by_slot(s));
             }
             return;
         }
@@ -1730,7 +1721,8 @@ impl Ses {
             bytes += e.spm.capacity() + e.sensor.capacity() + e.identifier.as_ref().map_or(0, String::capacity);
             bytes += e.tags.iter().map(|t| t.capacity() + std::mem::size_of::<String>()).sum::<usize>();
             bytes += (3 + e.tags.len()) * std::mem::size_of::<EventId>();
-            bytes += std::mem::size_of::<u32>() * 2;
+            // Its entry in its node's list and its slot in `slot_of`.
+            bytes += std::mem::size_of::<(EventId, u32)>() + std::mem::size_of::<u32>();
         }
         bytes += self.expiry.len() * std::mem::size_of::<EventId>();
         bytes as f64 / self.live as f64
@@ -1739,6 +1731,17 @@ impl Ses {
 
 /// The largest value of a slice, in four independent lanes so the compiler can vectorise it
 /// (`f64::max` in one chain cannot be). `-inf` for an empty slice.
+/// `x`'s bits mapped so that unsigned order is [`f64::total_cmp`]'s order.
+fn total_order_key(x: f64) -> u64 {
+    let bits = x.to_bits();
+    if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
+}
+
+/// The inverse of [`total_order_key`].
+fn from_total_order_key(key: u64) -> f64 {
+    f64::from_bits(if key >> 63 == 1 { key ^ (1 << 63) } else { !key })
+}
+
 fn max_lanes(xs: &[f64]) -> f64 {
     let mut lanes = [f64::NEG_INFINITY; 4];
     let chunks = xs.chunks_exact(4);
@@ -1752,6 +1755,106 @@ fn max_lanes(xs: &[f64]) -> f64 {
         lanes[0] = if x > lanes[0] { x } else { lanes[0] };
     }
     lanes.iter().copied().fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a })
+}
+
+/// The per-node sums, borrowed apart from the rest of the SES while a record's terms are
+/// added or removed.
+struct Accumulators<'a> {
+    sums: &'a mut [NodeSums],
+    block_bound: &'a mut [f64],
+    exp_classes: &'a mut [ExpClass],
+    /// Each exponential class's decay factor at the present time.
+    factors: &'a [f64],
+    /// The present time less the linear-decay epoch.
+    dt: f64,
+    /// The exponential class of the record, if the decay is exponential.
+    class: Option<usize>,
+    terms: Terms,
+}
+
+impl Accumulators<'_> {
+    /// Adds (or removes) the record's terms at every (node, weight) of its reach.
+    fn apply(&mut self, adding: bool, reach: impl Iterator<Item = (usize, f64)>) {
+        if adding {
+            reach.for_each(|(k, weight)| self.add(k, weight));
+        } else {
+            reach.for_each(|(k, weight)| self.remove(k, weight));
+        }
+    }
+
+    /// Adds the record's terms at node `k` with kernel weight `weight`, raising the node's
+    /// block bound to cover them.
+    #[inline(always)]
+    fn add(&mut self, k: usize, weight: f64) {
+        let Some(node) = self.sums.get_mut(k) else { return };
+        let terms = &self.terms;
+        if terms.beta != 0.0 {
+            node.c.accumulate(weight * terms.beta);
+        }
+        // The node's salience now (leading parts) and the magnitude of its terms.
+        let (salience, magnitude) = match self.class {
+            Some(c) => {
+                if let Some(class) = self.exp_classes.get_mut(c) {
+                    add_at(&mut class.hi, &mut class.lo, k, weight * terms.w);
+                }
+                let s: f64 = self.exp_classes.iter().zip(self.factors).map(|(class, f)| class.hi[k] * f).sum();
+                (s + node.c.hi, s.abs() + node.c.hi.abs())
+            }
+            None => {
+                node.p.accumulate(weight * terms.v);
+                node.q.accumulate(weight * terms.u);
+                let magnitude = node.p.hi.abs() + (self.dt * node.q.hi).abs() + node.c.hi.abs();
+                (node.p.hi - self.dt * node.q.hi + node.c.hi, magnitude)
+            }
+        };
+        node.reach += 1;
+        // Salience only falls from now until the next registration raises the bound again, so
+        // its present value, within the leading parts' error, bounds it.
+        let bound = (salience + 16.0 * f64::EPSILON * magnitude).max(0.0) * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        if let Some(block) = self.block_bound.get_mut(k / BLOCK)
+            && bound > *block
+        {
+            *block = bound;
+        }
+    }
+
+    /// Subtracts what [`Accumulators::add`] added (the same bits, negated), and resets a node
+    /// nothing reaches any more to an exact zero.
+    #[inline(always)]
+    fn remove(&mut self, k: usize, weight: f64) {
+        let Some(node) = self.sums.get_mut(k) else { return };
+        let terms = &self.terms;
+        match self.class {
+            Some(c) => {
+                if let Some(class) = self.exp_classes.get_mut(c) {
+                    add_at(&mut class.hi, &mut class.lo, k, -(weight * terms.w));
+                }
+            }
+            None => {
+                node.p.accumulate(-(weight * terms.v));
+                node.q.accumulate(-(weight * terms.u));
+            }
+        }
+        if terms.beta != 0.0 {
+            node.c.accumulate(-(weight * terms.beta));
+        }
+        node.reach -= 1;
+        if node.reach == 0 {
+            *node = NodeSums::default();
+            for class in self.exp_classes.iter_mut() {
+                class.hi[k] = 0.0;
+                class.lo[k] = 0.0;
+            }
+        }
+    }
+}
+
+/// Adds `x` to the compensated sum `hi[k] + lo[k]` with an error-free two-sum.
+#[inline]
+fn add_at(hi: &mut [f64], lo: &mut [f64], k: usize, x: f64) {
+    let (s, e) = crate::dd::two_sum(hi[k], x);
+    hi[k] = s;
+    lo[k] += e;
 }
 
 /// Which ids are live, borrowed apart from the index maps.
@@ -1805,4 +1908,34 @@ fn build_neighbourhoods(dome: &Dome, max_edges: u32, metric: Metric) -> Option<N
         hood.offsets.push(hood.nodes.len() as u32);
     }
     Some(hood)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{from_total_order_key, total_order_key};
+
+    #[test]
+    fn total_order_keys_sort_like_total_cmp_and_decode_exactly() {
+        let xs = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -1.0,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            5e-324,
+            f64::MIN_POSITIVE,
+            0.25,
+            1.0,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for &a in &xs {
+            assert_eq!(from_total_order_key(total_order_key(a)).to_bits(), a.to_bits());
+            for &b in &xs {
+                assert_eq!(total_order_key(a).cmp(&total_order_key(b)), a.total_cmp(&b), "{a} vs {b}");
+            }
+        }
+    }
 }

@@ -77,6 +77,11 @@ fn run_day(seed: u64, options: SesOptions, binding: BindingOptions, seconds: f64
             ses.advance(probe).unwrap();
             t = probe;
             worst = worst.max(worst_relative_error(&ses));
+            // The pruned focus search finds the exact argmax (ties: lowest id) of the map.
+            let map = ses.salience();
+            let argmax = map.iter().enumerate().fold((0, 0.0), |best, (k, &s)| if s > best.1 { (k, s) } else { best });
+            let found = ses.focus_node(t).unwrap();
+            assert_eq!(found.map(|(node, _)| node.index()), (argmax.1 > 0.0).then_some(argmax.0), "focus at t = {t}");
             for e in ses.events() {
                 assert!(e.age(t) < 1.0, "live event {} has age {}", e.id, e.age(t));
             }

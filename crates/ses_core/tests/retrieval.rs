@@ -66,8 +66,12 @@ fn every_kind_of_query_equals_a_brute_force_filter() {
         });
         let mut near = Vec::new();
         ses.events_near(az, el, rings, &mut near);
-        let expected: Vec<u64> = all.iter().filter(|e| ring.contains(&e.node)).map(|e| e.id.0).collect();
-        assert_eq!(near.iter().map(|i| i.0).collect::<Vec<_>>(), expected);
+        // The same events, nearest ring first: ordered by (ring, node, id).
+        let hops: std::collections::HashMap<_, _> =
+            ses.dome().ring_neighbourhood(centre, rings).iter().map(|r| (r.node, r.hops)).collect();
+        let mut expected: Vec<_> = all.iter().filter(|e| ring.contains(&e.node)).collect();
+        expected.sort_by_key(|e| (hops[&e.node], e.node, e.id));
+        assert_eq!(near, expected.iter().map(|e| e.id).collect::<Vec<_>>());
     }
     for (az, el, half) in
         [(20.0, 0.0, 10.0), (180.0, 0.0, 5.0), (0.0, 90.0, 15.0), (-45.0, -30.0, 30.0), (0.0, 0.0, 120.0)]
