@@ -983,7 +983,7 @@ impl Ses {
     // ----- time and decay -----------------------------------------------------------------
 
     /// Moves the clock to `t` and purges every event whose age has reached 1, with all the
-    /// salience it contributed.
+    /// salience it contributed; inhibited regions whose time is up are released.
     ///
     /// # Errors
     /// [`Rejection::ClockBackwards`] or [`Rejection::NotFinite`] (counted; nothing changes).
@@ -1024,6 +1024,7 @@ impl Ses {
                 self.maybe_rebase(c, t);
             }
         }
+        self.expire_inhibition(t);
     }
 
     fn remove_slot(&mut self, slot: u32) {
@@ -1052,7 +1053,9 @@ impl Ses {
         self.purged.push(id);
     }
 
-    /// Ids purged since the last call, in purge order (by id within one clock step).
+    /// Ids purged since the last call, in purge order (by id within one clock step). The
+    /// list grows until taken (8 bytes an event): a long-running caller that wants purge
+    /// notices takes them after each step, as the simulation runner does.
     pub fn take_purged(&mut self) -> Vec<EventId> {
         std::mem::take(&mut self.purged)
     }
@@ -1272,7 +1275,6 @@ impl Ses {
     pub fn focus_node(&mut self, t: f64) -> Result<Option<(NodeId, f64)>, Rejection> {
         self.check_clock(t)?;
         self.advance_unchecked(t);
-        self.expire_inhibition(t);
         Ok(self.winner().map(|(k, salience)| (NodeId(k as u32), salience)))
     }
 

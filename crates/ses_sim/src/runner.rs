@@ -67,6 +67,9 @@ pub trait Observer {
     fn task(&mut self, _t: f64, _name: &str, _value: f64) -> Result<(), String> {
         Ok(())
     }
+    /// The SES just before an attention scan at `t`, with the clock already at `t`: the map
+    /// the scan's focus is chosen from (binding effects may change it during the scan).
+    fn before_scan(&mut self, _t: f64, _ses: &Ses) {}
     /// An attention scan ran.
     ///
     /// # Errors
@@ -217,6 +220,8 @@ pub fn run(
             }
             Next::Scan => {
                 let started = Instant::now();
+                ses.advance(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+                observer.before_scan(t, &ses);
                 let scan = ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
                 shares.ses_secs += started.elapsed().as_secs_f64();
                 results.scanned();

@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, VecDeque};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use ses_core::{EventId, EventInput, SalienceForm, Scan, Ses};
+use ses_core::{EventId, EventInput, NodeId, Scan, Ses};
 
 use crate::runner::Observer;
 
@@ -51,6 +51,9 @@ pub struct InvariantChecker {
     age_factor: f64,
     /// Largest number of live events seen.
     pub peak_live: usize,
+    /// Node salience (inhibition applied) just before the current scan.
+    map_before_scan: Vec<f64>,
+    have_map_before_scan: bool,
 }
 
 impl InvariantChecker {
@@ -73,6 +76,8 @@ impl InvariantChecker {
             longest_age_limit: 0.0,
             age_factor: 1.0,
             peak_live: 0,
+            map_before_scan: Vec::new(),
+            have_map_before_scan: false,
         }
     }
 
@@ -121,35 +126,41 @@ impl InvariantChecker {
             format!("node {k} has salience {}", salience[k])
         });
         let nodes = ses.dome().node_count();
+        // The map the focus was chosen from (with inhibition of return applied), when the
+        // runner showed it before the scan.
+        let before = self.have_map_before_scan.then(|| std::mem::take(&mut self.map_before_scan));
         match &scan.focus {
             Some(focus) => {
                 let valid = (focus.node.0 as usize) < nodes && focus.salience.is_finite() && focus.salience > 0.0;
                 self.check(t, "focus_valid", valid, || {
                     format!("focus node {:?} of {nodes} with salience {}", focus.node, focus.salience)
                 });
-                // The most salient node wins; ties go to the lowest id. (Inhibition of return
-                // picks from the inhibited map; "habit_boost" salience and age rules change
-                // the map after the focus, once binding has found what belongs together: the
-                // map read after the scan is then not the one the focus was chosen from. See
+                // The most salient node of the map the scan chose from wins; ties go to the
+                // lowest id. (That map is read before the scan: "habit_boost" salience and age
+                // rules change it once binding has found what belongs together. See
                 // ses_core's regression test for seed 257.)
-                let same_map = same_map(ses);
-                if valid && same_map {
-                    let at = salience[focus.node.0 as usize];
-                    let beaten = salience.iter().enumerate().find(|&(k, &s)| {
+                if valid && let Some(before) = &before {
+                    let at = before[focus.node.0 as usize];
+                    let beaten = before.iter().enumerate().find(|&(k, &s)| {
                         s > at * (1.0 + 1e-12) || (k < focus.node.0 as usize && s >= at * (1.0 + 1e-12) && s > 0.0)
                     });
                     self.check(t, "focus_most_salient", beaten.is_none(), || {
                         let (k, s) = beaten.unwrap_or((0, &0.0));
-                        format!("focus node {:?} has {at}, node {k} has {s}", focus.node)
+                        format!("focus node {:?} had {at}, node {k} had {s}", focus.node)
                     });
                 }
             }
             None => {
-                let peak = salience.iter().copied().fold(0.0_f64, f64::max);
-                self.check(t, "focus_none_only_when_nothing_salient", peak <= 0.0 || !same_map(ses), || {
-                    format!("no focus but the peak salience is {peak}")
-                });
+                if let Some(before) = &before {
+                    let peak = before.iter().copied().fold(0.0_f64, f64::max);
+                    self.check(t, "focus_none_only_when_nothing_salient", peak <= 0.0, || {
+                        format!("no focus but the peak salience was {peak}")
+                    });
+                }
             }
+        }
+        if let Some(before) = before {
+            self.map_before_scan = before;
         }
         if self.from_scratch_probability > 0.0 && self.rng.random_bool(self.from_scratch_probability) {
             let scratch = ses.salience_from_scratch();
@@ -200,13 +211,6 @@ impl InvariantChecker {
     }
 }
 
-/// Whether the map after a scan is the one its focus was chosen from.
-fn same_map(ses: &Ses) -> bool {
-    !ses.options().inhibition.on
-        && ses.options().salience != SalienceForm::HabitBoost
-        && ses.binding_options().age_rules.is_empty()
-}
-
 impl Observer for InvariantChecker {
     fn start(&mut self, ses: &Ses) -> Result<(), String> {
         self.age_factor = ses.binding_options().age_rules.iter().map(|r| r.factor.max(1.0)).product();
@@ -231,8 +235,15 @@ impl Observer for InvariantChecker {
         Ok(())
     }
 
+    fn before_scan(&mut self, _t: f64, ses: &Ses) {
+        self.map_before_scan.clear();
+        self.map_before_scan.extend((0..ses.dome().node_count()).map(|k| ses.node_salience(NodeId(k as u32))));
+        self.have_map_before_scan = true;
+    }
+
     fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
         self.check_salience(t, ses, scan);
+        self.have_map_before_scan = false;
         self.check_memory(t, ses);
         Ok(())
     }
