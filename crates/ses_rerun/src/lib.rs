@@ -47,7 +47,7 @@ use rerun::{
 use ses_core::{Event, EventId, NodeId, Scan, Ses};
 use ses_dome::Dome;
 
-pub use blueprint::default_blueprint;
+pub use blueprint::send_default_blueprint;
 pub use shapes::{LinkShape, frustum_strips};
 
 /// The time line every temporal row is logged on: simulated time in seconds.
@@ -248,6 +248,8 @@ fn event_label(spm: &str, identifier: Option<&str>) -> String {
 pub struct Recorder {
     /// `None` only after `finish` or during drop.
     stream: Option<rerun::RecordingStream>,
+    /// The recording's application, which its blueprint shares.
+    application_id: rerun::ApplicationId,
     target: PathBuf,
     temp: PathBuf,
     committed: bool,
@@ -310,12 +312,13 @@ impl Recorder {
         let temp = folder.join(temp_name);
         // `enabled(true)`: the caller asked for a file, whatever RERUN=off says.
         let app = rerun::ApplicationId::try_new(application_id).map_err(|_| RecordError::ApplicationId)?;
-        let stream = rerun::RecordingStreamBuilder::new(app)
+        let stream = rerun::RecordingStreamBuilder::new(app.clone())
             .enabled(true)
             .save(&temp)
             .map_err(|source| RecordError::Create { path: temp.clone(), source })?;
         Ok(Self {
             stream: Some(stream),
+            application_id: app,
             target: path.to_owned(),
             temp,
             committed: false,
@@ -427,7 +430,7 @@ impl Recorder {
 
     /// Logs the dome as static meshes of the unit sphere ([`paths::DOME`] and one per layer,
     /// sharing its geometry), the root's view coordinates (x forward, y left, z up) and the
-    /// [`default_blueprint`]. Call once; a second call with a dome of the same frequency does
+    /// [`send_default_blueprint`]. Call once; a second call with a dome of the same frequency does
     /// nothing, one with another dome replaces the geometry. [`Recorder::log_scan`] calls it
     /// with the SES's dome if nothing was logged yet.
     ///
@@ -450,8 +453,7 @@ impl Recorder {
             self.log_row(&EntityPath::from(layer.path()), &mesh, true)?;
         }
         if let Some(stream) = &self.stream {
-            default_blueprint()
-                .send(stream, rerun::blueprint::BlueprintActivation::default())
+            send_default_blueprint(stream, self.application_id.clone())
                 .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
         }
         self.dome_units = Some(units);

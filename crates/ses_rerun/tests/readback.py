@@ -13,6 +13,7 @@ Needs rerun-sdk==0.36.3 (see ../install-readback.sh). Prints one JSON object:
                latest row (by sim_time, then row id); "class_labels" lists the labels of the
                entity's annotation contexts.
   timelines    names of the time lines seen
+  blueprint_entities  entity paths of the blueprint stores (views, containers, eyes)
 """
 
 import json
@@ -95,6 +96,9 @@ def main() -> None:
         "blueprints": len(reader.blueprints()),
         "entities": entities,
         "timelines": sorted(timelines),
+        "blueprint_entities": sorted(
+            {str(c.entity_path) for store in reader.blueprints() for c in reader.stream(store=store).to_chunks()}
+        ),
     }
     print(json.dumps(out, sort_keys=True))
 

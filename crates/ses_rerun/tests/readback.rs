@@ -278,6 +278,15 @@ fn the_recording_reads_back() {
 
     assert_eq!(report["recordings"], 1);
     assert!(count(&report, "blueprints") >= 1, "the default blueprint is in the file");
+    // The layout: a viewport, three containers, seven views, an eye on each of the five 3D views.
+    let bp: Vec<&str> = report["blueprint_entities"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+    let kind = |prefix: &str, suffix: &str| {
+        bp.iter().filter(|p| p.starts_with(prefix) && p.ends_with(suffix) && p.matches('/').count() == 2).count()
+    };
+    assert!(bp.contains(&"/viewport"), "{bp:?}");
+    assert_eq!(kind("/container/", ""), 3, "{bp:?}");
+    assert_eq!(kind("/view/", ""), 7, "{bp:?}");
+    assert_eq!(bp.iter().filter(|p| p.ends_with("/EyeControls3D")).count(), 5, "{bp:?}");
     assert!(report["timelines"].as_array().unwrap().iter().any(|t| t == "sim_time"));
 
     // Every path the README promises for this run.
