@@ -65,6 +65,11 @@ pub fn unit_from_az_el(az_deg: f64, el_deg: f64) -> Vector3<f64> {
 #[must_use]
 pub fn wrap_az_deg(az_deg: f64) -> f64 {
     // `%` on floats is exact, and the +-360 in `wrap_turn_az_deg` is exact by Sterbenz's lemma.
+    // Below a full turn (nearly every azimuth a sensor reports) the remainder returns its
+    // argument bit for bit, and it costs more than the rest of the wrap.
+    if az_deg.abs() < 360.0 {
+        return wrap_turn_az_deg(az_deg);
+    }
     wrap_turn_az_deg(az_deg % 360.0)
 }
 
@@ -374,6 +379,19 @@ pub(crate) fn stats(dome: &Dome) -> DomeStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wrap_az_deg_fast_path_is_the_remainder_path_bit_for_bit() {
+        let mut x = -720.0_f64;
+        let mut values = vec![-360.0, -359.999_999_999_999_9, -180.0, -0.0, 0.0, 180.0, 359.999_999_999_999_9, 360.0];
+        while x <= 720.0 {
+            values.push(x);
+            x += 0.173_205_080_756_887_72;
+        }
+        for v in values {
+            assert_eq!(wrap_az_deg(v).to_bits(), wrap_turn_az_deg(v % 360.0).to_bits(), "{v}");
+        }
+    }
 
     #[test]
     fn wrap_az_deg_lands_in_half_open_range() {
