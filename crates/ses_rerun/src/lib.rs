@@ -42,7 +42,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use nalgebra::Isometry3;
 use rerun::{
     AnnotationContext, Arrows3D, AsComponents, Color, EntityPath, LineStrips3D, Mesh3D, Points3D, Quaternion, Scalars,
-    SeriesLines, TextLog, Transform3D, ViewCoordinates,
+    SeriesLines, TextLog, Transform3D, TransformAxes3D, ViewCoordinates,
 };
 use ses_core::{Event, EventId, NodeId, Scan, Ses};
 use ses_dome::Dome;
@@ -60,6 +60,8 @@ pub const FOCUS_POINT_RADIUS: f64 = 1.06;
 /// Length of the focus arrow from the origin. Longer than the dome's radius: the mesh is
 /// opaque, so only the part outside it is seen.
 pub const FOCUS_ARROW_LENGTH: f64 = 1.35;
+/// Length of the axes drawn at each sensor's frame, metres.
+pub const SENSOR_AXIS_LENGTH: f32 = 0.15;
 /// Radius of the binding's line strip.
 pub const BINDING_RADIUS: f64 = 1.05;
 /// Salience (and incidence, and task relevance) drawn at the middle of the colour ramp: the
@@ -731,8 +733,8 @@ impl Recorder {
     }
 
     /// A sensor's pose in the world frame (`Transform3D` at `world/sensors/<name>`, each call)
-    /// and the outline of its field of view (see [`frustum_strips`]; static, logged again only
-    /// when `fov_deg` or `range_m` change). The sensor looks along its local x axis.
+    /// and the outline of its field of view (see [`frustum_strips`]) with its frame's axes
+    /// (static, logged again only when `fov_deg` or `range_m` change). The sensor looks along its local x axis.
     /// Non-finite input is skipped (and counted).
     ///
     /// # Errors
@@ -759,7 +761,9 @@ impl Recorder {
                 .with_colors([rgb(FRUSTUM_COLOUR)])
                 .with_radii([0.003])
                 .with_labels([name]);
-            self.log_row(&path, &outline, true)?;
+            // The sensor's frame, drawn as axes (x red along the line of sight).
+            let axes = TransformAxes3D::new(SENSOR_AXIS_LENGTH);
+            self.log_row(&path, &[&outline as &dyn AsComponents, &axes], true)?;
             self.frusta.insert(name.to_owned(), (fov_deg, range_m));
         }
         self.log_row(&path, &transform, false)

@@ -323,6 +323,11 @@ fn the_recording_reads_back() {
         assert_eq!(count(entity(&report, path), "static_rows"), *rows, "static rows of {path}");
     }
 
+    // The sensor's field of view and frame axes, once (static).
+    let camera = entity(&report, "world/sensors/camera");
+    assert_eq!(instances(camera, "TransformAxes3D:axis_length (static)"), 1, "{camera}");
+    assert!(instances(camera, "LineStrips3D:strips (static)") >= 1, "{camera}");
+
     // And what the run did, independently of the recorder's bookkeeping.
     let salience = entity(&report, paths::FOCUS_SALIENCE);
     assert_eq!(count(salience, "rows"), logged.scans, "one focus salience per scan");
