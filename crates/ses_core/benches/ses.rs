@@ -94,6 +94,9 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         })
         .collect();
     let mut i = 0;
+    // On a copy: the posts would otherwise stay in the id index behind the long-lived events
+    // and slow the references below.
+    let mut busy = ses.clone();
     group.bench_function("post_then_focus_node", |b| {
         b.iter_batched(
             || {
@@ -102,8 +105,8 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             },
             |input| {
                 t += 1e-5;
-                black_box(ses.post(input, t).expect("valid event"));
-                black_box(ses.focus_node(t).expect("time moves forward"))
+                black_box(busy.post(input, t).expect("valid event"));
+                black_box(busy.focus_node(t).expect("time moves forward"))
             },
             BatchSize::SmallInput,
         );
