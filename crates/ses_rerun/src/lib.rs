@@ -60,6 +60,9 @@ pub const FOCUS_POINT_RADIUS: f64 = 1.06;
 /// Length of the focus arrow from the origin. Longer than the dome's radius: the mesh is
 /// opaque, so only the part outside it is seen.
 pub const FOCUS_ARROW_LENGTH: f64 = 1.35;
+/// Simulated seconds between rows of the live event points at most, when no scan writes them:
+/// re-logging every live point at every registration cost a sixth of a recorded run.
+pub const EVENT_ROWS_EVERY_SECS: f64 = 0.1;
 /// Length of the axes drawn at each sensor's frame, metres.
 pub const SENSOR_AXIS_LENGTH: f32 = 0.15;
 /// Radius of the binding's line strip.
@@ -264,6 +267,9 @@ pub struct Recorder {
     colour_scratch: Vec<Color>,
     live: BTreeMap<EventId, LiveEvent>,
     events_dirty: bool,
+    /// The time set last, and the time of the last row of event points (seconds).
+    time_secs: f64,
+    events_written_at: f64,
     classes: BTreeMap<ClassKey, u16>,
     class_descriptions: Vec<(u16, String, [u8; 3])>,
     classes_dirty: bool,
@@ -331,6 +337,8 @@ impl Recorder {
             colour_scratch: Vec::new(),
             live: BTreeMap::new(),
             events_dirty: false,
+            time_secs: f64::NEG_INFINITY,
+            events_written_at: f64::NEG_INFINITY,
             classes: BTreeMap::new(),
             class_descriptions: Vec::new(),
             classes_dirty: false,
@@ -410,6 +418,7 @@ impl Recorder {
         }
         self.stats.event_points += count;
         self.events_dirty = false;
+        self.events_written_at = self.time_secs;
         Ok(())
     }
 
@@ -465,17 +474,22 @@ impl Recorder {
     }
 
     /// Sets the time of the rows that follow, on [`TIMELINE`], in seconds. Event changes
-    /// pending at the old time are written first. A non-finite time is ignored (and counted
-    /// in [`RecordStats::skipped_invalid`]); an error writing the pending events is returned
-    /// by the next call that can fail.
+    /// pending at the old time are written first when the last row of event points is at
+    /// least [`EVENT_ROWS_EVERY_SECS`] old (every scan writes them too, so with scans at that
+    /// rate or faster the points change once per scan). A non-finite time is ignored (and
+    /// counted in [`RecordStats::skipped_invalid`]); an error writing the pending events is
+    /// returned by the next call that can fail.
     pub fn set_time(&mut self, t_secs: f64) {
         if !t_secs.is_finite() {
             self.stats.skipped_invalid += 1;
             return;
         }
-        if let Err(e) = self.flush_events() {
+        if t_secs - self.events_written_at >= EVENT_ROWS_EVERY_SECS
+            && let Err(e) = self.flush_events()
+        {
             self.pending_error.get_or_insert(e);
         }
+        self.time_secs = t_secs;
         if let Some(stream) = &self.stream {
             stream.set_duration_secs(TIMELINE, t_secs);
         }

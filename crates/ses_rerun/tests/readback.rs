@@ -401,3 +401,24 @@ fn the_recording_reads_back() {
         }
     }
 }
+
+#[test]
+fn event_points_are_written_at_most_every_tenth_of_a_second_without_scans() {
+    let dir = scratch("event_rows");
+    let mut rec = Recorder::create(&dir.join("run.rrd"), "ses_rerun_test").unwrap();
+    let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).unwrap();
+    // An event every 10 ms for 2 s, no scans: 200 changes of the live set.
+    for step in 0..200u32 {
+        let t = f64::from(step) * 0.01;
+        rec.set_time(t);
+        let az = f64::from(step % 90) * 4.0 - 180.0;
+        let id = ses.post(EventInput::new("ir_motion", "ir", az, Some(0.0)), t).unwrap();
+        rec.log_event(ses.event(id).unwrap()).unwrap();
+    }
+    // Moving the clock on writes what is pending.
+    rec.set_time(2.5);
+    let rows = rec.stats().rows.get(paths::EVENTS).copied().unwrap_or(0);
+    // One row per 0.1 s of changes (the first at t = 0), not one per change.
+    assert!((15..=25).contains(&rows), "{rows} rows of event points");
+    rec.finish().unwrap();
+}
