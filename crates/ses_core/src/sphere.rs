@@ -803,23 +803,6 @@ impl Ses {
         merged
     }
 
-    /// Calls `f(node, weight)` for every node a record's spread reaches.
-    #[inline]
-    fn for_each_reach(&self, spread: &Spread, node: u32, mut f: impl FnMut(usize, f64)) {
-        match spread {
-            Spread::Table(table) => {
-                if let Some(hood) = &self.neighbourhoods {
-                    let weights = &hood.kernels[usize::from(*table)].1;
-                    let (start, end) = (hood.offsets[node as usize] as usize, hood.offsets[node as usize + 1] as usize);
-                    for (&k, &w) in hood.nodes[start..end].iter().zip(&weights[start..end]) {
-                        f(k as usize, w);
-                    }
-                }
-            }
-            Spread::Explicit(entries) => entries.iter().for_each(|&(k, w)| f(k as usize, w)),
-        }
-    }
-
     fn exp_class_index(&mut self, age_limit_secs: f64, t: f64) -> usize {
         let bits = age_limit_secs.to_bits();
         if let Some(i) = self.exp_classes.iter().position(|c| c.age_limit_bits == bits) {
@@ -903,18 +886,16 @@ impl Ses {
         factors.extend(exp_classes.iter().map(|c| (-(*now - c.t_ref) / c.age_limit_secs).exp()));
         let mut accumulators =
             Accumulators { sums, block_bound, exp_classes, factors, dt: *now - *epoch, class, terms };
-        let adding = sign > 0.0;
-        match &record.spread {
-            Spread::Table(table) => {
-                if let Some(hood) = neighbourhoods {
-                    let weights = &hood.kernels[usize::from(*table)].1;
-                    let node = record.event.node.index();
-                    let range = hood.offsets[node] as usize..hood.offsets[node + 1] as usize;
-                    let reach = hood.nodes[range.clone()].iter().zip(&weights[range]).map(|(&k, &w)| (k as usize, w));
-                    accumulators.apply(adding, reach);
-                }
+        let pairs = reach(neighbourhoods.as_ref(), &record.spread, record.event.node.0);
+        // One loop per direction, each with its step inlined.
+        if sign > 0.0 {
+            for (k, weight) in pairs {
+                accumulators.add(k, weight);
             }
-            Spread::Explicit(entries) => accumulators.apply(adding, entries.iter().map(|&(k, w)| (k as usize, w))),
+        } else {
+            for (k, weight) in pairs {
+                accumulators.remove(k, weight);
+            }
         }
     }
 
@@ -1239,13 +1220,13 @@ impl Ses {
         for record in self.records.iter().flatten() {
             let decay = self.decay_factor(record.event.age(t));
             let beta = self.task_term(record);
-            self.for_each_reach(&record.spread, record.event.node.0, |k, weight| {
+            for (k, weight) in reach(self.neighbourhoods.as_ref(), &record.spread, record.event.node.0) {
                 layers.incidence[k] += weight * record.alpha * decay;
                 layers.task_relevance[k] += weight * beta;
                 layers.salience[k] += weight * (record.alpha * decay + beta);
                 layers.habituation[k] += weight * decay * record.event.habituation;
                 weight_sum[k] += weight * decay;
-            });
+            }
         }
         for (h, &w) in layers.habituation.iter_mut().zip(&weight_sum) {
             *h = if w > 0.0 { *h / w } else { 1.0 };
@@ -1279,8 +1260,8 @@ impl Ses {
     }
 
     /// Finds the winning node. Nodes come in blocks of [`BLOCK`], each with an upper bound
-    /// on its salience (`P + C`: incidence only decays, and the bound is raised on every
-    /// registration and tightened whenever the block is scanned). Blocks whose bound is below
+    /// on its salience: its present salience when last scanned or registered into (salience
+    /// only falls in between, and every registration raises the bound). Blocks whose bound is below
     /// the best salience found so far are skipped; the others are scanned through the `f64`
     /// leading parts, and every node within the scan's error bound of the best is evaluated
     /// exactly in double-double.
@@ -1731,8 +1712,6 @@ impl Ses {
     }
 }
 
-/// The largest value of a slice, in four independent lanes so the compiler can vectorise it
-/// (`f64::max` in one chain cannot be). `-inf` for an empty slice.
 /// `x`'s bits mapped so that unsigned order is [`f64::total_cmp`]'s order.
 fn total_order_key(x: f64) -> u64 {
     let bits = x.to_bits();
@@ -1744,6 +1723,39 @@ fn from_total_order_key(key: u64) -> f64 {
     f64::from_bits(if key >> 63 == 1 { key ^ (1 << 63) } else { !key })
 }
 
+/// The (node, weight) pairs a spread from registration node `node` reaches.
+fn reach<'a>(hood: Option<&'a Neighbourhoods>, spread: &'a Spread, node: u32) -> Reach<'a> {
+    match (spread, hood) {
+        (Spread::Table(table), Some(hood)) => {
+            let weights = &hood.kernels[usize::from(*table)].1;
+            let range = hood.offsets[node as usize] as usize..hood.offsets[node as usize + 1] as usize;
+            Reach::Table(hood.nodes[range.clone()].iter().zip(&weights[range]))
+        }
+        (Spread::Table(_), None) => Reach::Explicit([].iter()),
+        (Spread::Explicit(entries), _) => Reach::Explicit(entries.iter()),
+    }
+}
+
+/// Iterator of [`reach`]: a row of the neighbourhood table, or an explicit list.
+enum Reach<'a> {
+    Table(std::iter::Zip<std::slice::Iter<'a, u32>, std::slice::Iter<'a, f64>>),
+    Explicit(std::slice::Iter<'a, (u32, f64)>),
+}
+
+impl Iterator for Reach<'_> {
+    type Item = (usize, f64);
+
+    #[inline]
+    fn next(&mut self) -> Option<(usize, f64)> {
+        match self {
+            Self::Table(pairs) => pairs.next().map(|(&k, &w)| (k as usize, w)),
+            Self::Explicit(entries) => entries.next().map(|&(k, w)| (k as usize, w)),
+        }
+    }
+}
+
+/// The largest value of a slice, in four independent lanes so the compiler can vectorise it
+/// (`f64::max` in one chain cannot be). `-inf` for an empty slice.
 fn max_lanes(xs: &[f64]) -> f64 {
     let mut lanes = [f64::NEG_INFINITY; 4];
     let chunks = xs.chunks_exact(4);
@@ -1775,15 +1787,6 @@ struct Accumulators<'a> {
 }
 
 impl Accumulators<'_> {
-    /// Adds (or removes) the record's terms at every (node, weight) of its reach.
-    fn apply(&mut self, adding: bool, reach: impl Iterator<Item = (usize, f64)>) {
-        if adding {
-            reach.for_each(|(k, weight)| self.add(k, weight));
-        } else {
-            reach.for_each(|(k, weight)| self.remove(k, weight));
-        }
-    }
-
     /// Adds the record's terms at node `k` with kernel weight `weight`, raising the node's
     /// block bound to cover them.
     #[inline(always)]
