@@ -748,7 +748,8 @@ impl Recorder {
 
     /// A sensor's pose in the world frame (`Transform3D` at `world/sensors/<name>`, each call)
     /// and the outline of its field of view (see [`frustum_strips`]) with its frame's axes
-    /// (static, logged again only when `fov_deg` or `range_m` change). The sensor looks along its local x axis.
+    /// (static, logged again only when `fov_deg` or `range_m` change). The sensor looks along
+    /// its local x axis.
     /// Non-finite input is skipped (and counted).
     ///
     /// # Errors
