@@ -26,6 +26,18 @@ pub(crate) fn two_sum(a: f64, b: f64) -> (f64, f64) {
     (s, e)
 }
 
+/// Two accumulators at once, lane by lane exactly as [`Dd::accumulate`] (the same IEEE
+/// operations, so the same bits), written so the compiler packs each step into one SIMD
+/// instruction.
+#[inline(always)]
+pub(crate) fn accumulate2(hi: &mut [f64; 2], lo: &mut [f64; 2], x: [f64; 2]) {
+    let s = [hi[0] + x[0], hi[1] + x[1]];
+    let bb = [s[0] - hi[0], s[1] - hi[1]];
+    let e = [(hi[0] - (s[0] - bb[0])) + (x[0] - bb[0]), (hi[1] - (s[1] - bb[1])) + (x[1] - bb[1])];
+    *hi = s;
+    *lo = [lo[0] + e[0], lo[1] + e[1]];
+}
+
 /// Veltkamp split of `a` into two halves of 26 bits each.
 #[inline]
 fn split(a: f64) -> (f64, f64) {
@@ -116,6 +128,20 @@ mod tests {
             acc = Dd { hi: s, lo: acc.lo + e };
         }
         assert!((acc.value() - 1e-9).abs() < 1e-22, "{acc:?}");
+    }
+
+    #[test]
+    fn paired_accumulation_is_two_scalar_accumulations() {
+        let (mut hi, mut lo) = ([0.0, 1e30], [0.0, 0.0]);
+        let (mut a, mut b) = (Dd::default(), Dd { hi: 1e30, lo: 0.0 });
+        for i in 0..1000 {
+            let x = [f64::from(i).sin() * 1e-3, -f64::from(i).cos() * 1e14];
+            accumulate2(&mut hi, &mut lo, x);
+            a.accumulate(x[0]);
+            b.accumulate(x[1]);
+        }
+        assert_eq!([hi[0].to_bits(), lo[0].to_bits()], [a.hi.to_bits(), a.lo.to_bits()]);
+        assert_eq!([hi[1].to_bits(), lo[1].to_bits()], [b.hi.to_bits(), b.lo.to_bits()]);
     }
 
     #[test]

@@ -248,6 +248,8 @@ struct Hot {
     alpha: f64,
     /// Multiplier of the spread in the constant (task relevance) part.
     beta: f64,
+    /// Registration node.
+    node: u32,
     /// Kernel table of a table spread; `None` for an explicit spread.
     table: Option<u16>,
 }
@@ -296,14 +298,25 @@ struct ExpClass {
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(align(64))]
 struct NodeSums {
-    /// Linear decay: `P = sum w alpha ((t_detect - epoch) / L + 1)`.
-    p: Dd,
-    /// Linear decay: `Q = sum w alpha / L`.
-    q: Dd,
+    /// Leading parts of the linear decay's `P = sum w alpha ((t_detect - epoch) / L + 1)` and
+    /// `Q = sum w alpha / L`, side by side so one packed two-sum updates both.
+    pq_hi: [f64; 2],
+    /// Trailing parts of `P` and `Q`.
+    pq_lo: [f64; 2],
     /// The constant (task relevance) part.
     c: Dd,
     /// Live events whose spread reaches the node.
     reach: u32,
+}
+
+impl NodeSums {
+    fn p(&self) -> Dd {
+        Dd { hi: self.pq_hi[0], lo: self.pq_lo[0] }
+    }
+
+    fn q(&self) -> Dd {
+        Dd { hi: self.pq_hi[1], lo: self.pq_lo[1] }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -392,6 +405,8 @@ pub struct Ses {
     /// blocks scanned with their best.
     factors: Vec<f64>,
     scanned: Vec<(usize, f64)>,
+    /// Reused buffer of the focus's contributors as sort keys.
+    contributor_keys: Vec<u128>,
 
     neighbourhoods: Option<Neighbourhoods>,
     expiry: ExpiryWheel,
@@ -467,6 +482,7 @@ impl Ses {
             scratch: vec![0.0; n],
             factors: Vec::new(),
             scanned: Vec::new(),
+            contributor_keys: Vec::new(),
             neighbourhoods,
             expiry: ExpiryWheel::default(),
             history: FxHashMap::default(),
@@ -633,6 +649,7 @@ impl Ses {
             age_limit_secs: event.age_limit_secs,
             alpha: habituation,
             beta: 0.0,
+            node: node.0,
             table: match spread {
                 Spread::Table(table) => Some(table),
                 Spread::Explicit(_) => None,
@@ -837,56 +854,69 @@ impl Ses {
         }
     }
 
-    fn terms(&self, record: &Record) -> Terms {
-        let e = &record.event;
-        let l = e.age_limit_secs;
-        let beta = self.task_term(record);
+    /// The terms of an event as last linked, from its hot fields alone.
+    fn terms(&self, hot: &Hot) -> Terms {
+        let l = hot.age_limit_secs;
         match self.options.decay {
             Decay::Linear => {
-                let v = record.alpha * ((e.t_detect - self.epoch) / l + 1.0);
-                let u = record.alpha / l;
-                Terms { v, u, w: 0.0, beta }
+                let v = hot.alpha * ((hot.t_detect - self.epoch) / l + 1.0);
+                let u = hot.alpha / l;
+                Terms { v, u, w: 0.0, beta: hot.beta }
             }
             Decay::Exponential => {
                 let bits = l.to_bits();
-                let t_ref = self.exp_classes.iter().find(|c| c.age_limit_bits == bits).map_or(e.t_detect, |c| c.t_ref);
-                let w = record.alpha * ((e.t_detect - t_ref) / l).exp();
-                Terms { v: 0.0, u: 0.0, w, beta }
+                let t_ref =
+                    self.exp_classes.iter().find(|c| c.age_limit_bits == bits).map_or(hot.t_detect, |c| c.t_ref);
+                let w = hot.alpha * ((hot.t_detect - t_ref) / l).exp();
+                Terms { v: 0.0, u: 0.0, w, beta: hot.beta }
             }
         }
     }
 
     /// Adds (`sign = 1`) or removes (`sign = -1`) a record's terms at every node it reaches;
     /// nodes left with nothing reaching them are reset to an exact zero, so no rounding
-    /// residue outlives the events that caused it.
+    /// residue outlives the events that caused it. Adding first copies what the terms depend
+    /// on into the record's hot fields; removing reads those alone (and the record only for
+    /// an explicit spread), so a purge does not load the record's text fields to do it.
     fn apply_terms(&mut self, slot: u32, sign: f64) {
-        let Some(record) = self.records[slot as usize].as_ref() else { return };
-        let terms = self.terms(record);
+        if sign > 0.0 {
+            let Some(record) = self.records[slot as usize].as_ref() else { return };
+            let beta = self.task_term(record);
+            let hot = &mut self.hot[slot as usize];
+            hot.alpha = record.alpha;
+            hot.beta = beta;
+            hot.t_detect = record.event.t_detect;
+            hot.age_limit_secs = record.event.age_limit_secs;
+        }
+        let hot = self.hot[slot as usize];
+        let terms = self.terms(&hot);
         let class = match self.options.decay {
             Decay::Exponential => {
-                let bits = record.event.age_limit_secs.to_bits();
-                self.exp_classes.iter().position(|c| c.age_limit_bits == bits)
+                let bits = hot.age_limit_secs.to_bits();
+                let class = self.exp_classes.iter().position(|c| c.age_limit_bits == bits);
+                if class.is_none() {
+                    return; // never linked: no class, nothing to add or take away
+                }
+                class
             }
             Decay::Linear => None,
         };
-        if self.options.decay == Decay::Exponential && class.is_none() {
-            return; // never linked: no class, nothing to add or take away
-        }
-        let hot = &mut self.hot[slot as usize];
-        hot.alpha = record.alpha;
-        hot.beta = terms.beta;
-        hot.t_detect = record.event.t_detect;
-        hot.age_limit_secs = record.event.age_limit_secs;
         // Borrowed field by field, so that the loop keeps every array at hand instead of
         // reloading it through `self` after each store.
         let Self { records, neighbourhoods, sums, exp_classes, block_bound, factors, now, epoch, .. } = self;
-        let Some(record) = records[slot as usize].as_ref() else { return };
+        let pairs = match (hot.table, neighbourhoods.as_ref()) {
+            (Some(table), Some(hood)) => table_reach(hood, table, hot.node),
+            (Some(_), None) => return,
+            (None, _) => match records[slot as usize].as_ref() {
+                Some(record) => reach(None, &record.spread, hot.node),
+                None => return,
+            },
+        };
         // The exponential classes' decay factors now, for the new bounds.
         factors.clear();
         factors.extend(exp_classes.iter().map(|c| (-(*now - c.t_ref) / c.age_limit_secs).exp()));
         let mut accumulators =
             Accumulators { sums, block_bound, exp_classes, factors, dt: *now - *epoch, class, terms };
-        let pairs = reach(neighbourhoods.as_ref(), &record.spread, record.event.node.0);
         // One loop per direction, each with its step inlined.
         if sign > 0.0 {
             for (k, weight) in pairs {
@@ -909,7 +939,8 @@ impl Ses {
         let shift = t - self.epoch;
         for node in &mut self.sums {
             if node.reach != 0 {
-                node.p = node.p.sub(node.q.mul_f64(shift));
+                let p = node.p().sub(node.q().mul_f64(shift));
+                (node.pq_hi[0], node.pq_lo[0]) = (p.hi, p.lo);
             }
         }
         self.epoch = t;
@@ -932,10 +963,8 @@ impl Ses {
     /// Takes a record's terms out of the accumulators.
     fn unlink_contributions(&mut self, slot: u32) {
         self.apply_terms(slot, -1.0);
-        if self.options.decay == Decay::Exponential
-            && let Some(record) = self.records[slot as usize].as_ref()
-        {
-            let bits = record.event.age_limit_secs.to_bits();
+        if self.options.decay == Decay::Exponential {
+            let bits = self.hot[slot as usize].age_limit_secs.to_bits();
             if let Some(c) = self.exp_classes.iter().position(|c| c.age_limit_bits == bits) {
                 self.exp_classes[c].live -= 1;
                 if self.exp_classes[c].live == 0 {
@@ -979,23 +1008,26 @@ impl Ses {
         self.maybe_move_epoch(t);
         let mut expired = std::mem::take(&mut self.expired);
         expired.clear();
-        let records = &self.records;
+        // Decided from the hot fields (a live event's are its record's as last linked), so
+        // the check touches one dense line per candidate.
+        let hot = &self.hot;
         let slot_of = &self.slot_of;
         let first_id = self.first_id;
         self.expiry.advance(t, |id| {
             let slot = id.0.checked_sub(first_id).and_then(|i| slot_of.get(i as usize)).copied()?;
-            let record = records.get(slot as usize)?.as_ref()?;
-            if record.event.id != id {
+            let h = hot.get(slot as usize)?;
+            if h.id != id {
                 return None;
             }
-            if record.event.age(t) >= 1.0 {
+            if event::age(t, h.t_detect, h.age_limit_secs) >= 1.0 {
                 expired.push(slot);
                 None
             } else {
-                Some(record.event.t_detect + record.event.age_limit_secs)
+                Some(h.t_detect + h.age_limit_secs)
             }
         });
-        expired.sort_unstable_by_key(|&slot| self.records[slot as usize].as_ref().map(|r| r.event.id));
+        expired.sort_unstable_by_key(|&slot| self.hot[slot as usize].id);
+        expired.dedup();
         for &slot in &expired {
             self.remove_slot(slot);
         }
@@ -1009,12 +1041,20 @@ impl Ses {
     }
 
     fn remove_slot(&mut self, slot: u32) {
+        // A slot can come up twice in one step (an event whose age limit was shortened is
+        // scheduled at both times); its terms must come out once.
+        if self.records[slot as usize].is_none() {
+            return;
+        }
         self.unlink_contributions(slot);
         let Some(record) = self.records[slot as usize].take() else { return };
         let id = record.event.id;
         let node = record.event.node.index();
         let list = &mut self.by_node[node];
-        if let Ok(pos) = list.binary_search_by_key(&id, |e| e.0) {
+        // Purges are mostly of a node's oldest event.
+        if list.front().is_some_and(|e| e.0 == id) {
+            list.pop_front();
+        } else if let Ok(pos) = list.binary_search_by_key(&id, |e| e.0) {
             list.remove(pos);
         }
         if let Spread::Explicit(_) = record.spread
@@ -1172,7 +1212,7 @@ impl Ses {
         let mut s = node.c;
         match self.options.decay {
             Decay::Linear => {
-                s = s.add(node.p).sub(node.q.mul_f64(t - self.epoch));
+                s = s.add(node.p()).sub(node.q().mul_f64(t - self.epoch));
             }
             Decay::Exponential => {
                 for class in &self.exp_classes {
@@ -1242,7 +1282,9 @@ impl Ses {
     pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
         let Some((node, salience)) = self.focus_node(t)? else { return Ok(None) };
         let k = node.index();
-        let contributors = self.contributors_of(k, self.exact_salience(k));
+        let mut keys = std::mem::take(&mut self.contributor_keys);
+        let contributors = self.contributors_of(k, self.exact_salience(k), &mut keys);
+        self.contributor_keys = keys;
         let n = self.dome.node(node);
         Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
     }
@@ -1333,9 +1375,10 @@ impl Ses {
                 // Largest leading parts of P, Q and C in the block.
                 let (mut p_max, mut q_max, mut c_max) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
                 for (s, node) in scratch.iter_mut().zip(sums) {
-                    *s = node.p.hi - dt * node.q.hi + node.c.hi;
-                    p_max = if node.p.hi > p_max { node.p.hi } else { p_max };
-                    q_max = if node.q.hi > q_max { node.q.hi } else { q_max };
+                    let [p, q] = node.pq_hi;
+                    *s = p - dt * q + node.c.hi;
+                    p_max = if p > p_max { p } else { p_max };
+                    q_max = if q > q_max { q } else { q_max };
                     c_max = if node.c.hi > c_max { node.c.hi } else { c_max };
                 }
                 // The sums are non-negative up to rounding, so this bounds every node's terms
@@ -1373,12 +1416,12 @@ impl Ses {
     /// Every live event whose spread reaches node `k`, with its share of `total`. Table
     /// spreads are symmetric (hops and distances are), so the events reaching `k` are those
     /// registered within `max_edges` of it, and the weight of `j -> k` is that of `k -> j`.
-    fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
+    fn contributors_of(&self, k: usize, total: f64, keys: &mut Vec<u128>) -> Vec<Contributor> {
         let t = self.now;
         // Each contributor as one integer whose order is the list's: the share's total order
         // inverted (largest first), then the id. Sorting plain integers is several times
         // faster than sorting structs by a float comparison, and the key decodes exactly.
-        let mut keys: Vec<u128> = Vec::new();
+        keys.clear();
         let mut emit = |hot: &Hot, weight: f64| {
             let decay = self.decay_factor(event::age(t, hot.t_detect, hot.age_limit_secs));
             let s = weight * (hot.alpha * decay + hot.beta);
@@ -1726,14 +1769,17 @@ fn from_total_order_key(key: u64) -> f64 {
 /// The (node, weight) pairs a spread from registration node `node` reaches.
 fn reach<'a>(hood: Option<&'a Neighbourhoods>, spread: &'a Spread, node: u32) -> Reach<'a> {
     match (spread, hood) {
-        (Spread::Table(table), Some(hood)) => {
-            let weights = &hood.kernels[usize::from(*table)].1;
-            let range = hood.offsets[node as usize] as usize..hood.offsets[node as usize + 1] as usize;
-            Reach::Table(hood.nodes[range.clone()].iter().zip(&weights[range]))
-        }
+        (Spread::Table(table), Some(hood)) => table_reach(hood, *table, node),
         (Spread::Table(_), None) => Reach::Explicit([].iter()),
         (Spread::Explicit(entries), _) => Reach::Explicit(entries.iter()),
     }
+}
+
+/// The row of registration node `node` in the neighbourhood table, with kernel `table`.
+fn table_reach(hood: &Neighbourhoods, table: u16, node: u32) -> Reach<'_> {
+    let weights = &hood.kernels[usize::from(table)].1;
+    let range = hood.offsets[node as usize] as usize..hood.offsets[node as usize + 1] as usize;
+    Reach::Table(hood.nodes[range.clone()].iter().zip(&weights[range]))
 }
 
 /// Iterator of [`reach`]: a row of the neighbourhood table, or an explicit list.
@@ -1806,10 +1852,10 @@ impl Accumulators<'_> {
                 (s + node.c.hi, s.abs() + node.c.hi.abs())
             }
             None => {
-                node.p.accumulate(weight * terms.v);
-                node.q.accumulate(weight * terms.u);
-                let magnitude = node.p.hi.abs() + (self.dt * node.q.hi).abs() + node.c.hi.abs();
-                (node.p.hi - self.dt * node.q.hi + node.c.hi, magnitude)
+                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [weight * terms.v, weight * terms.u]);
+                let [p, q] = node.pq_hi;
+                let magnitude = p.abs() + (self.dt * q).abs() + node.c.hi.abs();
+                (p - self.dt * q + node.c.hi, magnitude)
             }
         };
         node.reach += 1;
@@ -1836,8 +1882,7 @@ impl Accumulators<'_> {
                 }
             }
             None => {
-                node.p.accumulate(-(weight * terms.v));
-                node.q.accumulate(-(weight * terms.u));
+                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [-(weight * terms.v), -(weight * terms.u)]);
             }
         }
         if terms.beta != 0.0 {

@@ -255,3 +255,23 @@ fn expired_events_and_their_salience_are_purged() {
     assert_eq!(ses.live_count(), 0);
     assert!(ses.salience().iter().all(|&s| s == 0.0));
 }
+
+#[test]
+fn an_event_whose_age_limit_was_shortened_is_purged_once() {
+    // The expiry schedule holds such an event at its old and its new expiry time; a clock
+    // step past both hands it over twice, and its salience must come out once.
+    for decay in [Decay::Linear, Decay::Exponential] {
+        let mut ses = ses(SesOptions { decay, ..SesOptions::default() });
+        let short = ses.post(EventInput::new("ir_motion", "ir", 0.0, Some(0.0)).with_age_limit(10.0), 1.0).unwrap();
+        let stays = ses.post(EventInput::new("ir_motion", "ir", 1.0, Some(0.0)).with_age_limit(100.0), 1.0).unwrap();
+        ses.set_age_limit(short, 5.0).unwrap();
+        ses.advance(20.0).unwrap();
+        assert_eq!(ses.take_purged(), vec![short], "{decay:?}");
+        assert!(ses.event(stays).is_some());
+        let (incremental, scratch) = (ses.salience(), ses.salience_from_scratch());
+        for (k, (a, b)) in incremental.iter().zip(&scratch).enumerate() {
+            assert!(close(*a, *b, 1e-9) || (a - b).abs() < 1e-12, "{decay:?}: node {k}: {a} vs {b}");
+        }
+        assert!(ses.focus_node(20.0).unwrap().is_some(), "{decay:?}: the remaining event is salient");
+    }
+}
