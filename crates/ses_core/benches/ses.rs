@@ -7,6 +7,7 @@
 
 use std::collections::HashSet;
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::rngs::StdRng;
@@ -14,6 +15,8 @@ use rand::{RngExt, SeedableRng};
 use ses_core::{BindingOptions, EventInput, Metric, Ses, SesOptions};
 
 const LIVE_EVENTS: usize = 10_000;
+/// Posts per step of the separate registration and purge benchmarks.
+const STEP: usize = 64;
 
 fn random_input(rng: &mut StdRng, age_limit_secs: f64) -> EventInput {
     let spm = ["ir_motion", "sound_localization", "face_detection", "colour_segmentation"][rng.random_range(0..4)];
@@ -40,7 +43,8 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     let mut group = c.benchmark_group(format!("ses_n{frequency}"));
 
     // Registration at a steady state of 10,000 live events: one post every 1 ms with a 10 s
-    // age limit, so each post also pays for one purge on average (amortised purge included).
+    // age limit, so each post also pays for one purge on average (amortised purge included);
+    // then the two apart.
     {
         let mut rng = StdRng::seed_from_u64(2);
         let mut ses = Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default())
@@ -67,6 +71,41 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         });
         // Events live for their age limit less their latency: 9.8 s at one post a millisecond.
         assert!(ses.live_count().abs_diff(9_800) < 50, "steady state held: {}", ses.live_count());
+        // Registration and purge apart, at the same steady state, in steps of `STEP` posts:
+        // the clock moves `STEP` milliseconds (purging about `STEP` events), then `STEP`
+        // events are posted at that time; one of the two is timed.
+        let step = |ses: &mut Ses, t: &mut f64, i: &mut usize, time_posts: bool| -> Duration {
+            let batch: Vec<EventInput> = (0..STEP)
+                .map(|_| {
+                    *i = (*i + 1) % inputs.len();
+                    inputs[*i].clone()
+                })
+                .collect();
+            *t += STEP as f64 * 1e-3;
+            let start = Instant::now();
+            ses.advance(*t).expect("time moves forward");
+            let purge = start.elapsed();
+            let start = Instant::now();
+            for input in batch {
+                black_box(ses.post(input, *t).expect("valid event"));
+            }
+            let posts = start.elapsed();
+            if time_posts { posts } else { purge }
+        };
+        for (name, time_posts) in [("register", true), ("purge", false)] {
+            group.bench_function(name, |b| {
+                b.iter_custom(|iters| {
+                    let steps = iters.div_ceil(STEP as u64);
+                    let mut total = Duration::ZERO;
+                    for _ in 0..steps {
+                        total += step(&mut ses, &mut t, &mut i, time_posts);
+                    }
+                    // Per operation: `STEP` of them a step.
+                    total.mul_f64(iters as f64 / (steps * STEP as u64) as f64)
+                });
+            });
+            assert!(ses.live_count().abs_diff(9_800) < 50 + STEP, "steady state held: {}", ses.live_count());
+        }
         // What registration costs without incremental salience: recompute the map.
         group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses.salience_from_scratch())));
     }
