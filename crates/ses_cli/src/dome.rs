@@ -21,24 +21,29 @@ pub fn run(args: &DomeArgs) -> Result<(), Failure> {
     let stats = dome.stats();
     if args.json {
         let text = serde_json::to_string_pretty(&stats).map_err(|e| Failure::Run(e.into()))?;
-        println!("{text}");
+        outln!("{text}");
         return Ok(());
     }
-    println!("geodesic dome, frequency {}", stats.frequency);
-    println!(
+    outln!("geodesic dome, frequency {}", stats.frequency);
+    outln!(
         "  nodes  {:>8}  ({} with five neighbours, {} with six)",
-        stats.nodes, stats.five_neighbour_nodes, stats.six_neighbour_nodes
+        stats.nodes,
+        stats.five_neighbour_nodes,
+        stats.six_neighbour_nodes
     );
-    println!("  edges  {:>8}", stats.edges);
-    println!("  faces  {:>8}", stats.faces);
-    println!("  rings  {:>8}  (i = 0..{})", stats.rings, stats.rings - 1);
-    println!(
+    outln!("  edges  {:>8}", stats.edges);
+    outln!("  faces  {:>8}", stats.faces);
+    outln!("  rings  {:>8}  (i = 0..{})", stats.rings, stats.rings - 1);
+    outln!(
         "  edge angle (great circle)  min {:.3}  mean {:.3}  max {:.3} deg",
-        stats.edge_min_deg, stats.edge_mean_deg, stats.edge_max_deg
+        stats.edge_min_deg,
+        stats.edge_mean_deg,
+        stats.edge_max_deg
     );
-    println!(
+    outln!(
         "  edge length in (az, el), away from the poles  min {:.3}  max {:.3} deg",
-        stats.edge_min_azel_deg, stats.edge_max_azel_deg
+        stats.edge_min_azel_deg,
+        stats.edge_max_azel_deg
     );
     Ok(())
 }

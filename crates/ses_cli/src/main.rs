@@ -7,6 +7,22 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+/// `print!` for the command's output on stdout. A reader that has gone away
+/// (`ses ... | head`) ends the command quietly with success, as it does for other Unix tools,
+/// instead of the panic `print!` gives; any other write error is a run failure.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!($($arg)*))
+    };
+}
+
+/// `println!` for the command's output on stdout; see [`out!`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 mod dome;
 mod report;
 mod robust;
@@ -53,6 +69,20 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Dome(args) => dome::run(&args),
         Command::Generate(args) => robust::generate(&args),
         Command::Report(args) => report::run(&args),
+    }
+}
+
+/// Writes the command's output; see [`out!`]. Output is written only after a command's work
+/// is done and its files are closed, so leaving here loses nothing.
+fn write_stdout(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
     }
 }
 

@@ -80,9 +80,9 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     if had_old {
         let _ = std::fs::remove_dir_all(&old);
     }
-    println!("report written to {} in {:.1} s", out.display(), start.elapsed().as_secs_f64());
+    outln!("report written to {} in {:.1} s", out.display(), start.elapsed().as_secs_f64());
     for (name, secs) in &report.timings_secs {
-        println!("  {name:<24} {secs:>7.1} s");
+        outln!("  {name:<24} {secs:>7.1} s");
     }
     Ok(())
 }

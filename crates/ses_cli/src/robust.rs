@@ -63,7 +63,7 @@ pub fn generate(args: &GenerateArgs) -> Result<(), Failure> {
             drop(handle);
             file.commit()?;
         }
-        None => print!("{}", generated.text),
+        None => out!("{}", generated.text),
     }
     Ok(())
 }
@@ -167,21 +167,21 @@ pub fn batch(
             }
         }
     }
-    println!(
+    outln!(
         "robustness: {} seeds, {inputs} inputs ({events} events, {rejected} rejected), {} invariant checks, {} failing seeds",
         results.len(),
         checks.values().sum::<u64>(),
         failed.len()
     );
     if !faults.is_empty() {
-        println!("  faults injected:");
+        outln!("  faults injected:");
         for (kind, n) in &faults {
-            println!("    {kind:<24} {n:>10}");
+            outln!("    {kind:<24} {n:>10}");
         }
     }
-    println!("  invariant checks:");
+    outln!("  invariant checks:");
     for (name, n) in &checks {
-        println!("    {name:<40} {n:>10}");
+        outln!("    {name:<40} {n:>10}");
     }
     if !failed.is_empty() {
         return Err(Failure::Run(anyhow!("{} of {} seeds broke an invariant: {failed:?}", failed.len(), seeds.len())));
@@ -192,7 +192,7 @@ pub fn batch(
 /// `ses run --check`: one scenario and seed under the invariant checker.
 pub fn run_checked(path: &Path, scenario: &Scenario, seed: u64) -> Result<(), Failure> {
     let outcome = robustness::check_scenario(scenario, seed, None, CheckOptions::default());
-    println!(
+    outln!(
         "{}: seed {seed}, {} inputs, {} events, {} rejected, {} invariant checks, {} failed",
         scenario.scenario.name,
         outcome.inputs,

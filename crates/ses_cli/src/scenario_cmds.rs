@@ -227,7 +227,7 @@ fn run_failure(path: &Path, e: runner::RunError) -> Failure {
 
 fn print_summary(s: &RunSummary) {
     let c = &s.counts;
-    println!(
+    outln!(
         "{}: seed {}, {:.1} s simulated in {:.3} s ({:.0}x real time)",
         s.scenario,
         s.seed,
@@ -237,16 +237,22 @@ fn print_summary(s: &RunSummary) {
     );
     let w = &s.wall;
     let share = |x: f64| 100.0 * x / s.wall_clock_secs.max(1e-12);
-    println!(
+    outln!(
         "  wall clock: physics {:.0} %, SPMs {:.0} %, SES {:.0} %, output and observers {:.0} %",
         share(w.physics_secs),
         share(w.spm_secs),
         share(w.ses_secs),
         share(w.output_secs)
     );
-    println!(
+    outln!(
         "  events {}  rejected {}  purged {}  focus changes {}  bindings {}  task changes {}  scans {}",
-        c.events, c.rejected, c.purged, c.foa_changes, c.bindings, c.task_changes, c.scans
+        c.events,
+        c.rejected,
+        c.purged,
+        c.foa_changes,
+        c.bindings,
+        c.task_changes,
+        c.scans
     );
 }
 
@@ -289,7 +295,7 @@ pub fn check(args: &CheckArgs) -> Result<(), Failure> {
             Ok(s)
         });
         match checked {
-            Ok(s) => println!("ok: {} ({}, {} s)", path.display(), s.scenario.name, s.scenario.duration),
+            Ok(s) => outln!("ok: {} ({}, {} s)", path.display(), s.scenario.name, s.scenario.duration),
             Err(e) => {
                 eprintln!("error: {e}");
                 failed += 1;
@@ -391,8 +397,8 @@ fn print_batch_summary(name: &str, summaries: &[RunSummary]) {
         let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         (mean, min, max)
     };
-    println!("{name}: {} seeds", summaries.len());
-    println!("  {:<14} {:>10} {:>10} {:>10}", "", "mean", "min", "max");
+    outln!("{name}: {} seeds", summaries.len());
+    outln!("  {:<14} {:>10} {:>10} {:>10}", "", "mean", "min", "max");
     type Column<'a> = (&'a str, &'a dyn Fn(&RunSummary) -> f64);
     let rows: [Column<'_>; 6] = [
         ("events", &|s| s.counts.events as f64),
@@ -404,6 +410,6 @@ fn print_batch_summary(name: &str, summaries: &[RunSummary]) {
     ];
     for (label, f) in rows {
         let (mean, min, max) = stat(f);
-        println!("  {label:<14} {mean:>10.2} {min:>10.2} {max:>10.2}");
+        outln!("  {label:<14} {mean:>10.2} {min:>10.2} {max:>10.2}");
     }
 }

@@ -165,3 +165,21 @@ fn batch_runs_seeds_in_parallel_and_writes_one_stream_each() {
     assert!(String::from_utf8_lossy(&result.stdout).contains("3 seeds"));
     assert_eq!(ses(&["batch", &scenario("two-events.toml"), "--seeds", "5..2"]).status.code(), Some(2));
 }
+
+#[test]
+fn a_reader_that_goes_away_ends_the_command_quietly() {
+    // `ses ... | head`: the read end of stdout closes before the command writes.
+    for args in [&["dome", "--frequency", "64"][..], &["generate", "--seed", "3"][..]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ses"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("the ses binary runs");
+        drop(child.stdout.take());
+        let output = child.wait_with_output().expect("the command ends");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(output.status.success(), "{args:?}: {:?}, stderr: {stderr}", output.status);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}
