@@ -530,6 +530,38 @@ fn zero_mass_and_inertia_are_clamped_with_warnings() {
 }
 
 #[test]
+fn an_inertia_beyond_the_triangle_inequality_is_lowered_and_simulates() {
+    // Found by `hostile_inputs.rs::mutated_urdfs_load_or_name_the_file`: ISAC with one
+    // wrist link's `ixx` mistyped as 1e20 loaded (positive definite) and made the multibody
+    // solver go NaN and panic within five steps.
+    let path = robot_path("isac");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let link = text.find(r#"<link name="l_wrist_yaw_link">"#).unwrap();
+    let ixx = link + text[link..].find(r#"ixx=""#).unwrap() + 5;
+    let end = ixx + text[ixx..].find('"').unwrap();
+    let mutated = format!("{}99999999999999999999{}", &text[..ixx], &text[end..]);
+    let loaded = RobotModel::from_urdf_str(&mutated, &path, &[]).unwrap();
+    assert!(
+        loaded
+            .warnings
+            .iter()
+            .any(|w| matches!(w, LoadWarning::InertiaLowered { link, axis: "ixx", lowered_kg_m2, .. }
+            if link == "l_wrist_yaw_link" && *lowered_kg_m2 < 1e-3)),
+        "{:?}",
+        loaded.warnings
+    );
+    // The robot's own inertias are physical: nothing is lowered.
+    assert!(!load("isac").warnings.iter().any(|w| matches!(w, LoadWarning::InertiaLowered { .. })));
+    for mode in [RobotMode::Kinematic, RobotMode::Dynamic] {
+        let mut world = world();
+        let options = SimRobotOptions { mode, ..SimRobotOptions::default() };
+        let mut robot = SimRobot::new(loaded.model.clone(), &mut world, &options).unwrap();
+        run(&mut robot, &mut world, 0.5);
+        assert!(robot.joint_positions().iter().all(|q| q.is_finite()), "{mode:?}");
+    }
+}
+
+#[test]
 fn colliders_map_back_to_links() {
     for mode in [RobotMode::Kinematic, RobotMode::Dynamic] {
         let (world, robot) = spawn("isac", mode);

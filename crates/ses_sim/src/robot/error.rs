@@ -135,11 +135,23 @@ pub enum LoadWarning {
         /// The value used (kg m^2).
         clamped_kg_m2: f64,
     },
-    /// An inertia tensor was not positive definite even after clamping its diagonal; its
-    /// products of inertia were dropped.
+    /// An inertia tensor was not positive definite even after clamping its diagonal, or its
+    /// principal moments broke the triangle inequality; its products of inertia were dropped.
     InertiaProductsDropped {
         /// The link.
         link: String,
+    },
+    /// A diagonal inertia entry exceeded the sum of the other two (no rigid body has such
+    /// moments) and was lowered to that sum.
+    InertiaLowered {
+        /// The link.
+        link: String,
+        /// `ixx`, `iyy` or `izz`.
+        axis: &'static str,
+        /// The value in the file (kg m^2).
+        value_kg_m2: f64,
+        /// The value used (kg m^2).
+        lowered_kg_m2: f64,
     },
     /// `<texture/>` elements without a file name were removed before parsing (urdf-rs rejects
     /// them).
@@ -180,8 +192,12 @@ impl fmt::Display for LoadWarning {
                 "link `{link}`: inertia {axis} {value_kg_m2} kg m^2 raised to {clamped_kg_m2} kg m^2 (too small to simulate)"
             ),
             Self::InertiaProductsDropped { link } => {
-                write!(f, "link `{link}`: inertia tensor is not positive definite; products of inertia dropped")
+                write!(f, "link `{link}`: inertia tensor is not physical; products of inertia dropped")
             }
+            Self::InertiaLowered { link, axis, value_kg_m2, lowered_kg_m2 } => write!(
+                f,
+                "link `{link}`: inertia {axis} {value_kg_m2} kg m^2 lowered to {lowered_kg_m2} kg m^2 (the sum of the other two)"
+            ),
             Self::TexturesStripped { count } => {
                 write!(f, "removed {count} <texture/> element(s) without a filename")
             }

@@ -20,6 +20,9 @@ pub const MIN_LINK_MASS_KG: f64 = 1e-3;
 /// The smallest diagonal inertia entry (kg m^2) a simulated link may have, for the same
 /// reason.
 pub const MIN_LINK_INERTIA_KG_M2: f64 = 1e-6;
+/// Relative slack of the triangle inequality on principal moments (rounding in a file's
+/// values, and flat links that meet it with equality).
+const INERTIA_TRIANGLE_SLACK: f64 = 1e-3;
 
 /// What kind of motion a joint allows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -710,12 +713,39 @@ fn clamp_mass_properties(urdf: &mut urdf_rs::Robot, body_links: &HashSet<usize>,
             inertia.iyz,
             inertia.izz,
         );
-        let positive_definite = tensor.iter().all(|v| v.is_finite()) && tensor.symmetric_eigenvalues().min() > 0.0;
-        if !positive_definite {
+        let eigenvalues = tensor.symmetric_eigenvalues();
+        let positive_definite = tensor.iter().all(|v| v.is_finite()) && eigenvalues.min() > 0.0;
+        // A rigid body's principal moments obey the triangle inequality (each at most the sum
+        // of the other two; equal for a flat plate). One far above it (a mistyped `ixx`)
+        // leaves the multibody solver an ill-conditioned mass matrix and makes it go NaN.
+        let sum: f64 = eigenvalues.iter().sum();
+        let physical =
+            positive_definite && eigenvalues.iter().all(|&m| m <= (sum - m) * (1.0 + INERTIA_TRIANGLE_SLACK));
+        if !positive_definite || !physical {
             warnings.push(LoadWarning::InertiaProductsDropped { link: link.name.clone() });
             inertia.ixy = 0.0;
             inertia.ixz = 0.0;
             inertia.iyz = 0.0;
+        }
+        if !physical {
+            // Without products the principal moments are the diagonal: lower each that
+            // exceeds the sum of the other two to that sum (one at most can).
+            let [ixx, iyy, izz] = [inertia.ixx, inertia.iyy, inertia.izz];
+            for (axis, value, others) in [
+                ("ixx", &mut inertia.ixx, iyy + izz),
+                ("iyy", &mut inertia.iyy, ixx + izz),
+                ("izz", &mut inertia.izz, ixx + iyy),
+            ] {
+                if *value > others {
+                    warnings.push(LoadWarning::InertiaLowered {
+                        link: link.name.clone(),
+                        axis,
+                        value_kg_m2: *value,
+                        lowered_kg_m2: others,
+                    });
+                    *value = others;
+                }
+            }
         }
     }
 }
