@@ -1027,7 +1027,6 @@ impl Ses {
             }
         });
         expired.sort_unstable_by_key(|&slot| self.hot[slot as usize].id);
-        expired.dedup();
         for &slot in &expired {
             self.remove_slot(slot);
         }

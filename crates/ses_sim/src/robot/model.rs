@@ -721,7 +721,7 @@ fn clamp_mass_properties(urdf: &mut urdf_rs::Robot, body_links: &HashSet<usize>,
         let sum: f64 = eigenvalues.iter().sum();
         let physical =
             positive_definite && eigenvalues.iter().all(|&m| m <= (sum - m) * (1.0 + INERTIA_TRIANGLE_SLACK));
-        if !positive_definite || !physical {
+        if !physical {
             warnings.push(LoadWarning::InertiaProductsDropped { link: link.name.clone() });
             inertia.ixy = 0.0;
             inertia.ixz = 0.0;
