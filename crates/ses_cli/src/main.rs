@@ -23,6 +23,14 @@ macro_rules! outln {
     };
 }
 
+/// `eprintln!` for diagnostics on stderr, minus its panic when stderr is gone (`ses ... 2>&1
+/// | head`): a diagnostic nobody can read is dropped, and the exit status still tells.
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::write_stderr(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 mod dome;
 mod report;
 mod robust;
@@ -81,9 +89,15 @@ fn write_stdout(args: std::fmt::Arguments<'_>) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("error: writing to stdout: {e}");
+        errln!("error: writing to stdout: {e}");
         std::process::exit(1);
     }
+}
+
+fn write_stderr(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    // Nothing is left to report a failure to.
+    let _ = std::io::stderr().lock().write_fmt(args);
 }
 
 fn main() -> ExitCode {
@@ -99,11 +113,11 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::BadInput(e)) => {
-            eprintln!("error: {e:#}");
+            errln!("error: {e:#}");
             ExitCode::from(2)
         }
         Err(Failure::Run(e)) => {
-            eprintln!("error: {e:#}");
+            errln!("error: {e:#}");
             ExitCode::from(1)
         }
     }

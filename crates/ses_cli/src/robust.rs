@@ -153,16 +153,16 @@ pub fn batch(
                 rejected += r.outcome.counts.rejected;
                 inputs += r.outcome.inputs;
                 if !r.outcome.ok() {
-                    eprintln!("seed {seed}: {} invariant checks failed", r.outcome.violation_count);
+                    errln!("seed {seed}: {} invariant checks failed", r.outcome.violation_count);
                     for v in &r.outcome.violations {
-                        eprintln!("  {v}");
+                        errln!("  {v}");
                     }
-                    eprintln!("  reproduce: {reproduce}");
+                    errln!("  reproduce: {reproduce}");
                     failed.push(*seed);
                 }
             }
             Err(e) => {
-                eprintln!("seed {seed}: {e}\n  reproduce: {reproduce}");
+                errln!("seed {seed}: {e}\n  reproduce: {reproduce}");
                 failed.push(*seed);
             }
         }
@@ -202,7 +202,7 @@ pub fn run_checked(path: &Path, scenario: &Scenario, seed: u64) -> Result<(), Fa
         outcome.violation_count
     );
     for v in &outcome.violations {
-        eprintln!("  {v}");
+        errln!("  {v}");
     }
     if outcome.ok() {
         Ok(())

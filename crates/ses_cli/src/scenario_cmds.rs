@@ -135,7 +135,7 @@ impl Observer for CliObserver {
     }
     fn warning(&mut self, message: &str) {
         if !self.quiet {
-            eprintln!("warning: {message}");
+            errln!("warning: {message}");
         }
     }
     fn input(&mut self, t: f64, input: &EventInput) {
@@ -289,7 +289,7 @@ pub fn check(args: &CheckArgs) -> Result<(), Failure> {
                 let sim = ses_sim::sim::Simulation::new(&s, s.scenario.seed)
                     .map_err(|e| anyhow!("{}: {e}", path.display()))?;
                 for warning in sim.warnings() {
-                    eprintln!("warning: {}: {warning}", path.display());
+                    errln!("warning: {}: {warning}", path.display());
                 }
             }
             Ok(s)
@@ -297,7 +297,7 @@ pub fn check(args: &CheckArgs) -> Result<(), Failure> {
         match checked {
             Ok(s) => outln!("ok: {} ({}, {} s)", path.display(), s.scenario.name, s.scenario.duration),
             Err(e) => {
-                eprintln!("error: {e}");
+                errln!("error: {e}");
                 failed += 1;
             }
         }
@@ -359,8 +359,8 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
         match outcome {
             Ok(s) => summaries.push(s),
             Err(e) => {
-                eprintln!("seed {seed} failed: {e}");
-                eprintln!("  reproduce: ses run {} --seed {seed}", scenario_path.display());
+                errln!("seed {seed} failed: {e}");
+                errln!("  reproduce: ses run {} --seed {seed}", scenario_path.display());
                 failed.push(seed);
             }
         }

@@ -167,6 +167,20 @@ fn batch_runs_seeds_in_parallel_and_writes_one_stream_each() {
 }
 
 #[test]
+fn an_error_with_stderr_gone_still_ends_with_its_status() {
+    // `ses ... 2>&1 | head` with the reader gone: the diagnostic is lost, not turned into a panic.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", "no/such/scenario.toml"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the ses binary runs");
+    drop(child.stderr.take());
+    let output = child.wait_with_output().expect("the command ends");
+    assert_eq!(output.status.code(), Some(2), "bad input keeps its exit status: {:?}", output.status);
+}
+
+#[test]
 fn a_reader_that_goes_away_ends_the_command_quietly() {
     // `ses ... | head`: the read end of stdout closes before the command writes.
     for args in [&["dome", "--frequency", "64"][..], &["generate", "--seed", "3"][..]] {
