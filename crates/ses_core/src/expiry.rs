@@ -91,10 +91,30 @@ impl ExpiryWheel {
         again.clear();
         while let Some(entry) = self.overflow.first_entry() {
             let due = *entry.key() < now_bucket;
-            if !due && entry.key().saturating_sub(self.base) >= HORIZON_BUCKETS {
+            let beyond_horizon = entry.key().saturating_sub(self.base) >= HORIZON_BUCKETS;
+            if !due && beyond_horizon && *entry.key() > now_bucket {
                 break;
             }
             let (bucket, entries) = entry.remove_entry();
+            if !due && beyond_horizon {
+                // The clock jumped from beyond the horizon into this very bucket: what is due
+                // by `t` is a candidate now, the rest waits here for the next advance.
+                let mut rest = Vec::new();
+                for (t_expiry, id) in entries {
+                    if t_expiry > limit {
+                        rest.push((t_expiry, id));
+                        continue;
+                    }
+                    self.len -= 1;
+                    if let Some(t_expiry) = check(id) {
+                        again.push((t_expiry, id));
+                    }
+                }
+                if !rest.is_empty() {
+                    self.overflow.insert(bucket, rest);
+                }
+                break;
+            }
             if due {
                 // Time jumped past it: a candidate now, without walking the wheel out to it.
                 for (_, id) in entries {
@@ -214,6 +234,26 @@ mod tests {
             None
         });
         assert_eq!(seen, [2, 4, 1, 0, 3]);
+        assert_eq!(wheel.len(), 0);
+    }
+
+    #[test]
+    fn an_expiry_beyond_the_horizon_is_due_when_the_clock_jumps_to_it() {
+        // Scheduled in the overflow map; one advance lands in its bucket, past its time.
+        let mut wheel = ExpiryWheel::default();
+        wheel.insert(EventId(1), 2000.0);
+        wheel.insert(EventId(2), 2000.05);
+        let mut seen = Vec::new();
+        wheel.advance(2000.0, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen, [1], "due at 2000, the other not yet");
+        wheel.advance(2000.05, |id| {
+            seen.push(id.0);
+            None
+        });
+        assert_eq!(seen, [1, 2]);
         assert_eq!(wheel.len(), 0);
     }
 
