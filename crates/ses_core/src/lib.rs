@@ -15,6 +15,7 @@ mod event;
 mod expiry;
 pub mod frames;
 mod options;
+mod slots;
 mod sphere;
 mod tasks;
 

@@ -12,6 +12,7 @@ use crate::dd::Dd;
 use crate::event::{self, Event, EventId, EventInput, Rejection};
 use crate::expiry::ExpiryWheel;
 use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder};
+use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
 
 /// Elevation band along which one-dimensional events spread (spec 5), degrees.
@@ -377,9 +378,8 @@ pub struct Ses {
 
     records: Vec<Option<Record>>,
     free_slots: Vec<u32>,
-    /// `slot_of[id - first_id]`, `u32::MAX` once the event is gone.
-    slot_of: VecDeque<u32>,
-    first_id: u64,
+    /// The slot of each live event's id.
+    slots: SlotIndex,
     live: usize,
 
     by_spm: FxHashMap<String, IdList>,
@@ -465,8 +465,7 @@ impl Ses {
             next_id: 0,
             records: Vec::new(),
             free_slots: Vec::new(),
-            slot_of: VecDeque::new(),
-            first_id: 0,
+            slots: SlotIndex::default(),
             live: 0,
             by_spm: FxHashMap::default(),
             by_sensor: FxHashMap::default(),
@@ -627,19 +626,19 @@ impl Ses {
         if matches!(spread, Spread::Explicit(_)) {
             self.explicit_slots.push(slot);
         }
-        self.slot_of.push_back(slot);
-        let live = Liveness { slot_of: &self.slot_of, first_id: self.first_id };
+        self.slots.push(id, slot);
+        let live = &self.slots;
         for (map, key) in [
             (&mut self.by_spm, Some(&event.spm)),
             (&mut self.by_sensor, Some(&event.sensor)),
             (&mut self.by_identifier, event.identifier.as_ref()),
         ] {
             if let Some(key) = key {
-                push_id(map, key, id, &live);
+                push_id(map, key, id, live);
             }
         }
         for tag in &event.tags {
-            push_id(&mut self.by_tag, tag, id, &live);
+            push_id(&mut self.by_tag, tag, id, live);
         }
         self.expiry.insert(id, t_detect + event.age_limit_secs);
         self.live += 1;
@@ -1011,10 +1010,9 @@ impl Ses {
         // Decided from the hot fields (a live event's are its record's as last linked), so
         // the check touches one dense line per candidate.
         let hot = &self.hot;
-        let slot_of = &self.slot_of;
-        let first_id = self.first_id;
+        let slots = &self.slots;
         self.expiry.advance(t, |id| {
-            let slot = id.0.checked_sub(first_id).and_then(|i| slot_of.get(i as usize)).copied()?;
+            let slot = slots.get(id)?;
             let h = hot.get(slot as usize)?;
             if h.id != id {
                 return None;
@@ -1061,13 +1059,7 @@ impl Ses {
         {
             self.explicit_slots.swap_remove(i);
         }
-        if let Some(s) = self.slot_of.get_mut((id.0 - self.first_id) as usize) {
-            *s = u32::MAX;
-        }
-        while self.slot_of.front() == Some(&u32::MAX) {
-            self.slot_of.pop_front();
-            self.first_id += 1;
-        }
+        self.slots.remove(id);
         self.free_slots.push(slot);
         self.live -= 1;
         self.purged.push(id);
@@ -1081,9 +1073,7 @@ impl Ses {
     }
 
     fn slot(&self, id: EventId) -> Option<u32> {
-        let i = id.0.checked_sub(self.first_id)?;
-        let slot = *self.slot_of.get(usize::try_from(i).ok()?)?;
-        (slot != u32::MAX).then_some(slot)
+        self.slots.get(id)
     }
 
     fn record(&self, id: EventId) -> Option<&Record> {
@@ -1098,10 +1088,7 @@ impl Ses {
 
     /// All live events in id order.
     pub fn events(&self) -> impl Iterator<Item = &Event> + '_ {
-        self.slot_of
-            .iter()
-            .filter(|&&s| s != u32::MAX)
-            .filter_map(|&s| self.records[s as usize].as_ref().map(|r| &r.event))
+        self.slots.iter().filter_map(|s| self.records[s as usize].as_ref().map(|r| &r.event))
     }
 
     /// Changes a live event's age limit (binding rules use this), moving its decay and its
@@ -1721,10 +1708,8 @@ impl Ses {
         if q.identifier.is_some() || q.spm.is_some() || q.tag.is_some() {
             return;
         }
-        for &slot in &self.slot_of {
-            if slot != u32::MAX {
-                by_slot(slot);
-            }
+        for slot in self.slots.iter() {
+            by_slot(slot);
         }
     }
 
@@ -1746,9 +1731,10 @@ impl Ses {
             bytes += e.spm.capacity() + e.sensor.capacity() + e.identifier.as_ref().map_or(0, String::capacity);
             bytes += e.tags.iter().map(|t| t.capacity() + std::mem::size_of::<String>()).sum::<usize>();
             bytes += (3 + e.tags.len()) * std::mem::size_of::<EventId>();
-            // Its entry in its node's list and its slot in `slot_of`.
-            bytes += std::mem::size_of::<(EventId, u32)>() + std::mem::size_of::<u32>();
+            // Its entry in its node's list.
+            bytes += std::mem::size_of::<(EventId, u32)>();
         }
+        bytes += self.slots.heap_bytes();
         bytes += self.expiry.len() * std::mem::size_of::<EventId>();
         bytes as f64 / self.live as f64
     }
@@ -1906,19 +1892,7 @@ fn add_at(hi: &mut [f64], lo: &mut [f64], k: usize, x: f64) {
     lo[k] += e;
 }
 
-/// Which ids are live, borrowed apart from the index maps.
-struct Liveness<'a> {
-    slot_of: &'a VecDeque<u32>,
-    first_id: u64,
-}
-
-impl Liveness<'_> {
-    fn is_live(&self, id: EventId) -> bool {
-        id.0.checked_sub(self.first_id).and_then(|i| self.slot_of.get(i as usize)).is_some_and(|&s| s != u32::MAX)
-    }
-}
-
-fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &Liveness<'_>) {
+fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &SlotIndex) {
     let list = match map.get_mut(key) {
         Some(list) => list,
         None => map.entry(key.to_owned()).or_default(),
@@ -1927,7 +1901,7 @@ fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &L
     if list.ids.len() > list.compact_at.max(64) {
         // Dead ids are dropped whenever the list has doubled since the last compaction, so it
         // holds at most about twice its live ids and compaction costs O(1) amortised a push.
-        list.ids.retain(|&i| live.is_live(i));
+        list.ids.retain(|&i| live.get(i).is_some());
         list.compact_at = list.ids.len() * 2;
     }
 }

@@ -164,3 +164,29 @@ fn age_limits_change_with_what_was_bound() {
     let r = ses.salience_from_scratch();
     assert!(s.iter().zip(&r).all(|(a, b)| (a - b).abs() <= 1e-12 * b.max(1.0)));
 }
+
+#[test]
+fn a_long_lived_event_among_many_short_ones_stays_found_and_costs_no_memory_per_id() {
+    // A landmark that lives for a day while an SPM posts at 1 kHz events that live 20 ms.
+    let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).unwrap();
+    let landmark =
+        ses.post(EventInput::new("landmark", "visual", 30.0, Some(0.0)).with_age_limit(86_400.0), 0.0).unwrap();
+    let mut t = 0.0;
+    for i in 0..60_000 {
+        t += 1e-3;
+        let az = f64::from(i % 360) - 180.0;
+        ses.post(EventInput::new("ir_motion", "ir", az, Some(10.0)).with_age_limit(0.02), t).unwrap();
+    }
+    assert!(ses.live_count() <= 25, "{}", ses.live_count());
+    assert_eq!(ses.event(landmark).map(|e| e.id), Some(landmark));
+    assert_eq!(ses.events().next().map(|e| e.id), Some(landmark), "id order: the landmark first");
+    let found = ses.query(&Query::default().spm("landmark"));
+    assert_eq!(ids(&found), vec![landmark.0]);
+    // The slot index holds live events, not every id posted since the landmark.
+    let bytes = ses.memory_per_event_bytes();
+    assert!(bytes < 2_000.0, "{bytes:.0} bytes per live event");
+    // Purged when its age reaches 1, in the very advance that gets there.
+    ses.advance(86_400.0).unwrap();
+    assert_eq!(ses.event(landmark), None);
+    assert_eq!(ses.live_count(), 0);
+}

@@ -1,0 +1,146 @@
+//! Where each live event's record is kept: the slot of an event id.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use crate::event::EventId;
+
+/// Marks a window entry whose event is gone.
+const GONE: u32 = u32::MAX;
+
+/// Entries the window may hold beyond twice its live ones before its front moves on.
+const WINDOW_SLACK: usize = 1024;
+
+/// Slots by event id. Ids are handed out in increasing order and never reused, so the recent
+/// ones sit in a dense window indexed by `id - first` (one `u32` an id). An event that lives
+/// much longer than those posted after it would hold the window's front back, and the window
+/// would grow with every id posted in its lifetime (4 bytes each: a day-long landmark among
+/// 1 kHz events keeps 345 MB). Instead, once the window holds more than twice its live
+/// entries (plus a slack), its front moves on and the live events it passes go to an ordered
+/// map, which holds only live events. Memory stays proportional to the live count; each id
+/// passes the front once, so the cost is amortised O(1) a push (O(log n) for a passed event).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SlotIndex {
+    /// `window[id - first]`, [`GONE`] once the event is gone.
+    window: VecDeque<u32>,
+    /// Id of `window[0]`; once the window empties, the next id to come.
+    first: u64,
+    /// Live entries in `window`.
+    live_in_window: usize,
+    /// Live events older than `first`.
+    passed: BTreeMap<u64, u32>,
+}
+
+impl SlotIndex {
+    /// Records the event `id`, which must be the next id (each is one more than the last), at
+    /// `slot`.
+    pub(crate) fn push(&mut self, id: EventId, slot: u32) {
+        if self.window.is_empty() {
+            self.first = id.0;
+        }
+        debug_assert_eq!(id.0, self.first + self.window.len() as u64, "ids come in order");
+        self.window.push_back(slot);
+        self.live_in_window += 1;
+        while self.window.len() > 2 * self.live_in_window + WINDOW_SLACK {
+            let Some(slot) = self.window.pop_front() else { break };
+            if slot != GONE {
+                self.passed.insert(self.first, slot);
+                self.live_in_window -= 1;
+            }
+            self.first += 1;
+        }
+    }
+
+    /// The slot of a live event.
+    pub(crate) fn get(&self, id: EventId) -> Option<u32> {
+        match id.0.checked_sub(self.first) {
+            Some(i) => self.window.get(usize::try_from(i).ok()?).copied().filter(|&s| s != GONE),
+            None => self.passed.get(&id.0).copied(),
+        }
+    }
+
+    /// Forgets a purged event.
+    pub(crate) fn remove(&mut self, id: EventId) {
+        let Some(i) = id.0.checked_sub(self.first) else {
+            self.passed.remove(&id.0);
+            return;
+        };
+        if let Some(s) = usize::try_from(i).ok().and_then(|i| self.window.get_mut(i))
+            && *s != GONE
+        {
+            *s = GONE;
+            self.live_in_window -= 1;
+        }
+        while self.window.front() == Some(&GONE) {
+            self.window.pop_front();
+            self.first += 1;
+        }
+    }
+
+    /// Slots of the live events, in id order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        self.passed.values().copied().chain(self.window.iter().copied().filter(|&s| s != GONE))
+    }
+
+    /// Approximate heap bytes: the window's buffer, and about 24 bytes a passed event (B-tree
+    /// leaves of 8-byte keys and 4-byte values, about two-thirds full).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.window.capacity() * std::mem::size_of::<u32>() + self.passed.len() * 24
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_lived_event_does_not_hold_the_window_back() {
+        let mut index = SlotIndex::default();
+        index.push(EventId(0), 7);
+        // 100,000 short-lived events after it, about ten alive at a time.
+        for id in 1..100_000_u64 {
+            index.push(EventId(id), (id % 16) as u32);
+            assert!(index.window.len() <= 2 * index.live_in_window + WINDOW_SLACK);
+            if id > 10 {
+                index.remove(EventId(id - 10));
+            }
+        }
+        assert_eq!(index.get(EventId(0)), Some(7), "the long-lived event is still found");
+        assert_eq!(index.passed.len(), 1);
+        assert!(index.heap_bytes() < 64 * 1024, "{} bytes", index.heap_bytes());
+        let live: Vec<u32> = index.iter().collect();
+        assert_eq!(live.len(), 11);
+        assert_eq!(live[0], 7, "id order: the passed event first");
+        index.remove(EventId(0));
+        assert_eq!(index.get(EventId(0)), None);
+        assert!(index.passed.is_empty());
+    }
+
+    #[test]
+    fn lookups_agree_with_a_plain_map() {
+        // Interleaved lifetimes, checked against a BTreeMap at every step.
+        let mut index = SlotIndex::default();
+        let mut reference = BTreeMap::new();
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for id in 0..20_000_u64 {
+            index.push(EventId(id), id as u32);
+            reference.insert(id, id as u32);
+            assert!(index.window.len() <= 2 * index.live_in_window + WINDOW_SLACK);
+            // Remove a random live event, or none.
+            if next() % 3 != 0 && !reference.is_empty() {
+                let nth = (next() % reference.len() as u64) as usize;
+                let victim = *reference.keys().nth(nth).unwrap_or(&0);
+                reference.remove(&victim);
+                index.remove(EventId(victim));
+            }
+            let probe = next() % (id + 1);
+            assert_eq!(index.get(EventId(probe)), reference.get(&probe).copied(), "id {probe} after {id}");
+        }
+        assert!(index.iter().eq(reference.values().copied()));
+    }
+}
