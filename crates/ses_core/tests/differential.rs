@@ -49,7 +49,16 @@ fn worst_relative_error(ses: &Ses) -> f64 {
     worst
 }
 
-fn run_day(seed: u64, options: SesOptions, binding: BindingOptions, seconds: f64, rate_hz: f64) -> (f64, usize) {
+/// `long_lived`: also landmarks that outlive the expiry wheel's horizon and thousands of later
+/// ids, and quiet spells in which the clock jumps ahead by up to an hour.
+fn run_day(
+    seed: u64,
+    options: SesOptions,
+    binding: BindingOptions,
+    seconds: f64,
+    rate_hz: f64,
+    long_lived: bool,
+) -> (f64, usize) {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut ses = Ses::new(options, binding).unwrap();
     ses.define_task("look at person", &["person"]);
@@ -66,7 +75,15 @@ fn run_day(seed: u64, options: SesOptions, binding: BindingOptions, seconds: f64
             let value = [0.0, 1.5, 3.0][rng.random_range(0..3)];
             ses.set_task_value(task, value, t).unwrap();
         }
+        if long_lived && rng.random_bool(0.000_3) {
+            t += rng.random_range(60.0..4_000.0);
+        }
         let _ = ses.post(random_event(&mut rng), t);
+        if long_lived && rng.random_bool(0.02) {
+            let landmark = EventInput::new("landmark", "visual", rng.random_range(-180.0..180.0), Some(0.0))
+                .with_age_limit(rng.random_range(1_800.0..5_000.0));
+            let _ = ses.post(landmark, t);
+        }
         if t >= next_scan {
             ses.scan(t).unwrap();
             next_scan = t + 1.0;
@@ -82,9 +99,13 @@ fn run_day(seed: u64, options: SesOptions, binding: BindingOptions, seconds: f64
             let argmax = map.iter().enumerate().fold((0, 0.0), |best, (k, &s)| if s > best.1 { (k, s) } else { best });
             let found = ses.focus_node(t).unwrap();
             assert_eq!(found.map(|(node, _)| node.index()), (argmax.1 > 0.0).then_some(argmax.0), "focus at t = {t}");
+            let mut live = 0;
             for e in ses.events() {
                 assert!(e.age(t) < 1.0, "live event {} has age {}", e.id, e.age(t));
+                assert_eq!(ses.event(e.id).map(|found| found.id), Some(e.id), "event {} found by id", e.id);
+                live += 1;
             }
+            assert_eq!(live, ses.live_count());
             checks += 1;
             next_check = t + rng.random_range(50.0..400.0);
         }
@@ -109,7 +130,7 @@ fn incremental_salience_matches_recomputation_over_a_simulated_day() {
             age_rules: vec![ses_core::AgeRule { when: vec!["green".into(), "ir".into()], factor: 0.5 }],
             ..BindingOptions::default()
         };
-        let (worst, checks) = run_day(7 + i as u64, options, binding, 86_400.0, 1.0);
+        let (worst, checks) = run_day(7 + i as u64, options, binding, 86_400.0, 1.0, false);
         eprintln!("{decay:?} {salience:?} {one_d:?}: {checks} checks, worst relative error {worst:e}");
         assert!(checks > 300, "{checks}");
         assert!(worst <= 1e-9, "{decay:?} {salience:?}: worst relative error {worst:e}");
@@ -120,9 +141,20 @@ fn incremental_salience_matches_recomputation_over_a_simulated_day() {
 fn incremental_salience_matches_recomputation_under_dense_streams() {
     // Higher rate at the default dome: many events per node, many purges between checks.
     let options = SesOptions::default();
-    let (worst, checks) = run_day(99, options, BindingOptions::default(), 3_600.0, 40.0);
+    let (worst, checks) = run_day(99, options, BindingOptions::default(), 3_600.0, 40.0, false);
     assert!(checks >= 10);
     assert!(worst <= 1e-9, "worst relative error {worst:e}");
+}
+
+#[test]
+fn long_lived_events_and_quiet_spells_keep_salience_and_purges_exact() {
+    for decay in [Decay::Linear, Decay::Exponential] {
+        let options = SesOptions { frequency: 8, decay, ..SesOptions::default() };
+        let (worst, checks) = run_day(31, options, BindingOptions::default(), 86_400.0, 2.0, true);
+        eprintln!("{decay:?}: {checks} checks, worst relative error {worst:e}");
+        assert!(checks > 100, "{checks}");
+        assert!(worst <= 1e-9, "{decay:?}: worst relative error {worst:e}");
+    }
 }
 
 #[test]
