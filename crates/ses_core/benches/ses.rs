@@ -26,15 +26,20 @@ fn random_input(rng: &mut StdRng, age_limit_secs: f64) -> EventInput {
         .with_tags(["person"])
 }
 
-/// An SES holding `LIVE_EVENTS` events that will not expire during the benchmark.
-fn filled(frequency: u32) -> (Ses, f64, StdRng) {
+/// An SES holding `LIVE_EVENTS` events that will not expire during the benchmark; the
+/// fraction `one_d` of them have an azimuth only (band spreads, stored explicitly).
+fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
     let mut rng = StdRng::seed_from_u64(1);
     let options = SesOptions { frequency, ..SesOptions::default() };
     let mut ses = Ses::new(options, BindingOptions::default()).expect("valid options");
     let mut t = 1.0;
     for _ in 0..LIVE_EVENTS {
         t += 1e-4;
-        ses.post(random_input(&mut rng, 1e6), t).expect("valid event");
+        let mut input = random_input(&mut rng, 1e6);
+        if one_d > 0.0 && rng.random_bool(one_d) {
+            input.el_deg = None;
+        }
+        ses.post(input, t).expect("valid event");
     }
     (ses, t, rng)
 }
@@ -110,7 +115,20 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses.salience_from_scratch())));
     }
 
-    let (mut ses, mut t, mut rng) = filled(frequency);
+    {
+        // A third of the events heard, not seen (azimuth only): the focus finds the band
+        // spreads that reach it through a per-node index, not a scan of them all.
+        let (mut ses, mut t, _) = filled(frequency, 0.3);
+        group.bench_function("focus_one_d_third", |b| {
+            b.iter(|| {
+                t += 1e-6;
+                black_box(ses.focus(t).expect("time moves forward"))
+            });
+        });
+        let contributors = ses.focus(t).ok().flatten().map_or(0, |f| f.contributors.len());
+        eprintln!("N={frequency}: with a third azimuth-only, the focus has {contributors} contributors");
+    }
+    let (mut ses, mut t, mut rng) = filled(frequency, 0.0);
     group.bench_function("focus", |b| {
         b.iter(|| {
             t += 1e-6;

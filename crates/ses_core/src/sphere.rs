@@ -391,8 +391,9 @@ pub struct Ses {
     by_node: Vec<VecDeque<(EventId, u32)>>,
 
     hot: Vec<Hot>,
-    /// Slots of live events with an explicit spread.
-    explicit_slots: Vec<u32>,
+    /// Per node, the events whose explicit spread reaches it (empty until the first such
+    /// event), so a node's contributors are found without a scan of every explicit spread.
+    explicit_at: Vec<IdList>,
     /// Upper bound on the salience of each block of [`BLOCK`] nodes.
     block_bound: Vec<f64>,
     /// Per-node sums of the linear decay form and of the constant part.
@@ -473,7 +474,7 @@ impl Ses {
             by_tag: FxHashMap::default(),
             by_node: vec![VecDeque::new(); n],
             hot: Vec::new(),
-            explicit_slots: Vec::new(),
+            explicit_at: Vec::new(),
             block_bound: vec![0.0; n.div_ceil(BLOCK)],
             sums: vec![NodeSums::default(); n],
             epoch: 0.0,
@@ -623,11 +624,18 @@ impl Ses {
             (self.records.len() - 1) as u32
         });
         self.by_node[node.index()].push_back((id, slot));
-        if matches!(spread, Spread::Explicit(_)) {
-            self.explicit_slots.push(slot);
-        }
         self.slots.push(id, slot);
         let live = &self.slots;
+        if let Spread::Explicit(entries) = &spread {
+            if self.explicit_at.is_empty() {
+                self.explicit_at.resize_with(self.dome.node_count(), IdList::default);
+            }
+            for &(k, _) in entries {
+                if let Some(list) = self.explicit_at.get_mut(k as usize) {
+                    list.push(id, live);
+                }
+            }
+        }
         for (map, key) in [
             (&mut self.by_spm, Some(&event.spm)),
             (&mut self.by_sensor, Some(&event.sensor)),
@@ -1054,11 +1062,6 @@ impl Ses {
         } else if let Ok(pos) = list.binary_search_by_key(&id, |e| e.0) {
             list.remove(pos);
         }
-        if let Spread::Explicit(_) = record.spread
-            && let Some(i) = self.explicit_slots.iter().position(|&x| x == slot)
-        {
-            self.explicit_slots.swap_remove(i);
-        }
         self.slots.remove(id);
         self.free_slots.push(slot);
         self.live -= 1;
@@ -1425,7 +1428,9 @@ impl Ses {
                 }
             }
         }
-        for &slot in &self.explicit_slots {
+        for slot in
+            self.explicit_at.get(k).map_or(&[][..], |list| &list.ids).iter().filter_map(|&id| self.slots.get(id))
+        {
             if let Some(Spread::Explicit(entries)) = self.records[slot as usize].as_ref().map(|r| &r.spread)
                 && let Ok(i) = entries.binary_search_by_key(&(k as u32), |e| e.0)
             {
@@ -1735,6 +1740,8 @@ impl Ses {
             bytes += std::mem::size_of::<(EventId, u32)>();
         }
         bytes += self.slots.heap_bytes();
+        bytes +=
+            self.explicit_at.iter().map(|list| list.ids.capacity() * std::mem::size_of::<EventId>()).sum::<usize>();
         bytes += self.expiry.len() * std::mem::size_of::<EventId>();
         bytes as f64 / self.live as f64
     }
@@ -1897,12 +1904,19 @@ fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &S
         Some(list) => list,
         None => map.entry(key.to_owned()).or_default(),
     };
-    list.ids.push(id);
-    if list.ids.len() > list.compact_at.max(64) {
-        // Dead ids are dropped whenever the list has doubled since the last compaction, so it
-        // holds at most about twice its live ids and compaction costs O(1) amortised a push.
-        list.ids.retain(|&i| live.get(i).is_some());
-        list.compact_at = list.ids.len() * 2;
+    list.push(id, live);
+}
+
+impl IdList {
+    fn push(&mut self, id: EventId, live: &SlotIndex) {
+        self.ids.push(id);
+        if self.ids.len() > self.compact_at.max(64) {
+            // Dead ids are dropped whenever the list has doubled since the last compaction, so
+            // it holds at most about twice its live ids and compaction costs O(1) amortised a
+            // push.
+            self.ids.retain(|&i| live.get(i).is_some());
+            self.compact_at = self.ids.len() * 2;
+        }
     }
 }
 

@@ -188,6 +188,30 @@ fn focus_is_the_most_salient_node_with_contributor_shares() {
 }
 
 #[test]
+fn one_dimensional_events_are_contributors_wherever_their_band_reaches() {
+    // Band spreads (explicit lists) among point events, several reaching the focus.
+    let mut ses = ses(SesOptions::default());
+    let mut one_d = Vec::new();
+    for i in 0..6 {
+        one_d.push(ses.post(EventInput::new("sound", "sound", 40.0 + f64::from(i) * 0.5, None), 1.0).unwrap());
+        ses.post(EventInput::new("ir", "ir", -100.0 + f64::from(i) * 20.0, Some(5.0)), 1.0).unwrap();
+    }
+    // The focus sits on the bands, where they overlap a point event.
+    let point = ses.post(EventInput::new("colour", "visual", 41.0, Some(-20.0)), 1.0).unwrap();
+    let focus = ses.focus(1.5).unwrap().expect("a winner");
+    let ids: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
+    assert!(ids.contains(&point), "{ids:?}");
+    assert!(one_d.iter().all(|id| ids.contains(id)), "every band reaches the focus: {ids:?}");
+    let total: f64 = focus.contributors.iter().map(|c| c.share).sum();
+    assert!(close(total, 1.0, 1e-12), "{total}");
+    // Purged band events leave the list.
+    ses.advance(100.0).unwrap();
+    let late = ses.post(EventInput::new("sound", "sound", 41.0, None), 100.0).unwrap();
+    let focus = ses.focus(100.0).unwrap().expect("a winner");
+    assert_eq!(focus.contributors.iter().map(|c| c.event).collect::<Vec<_>>(), [late]);
+}
+
+#[test]
 fn ties_go_to_the_lowest_node_id() {
     let mut ses = ses(SesOptions::default());
     // The same event at two nodes far apart: equal salience.

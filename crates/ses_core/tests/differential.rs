@@ -106,6 +106,12 @@ fn run_day(
                 live += 1;
             }
             assert_eq!(live, ses.live_count());
+            // Every event that reaches the focus is among its contributors: their shares add
+            // up to the node's salience.
+            if let Some(focus) = ses.focus(t).unwrap() {
+                let sum: f64 = focus.contributors.iter().map(|c| c.share).sum();
+                assert!((sum - 1.0).abs() < 1e-6, "shares at the focus add up to {sum} at t = {t}");
+            }
             checks += 1;
             next_check = t + rng.random_range(50.0..400.0);
         }
