@@ -4,6 +4,7 @@
 use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 
+use nalgebra::Vector3;
 use rustc_hash::FxHashMap;
 use ses_dome::{Dome, Metric, NodeId, unit_from_az_el, wrap_az_deg};
 
@@ -408,6 +409,7 @@ pub struct Ses {
     scanned: Vec<(usize, f64)>,
     /// Reused buffer of the focus's contributors as sort keys.
     contributor_keys: Vec<u128>,
+    band_scratch: BandScratch,
 
     neighbourhoods: Option<Neighbourhoods>,
     expiry: ExpiryWheel,
@@ -483,6 +485,7 @@ impl Ses {
             factors: Vec::new(),
             scanned: Vec::new(),
             contributor_keys: Vec::new(),
+            band_scratch: BandScratch::default(),
             neighbourhoods,
             expiry: ExpiryWheel::default(),
             history: FxHashMap::default(),
@@ -800,31 +803,81 @@ impl Ses {
     /// Spread of a one-dimensional event: from every distinct nearest node along the band
     /// at its azimuth, summed per node (a node can be reached from several band nodes).
     fn band_kernel(&mut self, az_deg: f64, a_i: f64) -> Vec<(u32, f64)> {
-        let metric = self.options.metric;
+        let band_nodes = self.band_nodes(az_deg);
+        let table = self.kernel_table(a_i);
+        // Summed per node in band order, as a stable sort of all the kernels' entries would.
+        let mut scratch = std::mem::take(&mut self.band_scratch);
+        scratch.weights.resize(self.dome.node_count(), 0.0);
+        scratch.seen.resize(self.dome.node_count(), false);
+        scratch.touched.clear();
+        let mut add = |k: u32, w: f64| {
+            let i = k as usize;
+            if !scratch.seen[i] {
+                scratch.seen[i] = true;
+                scratch.touched.push(k);
+            }
+            scratch.weights[i] += w;
+        };
+        match (table, self.neighbourhoods.as_ref()) {
+            (Some(table), Some(hood)) => {
+                let weights = &hood.kernels[usize::from(table)].1;
+                for node in band_nodes {
+                    let row = hood.offsets[node.index()] as usize..hood.offsets[node.index() + 1] as usize;
+                    for (&k, &w) in hood.nodes[row.clone()].iter().zip(&weights[row]) {
+                        add(k, w);
+                    }
+                }
+            }
+            _ => {
+                for node in band_nodes {
+                    for (k, w) in self.point_kernel(node, a_i) {
+                        add(k, w);
+                    }
+                }
+            }
+        }
+        scratch.touched.sort_unstable();
+        let merged = scratch
+            .touched
+            .iter()
+            .map(|&k| {
+                let i = k as usize;
+                let w = std::mem::take(&mut scratch.weights[i]);
+                scratch.seen[i] = false;
+                (k, w)
+            })
+            .collect();
+        self.band_scratch = scratch;
+        merged
+    }
+
+    /// The distinct nearest nodes at el = -45 + s * step (s = 0, 1, ..., the last clamped to
+    /// 10 deg; a step of an eighth of the node spacing) along the meridian at `az_deg`, in
+    /// order of elevation. Every sample is looked up: a meridian along one of the dome's
+    /// planes of symmetry (az = 0, 180, ...) runs on the boundary between two nodes' cells,
+    /// where rounding picks one or the other from sample to sample, and skipping samples
+    /// would lose one of them.
+    fn band_nodes(&self, az_deg: f64) -> Vec<NodeId> {
         let spacing_deg = 63.434_948_822_922 / f64::from(self.options.frequency);
         let step_deg = spacing_deg / 8.0;
         let steps = ((BAND_EL_DEG.1 - BAND_EL_DEG.0) / step_deg).ceil() as u32;
-        let mut band_nodes: Vec<NodeId> = Vec::new();
+        // `unit_from_az_el`'s arithmetic, with the azimuth's sine and cosine taken once.
+        let (sin_az, cos_az) = az_deg.to_radians().sin_cos();
+        let mut nodes: Vec<NodeId> = Vec::new();
         for s in 0..=steps {
             let el = (BAND_EL_DEG.0 + f64::from(s) * step_deg).min(BAND_EL_DEG.1);
-            let node = self.dome.nearest_az_el(az_deg, el, metric);
-            if !band_nodes.contains(&node) {
-                band_nodes.push(node);
+            let node = match self.options.metric {
+                Metric::Sphere => {
+                    let (sin_el, cos_el) = el.to_radians().sin_cos();
+                    self.dome.nearest(&Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el), Metric::Sphere)
+                }
+                Metric::AzEl => self.dome.nearest_az_el(az_deg, el, Metric::AzEl),
+            };
+            if nodes.last() != Some(&node) && !nodes.contains(&node) {
+                nodes.push(node);
             }
         }
-        let mut entries: Vec<(u32, f64)> = Vec::new();
-        for node in band_nodes {
-            entries.extend(self.point_kernel(node, a_i));
-        }
-        entries.sort_by_key(|e| e.0);
-        let mut merged: Vec<(u32, f64)> = Vec::with_capacity(entries.len());
-        for e in entries {
-            match merged.last_mut() {
-                Some(last) if last.0 == e.0 => last.1 += e.1,
-                _ => merged.push(e),
-            }
-        }
-        merged
+        nodes
     }
 
     fn exp_class_index(&mut self, age_limit_secs: f64, t: f64) -> usize {
@@ -1756,6 +1809,14 @@ fn total_order_key(x: f64) -> u64 {
 /// The inverse of [`total_order_key`].
 fn from_total_order_key(key: u64) -> f64 {
     f64::from_bits(if key >> 63 == 1 { key ^ (1 << 63) } else { !key })
+}
+
+/// Reused buffers of [`Ses::band_kernel`]: a weight and a mark per node, and the nodes marked.
+#[derive(Debug, Clone, Default)]
+struct BandScratch {
+    weights: Vec<f64>,
+    seen: Vec<bool>,
+    touched: Vec<u32>,
 }
 
 /// The (node, weight) pairs a spread from registration node `node` reaches.

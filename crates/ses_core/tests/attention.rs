@@ -3,7 +3,8 @@
 #![allow(clippy::unwrap_used)] // a test fails loudly on purpose
 
 use ses_core::{
-    BindingOptions, Decay, EventInput, InhibitionOptions, NodeId, OneD, SalienceForm, Ses, SesOptions, TemporalBinder,
+    BindingOptions, Decay, EventInput, InhibitionOptions, Metric, NodeId, OneD, SalienceForm, Ses, SesOptions,
+    SpmAttention, TemporalBinder,
 };
 
 fn ses(options: SesOptions) -> Ses {
@@ -236,6 +237,46 @@ fn one_dimensional_events_spread_along_the_band_or_the_horizon() {
     assert!(band.node_salience(low) > 0.5, "the band reaches el = -40");
     assert_eq!(horizon.node_salience(low), 0.0, "the horizon spread does not");
     assert_eq!(band.event(a).unwrap().el_deg, None);
+}
+
+#[test]
+fn a_band_spreads_from_every_node_its_samples_are_nearest() {
+    // The band (spec 5): every distinct nearest node at el = -45, -45 + step, ..., 10 (a step
+    // of an eighth of the node spacing), each spreading a point kernel with a_I halved. Found
+    // here with the dome's public nearest-node query at every sample.
+    for (frequency, metric) in [(5, Metric::Sphere), (14, Metric::Sphere), (23, Metric::Sphere), (14, Metric::AzEl)] {
+        let base = SesOptions { frequency, metric, ..SesOptions::default() };
+        let half = SpmAttention { a_i: Some(base.a_i / 2.0), jitter: None };
+        let options = SesOptions { spm: [("probe".to_string(), half)].into(), ..base };
+        let mut band = ses(options.clone());
+        let mut points = ses(options);
+        let step = 63.434_948_822_922 / f64::from(frequency) / 8.0;
+        let steps = (55.0 / step).ceil() as u32;
+        let mut t = 0.0;
+        for i in 0..97 {
+            t += 10.0;
+            let az = -180.0 + f64::from(i) * 3.71;
+            band.post(EventInput::new("sound", "sound", az, None).with_age_limit(1.0), t).unwrap();
+            let mut nodes: Vec<NodeId> = Vec::new();
+            for s in 0..=steps {
+                let node = band.dome().nearest_az_el(az, (-45.0 + f64::from(s) * step).min(10.0), metric);
+                if !nodes.contains(&node) {
+                    nodes.push(node);
+                }
+            }
+            for node in nodes {
+                let n = band.dome().node(node).clone();
+                let id =
+                    points.post(EventInput::new("probe", "probe", n.az_deg, Some(n.el_deg)).with_age_limit(1.0), t);
+                assert_eq!(points.event(id.unwrap()).unwrap().node, node);
+            }
+            let (expected, got) = (points.salience(), band.salience());
+            let peak = expected.iter().copied().fold(0.0, f64::max);
+            for (k, (e, g)) in expected.iter().zip(&got).enumerate() {
+                assert!((e - g).abs() <= 1e-12 * peak, "N = {frequency} {metric:?} az {az}: node {k}: {g} vs {e}");
+            }
+        }
+    }
 }
 
 #[test]
