@@ -861,15 +861,19 @@ impl Ses {
         let spacing_deg = 63.434_948_822_922 / f64::from(self.options.frequency);
         let step_deg = spacing_deg / 8.0;
         let steps = ((BAND_EL_DEG.1 - BAND_EL_DEG.0) / step_deg).ceil() as u32;
-        // `unit_from_az_el`'s arithmetic, with the azimuth's sine and cosine taken once.
+        // `unit_from_az_el`'s arithmetic, with the azimuth's sine and cosine taken once; each
+        // sample's search starts from the last sample's node, usually the answer or next to it.
         let (sin_az, cos_az) = az_deg.to_radians().sin_cos();
         let mut nodes: Vec<NodeId> = Vec::new();
+        let mut last = self.dome.nearest_az_el(az_deg, BAND_EL_DEG.0, self.options.metric);
         for s in 0..=steps {
             let el = (BAND_EL_DEG.0 + f64::from(s) * step_deg).min(BAND_EL_DEG.1);
             let node = match self.options.metric {
                 Metric::Sphere => {
                     let (sin_el, cos_el) = el.to_radians().sin_cos();
-                    self.dome.nearest(&Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el), Metric::Sphere)
+                    let unit = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
+                    last = self.dome.nearest_from(last, &unit, Metric::Sphere);
+                    last
                 }
                 Metric::AzEl => self.dome.nearest_az_el(az_deg, el, Metric::AzEl),
             };

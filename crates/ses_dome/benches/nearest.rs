@@ -1,5 +1,6 @@
 //! `Dome::nearest` against brute force, both metrics, at the default frequency (N = 14) and a
-//! fine one (N = 128), over a fixed set of random directions.
+//! fine one (N = 128), over a fixed set of random directions; and `Dome::nearest_from` with a
+//! hint from a nearby direction.
 
 // `criterion_group!` defines a public function that cannot carry a doc comment.
 #![allow(missing_docs)]
@@ -41,6 +42,24 @@ fn nearest(c: &mut Criterion) {
                     dome.nearest(black_box(&directions[k]), metric)
                 });
             });
+            if metric == Metric::Sphere {
+                // Searched from the node of a direction a tenth of a spacing away, as a sweep
+                // along a band or a slowly moving source gives it.
+                let hints: Vec<_> = directions
+                    .iter()
+                    .map(|d| {
+                        let step = (63.43 / f64::from(frequency) / 10.0).to_radians();
+                        dome.nearest(&(d + Vector3::new(step, 0.0, 0.0)), metric)
+                    })
+                    .collect();
+                group.bench_function("from_nearby_hint", |b| {
+                    let mut k = 0;
+                    b.iter(|| {
+                        k = (k + 1) & mask;
+                        dome.nearest_from(hints[k], black_box(&directions[k]), metric)
+                    });
+                });
+            }
             group.bench_function("brute_force", |b| {
                 let mut k = 0;
                 b.iter(|| {

@@ -230,6 +230,17 @@ pub(crate) fn nearest(dome: &Dome, direction: &Vector3<f64>, metric: Metric) -> 
     }
 }
 
+/// [`Dome::nearest_from`].
+pub(crate) fn nearest_from(dome: &Dome, hint: NodeId, direction: &Vector3<f64>, metric: Metric) -> NodeId {
+    match metric {
+        Metric::Sphere => match sphere_query(direction) {
+            Some(query) => dome.locator.sphere.nearest_from(hint.0, &[direction.x, direction.y, direction.z], &query),
+            None => NodeId(0),
+        },
+        Metric::AzEl => nearest(dome, direction, Metric::AzEl),
+    }
+}
+
 /// [`Dome::nearest_az_el`]: wraps the azimuth, clamps the elevation; non-finite gives node 0.
 ///
 /// Under [`Metric::AzEl`] the given angles are used as they are (no trip through a unit

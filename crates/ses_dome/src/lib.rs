@@ -244,6 +244,14 @@ impl Dome {
         geometry::nearest(self, direction, metric)
     }
 
+    /// [`Dome::nearest`], searched from node `hint`: the same answer for any hint, found
+    /// sooner when the hint is the answer or next to it (a direction that moves a little
+    /// between queries, a sweep along a band). Under [`Metric::AzEl`] the hint is not used.
+    #[must_use]
+    pub fn nearest_from(&self, hint: NodeId, direction: &Vector3<f64>, metric: Metric) -> NodeId {
+        geometry::nearest_from(self, hint, direction, metric)
+    }
+
     /// The node nearest (azimuth, elevation) in degrees, under `metric`.
     #[must_use]
     pub fn nearest_az_el(&self, az_deg: f64, el_deg: f64, metric: Metric) -> NodeId {

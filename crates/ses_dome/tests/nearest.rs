@@ -28,6 +28,14 @@ fn check_direction(dome: &Dome, direction: &Vector3<f64>) {
     for metric in METRICS {
         let fast = dome.nearest(direction, metric);
         let slow = dome.nearest_brute_force(direction, metric);
+        // Searched from elsewhere: the zenith, a node next to the answer, a node far off.
+        let n = dome.node_count() as u32;
+        let far = NodeId((slow.0 + n / 2 + 7) % n);
+        let next_door = dome.neighbours(slow).first().copied().unwrap_or(slow);
+        for hint in [NodeId(0), next_door, far, NodeId(u32::MAX)] {
+            let from = dome.nearest_from(hint, direction, metric);
+            assert_eq!(from, slow, "N = {}, {metric:?}, direction {direction:?}, from {hint}", dome.frequency());
+        }
         assert_eq!(
             fast,
             slow,

@@ -47,6 +47,8 @@ pub(super) struct SphereLocator {
     /// Record of the node nearest each vertex of the cube-map grid (`cells_per_edge + 1`
     /// squared per face), face by face, row by row.
     starts: Vec<u32>,
+    /// Record of each node id, for climbs that start from a given node.
+    record_of_id: Vec<u32>,
     /// Whether the build proved the climb exact; when not, `nearest` scans (never seen for
     /// frequencies 1..=256, see the `every_frequency_is_convex` test).
     climb_is_exact: bool,
@@ -80,6 +82,7 @@ impl SphereLocator {
             cells_per_edge,
             half_cells_per_edge: cells_per_edge as f64 / 2.0,
             starts: vec![0; 6 * (cells_per_edge + 1) * (cells_per_edge + 1)],
+            record_of_id: Vec::new(),
             climb_is_exact: mesh.min_convexity_margin > MIN_TRUSTED_CONVEXITY_MARGIN,
         };
         let order_key = |id: usize| {
@@ -124,6 +127,7 @@ impl SphereLocator {
                 }
             }
         }
+        locator.record_of_id = record_of_id;
         locator
     }
 
@@ -132,6 +136,22 @@ impl SphereLocator {
         std::mem::size_of::<Self>()
             + self.climb_nodes.len() * std::mem::size_of::<ClimbNode>()
             + self.starts.len() * std::mem::size_of::<u32>()
+            + self.record_of_id.len() * std::mem::size_of::<u32>()
+    }
+
+    /// [`SphereLocator::nearest`], climbing from node `hint` instead of the table's start:
+    /// the climb's answer does not depend on where it starts (see the module docs), so only
+    /// the time does, short when the hint is the answer or next to it. An id out of range
+    /// starts from the table.
+    pub(super) fn nearest_from(&self, hint: u32, direction: &[f64; 3], query: &[f64; 3]) -> NodeId {
+        if !self.climb_is_exact {
+            return self.scan(query);
+        }
+        let start = match self.record_of_id.get(hint as usize) {
+            Some(&record) => record,
+            None => self.start_node(direction, query),
+        };
+        NodeId(self.climb_nodes[self.climb(start, query) as usize].id)
     }
 
     /// The node nearest the normalised `query`, ties to the lowest id. `direction` is the query
