@@ -25,5 +25,5 @@ pub use options::{
     SalienceForm, SesOptions, SpmAttention, TemporalBinder,
 };
 pub use ses_dome::{Dome, NodeId};
-pub use sphere::{Binding, Cone, Contributor, Focus, Layers, Near, Query, Scan, Ses};
+pub use sphere::{Binding, Cone, Contributor, Focus, Layers, Near, PURGE_NOTICE_SECS, Query, Scan, Ses};
 pub use tasks::Task;

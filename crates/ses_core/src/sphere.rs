@@ -16,6 +16,10 @@ use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, Ses
 use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
 
+/// How long, in seconds of SES time, a purge notice waits to be taken (see
+/// [`Ses::take_purged`]).
+pub const PURGE_NOTICE_SECS: f64 = 60.0;
+
 /// Elevation band along which one-dimensional events spread (spec 5), degrees.
 const BAND_EL_DEG: (f64, f64) = (-45.0, 10.0);
 /// Rebase an exponential-decay class once its reference time is this many age limits old,
@@ -416,7 +420,10 @@ pub struct Ses {
     history: FxHashMap<String, History>,
     tasks: TaskTable,
     rejected: BTreeMap<&'static str, u64>,
-    purged: Vec<EventId>,
+    /// Purge notices not yet taken, with their purge times, at most [`PURGE_NOTICE_SECS`] old.
+    purged: VecDeque<(f64, EventId)>,
+    /// Notices dropped untaken for their age.
+    purge_notices_dropped: u64,
     /// Reused buffer of the slots expiring at one clock step.
     expired: Vec<u32>,
 
@@ -491,7 +498,8 @@ impl Ses {
             history: FxHashMap::default(),
             tasks: TaskTable::default(),
             rejected: BTreeMap::new(),
-            purged: Vec::new(),
+            purged: VecDeque::new(),
+            purge_notices_dropped: 0,
             expired: Vec::new(),
             inhibition_factor: vec![1.0; n],
             inhibited: Vec::new(),
@@ -1122,14 +1130,32 @@ impl Ses {
         self.slots.remove(id);
         self.free_slots.push(slot);
         self.live -= 1;
-        self.purged.push(id);
+        self.note_purge(id);
     }
 
-    /// Ids purged since the last call, in purge order (by id within one clock step). The
-    /// list grows until taken (8 bytes an event): a long-running caller that wants purge
-    /// notices takes them after each step, as the simulation runner does.
+    /// Ids purged since the last call, in purge order (by id within one clock step).
+    ///
+    /// Notices wait at most [`PURGE_NOTICE_SECS`] of SES time: a caller that takes them at
+    /// least that often (the simulation runner takes them every step) sees every purge, and
+    /// one that never takes them holds a minute's worth, not one per event ever purged.
+    /// Older notices are dropped and counted in [`Ses::purge_notices_dropped`].
     pub fn take_purged(&mut self) -> Vec<EventId> {
-        std::mem::take(&mut self.purged)
+        self.purged.drain(..).map(|(_, id)| id).collect()
+    }
+
+    /// Purge notices dropped because nobody took them within [`PURGE_NOTICE_SECS`].
+    #[must_use]
+    pub fn purge_notices_dropped(&self) -> u64 {
+        self.purge_notices_dropped
+    }
+
+    fn note_purge(&mut self, id: EventId) {
+        let t = self.now;
+        while self.purged.front().is_some_and(|&(at, _)| at < t - PURGE_NOTICE_SECS) {
+            self.purged.pop_front();
+            self.purge_notices_dropped += 1;
+        }
+        self.purged.push_back((t, id));
     }
 
     fn slot(&self, id: EventId) -> Option<u32> {

@@ -322,6 +322,33 @@ fn expired_events_and_their_salience_are_purged() {
 }
 
 #[test]
+fn purge_notices_wait_a_minute_to_be_taken() {
+    // Five minutes at 100 events a second, each living 0.5 s.
+    let run = |take_every: Option<u32>| {
+        let mut ses = ses(SesOptions::default());
+        let (mut taken, mut t) = (0_usize, 0.0);
+        for i in 1..=30_000_u32 {
+            t = f64::from(i) * 0.01;
+            ses.post(EventInput::new("ir", "ir", f64::from(i % 360) - 180.0, Some(0.0)).with_age_limit(0.5), t)
+                .unwrap();
+            if take_every.is_some_and(|n| i % n == 0) {
+                taken += ses.take_purged().len();
+            }
+        }
+        ses.advance(t + 1.0).unwrap();
+        taken += ses.take_purged().len();
+        (taken, ses.purge_notices_dropped())
+    };
+    // Taken every 30 s: every purge is seen.
+    assert_eq!(run(Some(3_000)), (30_000, 0));
+    // Never taken until the end: only the last minute's notices are left, the rest counted.
+    let (kept, dropped) = run(None);
+    let last_minute = ses_core::PURGE_NOTICE_SECS * 100.0;
+    assert!((kept as f64 - last_minute).abs() <= 200.0, "{kept} kept, about {last_minute} expected");
+    assert_eq!(kept as u64 + dropped, 30_000);
+}
+
+#[test]
 fn an_event_whose_age_limit_was_shortened_is_purged_once() {
     // The expiry schedule holds such an event at its old and its new expiry time; a clock
     // step past both hands it over twice, and its salience must come out once.
