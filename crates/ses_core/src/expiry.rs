@@ -48,6 +48,15 @@ fn margin(t: f64) -> f64 {
     1e-12 * (1.0 + t.abs())
 }
 
+/// Hands a candidate to the check, counting it out of the schedule; one not yet expired (the
+/// check returns its expiry) goes to `again`, to be scheduled anew.
+fn hand_over(len: &mut usize, again: &mut Vec<Entry>, check: &mut impl FnMut(EventId) -> Option<f64>, id: EventId) {
+    *len -= 1;
+    if let Some(t_expiry) = check(id) {
+        again.push((t_expiry, id));
+    }
+}
+
 impl ExpiryWheel {
     /// Schedules `id` for a check at about `t_expiry`.
     pub(crate) fn insert(&mut self, id: EventId, t_expiry: f64) {
@@ -99,16 +108,9 @@ impl ExpiryWheel {
             if !due && beyond_horizon {
                 // The clock jumped from beyond the horizon into this very bucket: what is due
                 // by `t` is a candidate now, the rest waits here for the next advance.
-                let mut rest = Vec::new();
-                for (t_expiry, id) in entries {
-                    if t_expiry > limit {
-                        rest.push((t_expiry, id));
-                        continue;
-                    }
-                    self.len -= 1;
-                    if let Some(t_expiry) = check(id) {
-                        again.push((t_expiry, id));
-                    }
+                let (due_now, rest): (Vec<Entry>, Vec<Entry>) = entries.into_iter().partition(|e| e.0 <= limit);
+                for (_, id) in due_now {
+                    hand_over(&mut self.len, &mut again, &mut check, id);
                 }
                 if !rest.is_empty() {
                     self.overflow.insert(bucket, rest);
@@ -118,10 +120,7 @@ impl ExpiryWheel {
             if due {
                 // Time jumped past it: a candidate now, without walking the wheel out to it.
                 for (_, id) in entries {
-                    self.len -= 1;
-                    if let Some(t_expiry) = check(id) {
-                        again.push((t_expiry, id));
-                    }
+                    hand_over(&mut self.len, &mut again, &mut check, id);
                 }
                 continue;
             }
@@ -139,10 +138,7 @@ impl ExpiryWheel {
             if self.base < now_bucket {
                 // The whole bucket lies before `t`: every entry is a candidate.
                 for (_, id) in front.drain(..) {
-                    self.len -= 1;
-                    if let Some(t_expiry) = check(id) {
-                        again.push((t_expiry, id));
-                    }
+                    hand_over(&mut self.len, &mut again, &mut check, id);
                 }
                 if let Some(spent) = self.buckets.pop_front()
                     && self.spare.len() < SPARE_BUCKETS
@@ -162,10 +158,7 @@ impl ExpiryWheel {
                     break;
                 }
                 front.pop();
-                self.len -= 1;
-                if let Some(t_expiry) = check(id) {
-                    again.push((t_expiry, id));
-                }
+                hand_over(&mut self.len, &mut again, &mut check, id);
             }
             break;
         }

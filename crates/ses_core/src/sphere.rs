@@ -413,6 +413,7 @@ pub struct Ses {
     scanned: Vec<(usize, f64)>,
     /// Reused buffer of the focus's contributors as sort keys.
     contributor_keys: Vec<u128>,
+    /// Reused buffers of the band spreads of one-dimensional events.
     band_scratch: BandScratch,
 
     neighbourhoods: Option<Neighbourhoods>,
