@@ -127,6 +127,30 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         });
         let contributors = ses.focus(t).ok().flatten().map_or(0, |f| f.contributors.len());
         eprintln!("N={frequency}: with a third azimuth-only, the focus has {contributors} contributors");
+        // Registering an azimuth-only event (its band: a nearest-node search at every eighth
+        // of a node spacing from el -45 to 10 deg, and a kernel from each node found), each
+        // post short-lived so that the next one purges it.
+        let mut rng = StdRng::seed_from_u64(3);
+        let inputs: Vec<EventInput> = (0..4096)
+            .map(|_| {
+                EventInput::new("sound_localization", "sound", rng.random_range(-180.0..180.0), None)
+                    .with_age_limit(1e-3)
+            })
+            .collect();
+        let mut i = 0;
+        group.bench_function("register_one_d", |b| {
+            b.iter_batched(
+                || {
+                    i = (i + 1) % inputs.len();
+                    inputs[i].clone()
+                },
+                |input| {
+                    t += 1e-2;
+                    black_box(ses.post(input, t).expect("valid event"))
+                },
+                BatchSize::SmallInput,
+            );
+        });
     }
     let (mut ses, mut t, mut rng) = filled(frequency, 0.0);
     group.bench_function("focus", |b| {

@@ -1,6 +1,8 @@
 //! Where each live event's record is kept: the slot of an event id.
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::VecDeque;
+
+use rustc_hash::FxHashMap;
 
 use crate::event::EventId;
 
@@ -15,9 +17,11 @@ const WINDOW_SLACK: usize = 1024;
 /// much longer than those posted after it would hold the window's front back, and the window
 /// would grow with every id posted in its lifetime (4 bytes each: a day-long landmark among
 /// 1 kHz events keeps 345 MB). Instead, once the window holds more than twice its live
-/// entries (plus a slack), its front moves on and the live events it passes go to an ordered
-/// map, which holds only live events. Memory stays proportional to the live count; each id
-/// passes the front once, so the cost is amortised O(1) a push (O(log n) for a passed event).
+/// entries (plus a slack), its front moves on and the live events it passes go to a hash map
+/// (found in O(1): a store of thousands of landmarks among a stream of short-lived events
+/// looks them up all the time), with their ids in order beside it for iteration. Memory stays
+/// proportional to the live count; each id passes the front once, so the cost is amortised
+/// O(1) a push.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct SlotIndex {
     /// `window[id - first]`, [`GONE`] once the event is gone.
@@ -26,8 +30,11 @@ pub(crate) struct SlotIndex {
     first: u64,
     /// Live entries in `window`.
     live_in_window: usize,
-    /// Live events older than `first`.
-    passed: BTreeMap<u64, u32>,
+    /// Live events older than `first`, by id.
+    passed: FxHashMap<u64, u32>,
+    /// The ids that went to `passed`, in order; some may be gone since (dropped lazily, once
+    /// they are more than half).
+    passed_order: Vec<u64>,
 }
 
 impl SlotIndex {
@@ -44,6 +51,7 @@ impl SlotIndex {
             let Some(slot) = self.window.pop_front() else { break };
             if slot != GONE {
                 self.passed.insert(self.first, slot);
+                self.passed_order.push(self.first);
                 self.live_in_window -= 1;
             }
             self.first += 1;
@@ -62,6 +70,10 @@ impl SlotIndex {
     pub(crate) fn remove(&mut self, id: EventId) {
         let Some(i) = id.0.checked_sub(self.first) else {
             self.passed.remove(&id.0);
+            if self.passed_order.len() > 2 * self.passed.len() + 64 {
+                let passed = &self.passed;
+                self.passed_order.retain(|id| passed.contains_key(id));
+            }
             return;
         };
         if let Some(s) = usize::try_from(i).ok().and_then(|i| self.window.get_mut(i))
@@ -78,18 +90,23 @@ impl SlotIndex {
 
     /// Slots of the live events, in id order.
     pub(crate) fn iter(&self) -> impl Iterator<Item = u32> + '_ {
-        self.passed.values().copied().chain(self.window.iter().copied().filter(|&s| s != GONE))
+        let passed = self.passed_order.iter().filter_map(|id| self.passed.get(id).copied());
+        passed.chain(self.window.iter().copied().filter(|&s| s != GONE))
     }
 
-    /// Approximate heap bytes: the window's buffer, and about 24 bytes a passed event (B-tree
-    /// leaves of 8-byte keys and 4-byte values, about two-thirds full).
+    /// Approximate heap bytes: the window's buffer, the map's table (a 16-byte entry and a
+    /// control byte a bucket) and the order list.
     pub(crate) fn heap_bytes(&self) -> usize {
-        self.window.capacity() * std::mem::size_of::<u32>() + self.passed.len() * 24
+        self.window.capacity() * std::mem::size_of::<u32>()
+            + self.passed.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
+            + self.passed_order.capacity() * std::mem::size_of::<u64>()
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use std::collections::BTreeMap;
+
     use super::*;
 
     #[test]
