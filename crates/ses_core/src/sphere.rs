@@ -784,27 +784,19 @@ impl Ses {
         }
     }
 
-    /// The spread of a point event as explicit (node, weight) pairs, sorted by node.
-    fn point_kernel(&mut self, node: NodeId, a_i: f64) -> Vec<(u32, f64)> {
-        let mut out: Vec<(u32, f64)> = match self.kernel_table(a_i) {
-            Some(table) => {
-                let hood = self.neighbourhoods.as_ref().map(|h| (h, &h.kernels[usize::from(table)].1));
-                let Some((hood, weights)) = hood else { return Vec::new() };
-                let (start, end) = (hood.offsets[node.index()] as usize, hood.offsets[node.index() + 1] as usize);
-                (start..end).map(|i| (hood.nodes[i], weights[i])).collect()
-            }
-            None => {
-                let metric = self.options.metric;
-                self.dome
-                    .ring_neighbourhood(node, self.options.max_edges)
-                    .iter()
-                    .map(|r| {
-                        let d = self.dome.distance_deg(node, r.node, metric);
-                        (r.node.0, self.kernel_weight(r.hops, d * d, a_i))
-                    })
-                    .collect()
-            }
-        };
+    /// The spread of a point event as explicit (node, weight) pairs, sorted by node, for a
+    /// dome without a kernel table (too many nodes for one): computed from the ring.
+    fn point_kernel(&self, node: NodeId, a_i: f64) -> Vec<(u32, f64)> {
+        let metric = self.options.metric;
+        let mut out: Vec<(u32, f64)> = self
+            .dome
+            .ring_neighbourhood(node, self.options.max_edges)
+            .iter()
+            .map(|r| {
+                let d = self.dome.distance_deg(node, r.node, metric);
+                (r.node.0, self.kernel_weight(r.hops, d * d, a_i))
+            })
+            .collect();
         out.sort_unstable_by_key(|e| e.0);
         out
     }
@@ -871,18 +863,19 @@ impl Ses {
         let step_deg = spacing_deg / 8.0;
         let steps = ((BAND_EL_DEG.1 - BAND_EL_DEG.0) / step_deg).ceil() as u32;
         // `unit_from_az_el`'s arithmetic, with the azimuth's sine and cosine taken once; each
-        // sample's search starts from the last sample's node, usually the answer or next to it.
+        // sample's search starts from the last node found, usually the answer or next to it.
         let (sin_az, cos_az) = az_deg.to_radians().sin_cos();
         let mut nodes: Vec<NodeId> = Vec::new();
-        let mut last = self.dome.nearest_az_el(az_deg, BAND_EL_DEG.0, self.options.metric);
         for s in 0..=steps {
             let el = (BAND_EL_DEG.0 + f64::from(s) * step_deg).min(BAND_EL_DEG.1);
             let node = match self.options.metric {
                 Metric::Sphere => {
                     let (sin_el, cos_el) = el.to_radians().sin_cos();
                     let unit = Vector3::new(cos_el * cos_az, cos_el * sin_az, sin_el);
-                    last = self.dome.nearest_from(last, &unit, Metric::Sphere);
-                    last
+                    match nodes.last() {
+                        Some(&last) => self.dome.nearest_from(last, &unit, Metric::Sphere),
+                        None => self.dome.nearest(&unit, Metric::Sphere),
+                    }
                 }
                 Metric::AzEl => self.dome.nearest_az_el(az_deg, el, Metric::AzEl),
             };
