@@ -159,6 +159,17 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             black_box(ses.focus(t).expect("time moves forward"))
         });
     });
+    // With the contributors in order of share, as the results stream writes them.
+    group.bench_function("focus_sorted", |b| {
+        b.iter(|| {
+            t += 1e-6;
+            let mut focus = ses.focus(t).expect("time moves forward");
+            if let Some(f) = &mut focus {
+                f.sort_by_share();
+            }
+            black_box(focus)
+        });
+    });
     group.bench_function("focus_node", |b| {
         b.iter(|| {
             t += 1e-6;

@@ -28,7 +28,8 @@
 //! let scan = ses.scan(1.3)?;
 //! let focus = scan.focus.expect("something is salient");
 //! assert!((focus.az_deg - 30.0).abs() < 5.0, "the person wins");
-//! assert_eq!(focus.contributors[0].event, face, "the task-relevant face has the largest share");
+//! let strongest = focus.strongest().expect("the winner has contributors");
+//! assert_eq!(strongest.event, face, "the task-relevant face has the largest share");
 //! let bound = scan.binding.expect("both reports came from there");
 //! assert!(bound.events.contains(&face) && bound.events.contains(&voice));
 //!

@@ -52,9 +52,43 @@ pub struct Focus {
     pub el_deg: f64,
     /// The winning node's salience.
     pub salience: f64,
-    /// Every event that contributed to the winner, with its share of the salience, largest
-    /// share first (ties by id).
+    /// Every event that contributed to the winner, with its share of the salience, in the
+    /// order they were gathered: the events registered at the winner, then at nodes further
+    /// out (hop by hop, nodes by id), each node's in registration order; then the events with
+    /// an explicit spread (one-dimensional bands, and every event on a dome too large for the
+    /// spread tables) in registration order. Sorting is left to
+    /// callers that need an order by share ([`Focus::sort_by_share`], [`Focus::strongest`]):
+    /// the scan's binders do not, and for a focus reached by a few hundred events the sort
+    /// costs as much as everything else the focus does.
     pub contributors: Vec<Contributor>,
+}
+
+impl Focus {
+    /// Puts the contributors in order of share, largest first (equal shares by id).
+    pub fn sort_by_share(&mut self) {
+        // Each contributor as one integer whose order is the wanted one: the share's total
+        // order inverted, then the id. Sorting plain integers is several times faster than
+        // sorting structs by a float comparison, and the key decodes exactly.
+        let mut keys: Vec<u128> = self
+            .contributors
+            .iter()
+            .map(|c| (u128::from(!total_order_key(c.share)) << 64) | u128::from(c.event.0))
+            .collect();
+        keys.sort_unstable();
+        for (c, key) in self.contributors.iter_mut().zip(keys) {
+            *c = Contributor { event: EventId(key as u64), share: from_total_order_key(!((key >> 64) as u64)) };
+        }
+    }
+
+    /// The contributor with the largest share (equal shares: the lowest id), `None` when there
+    /// is none.
+    #[must_use]
+    pub fn strongest(&self) -> Option<Contributor> {
+        self.contributors
+            .iter()
+            .copied()
+            .min_by_key(|c| (!total_order_key(c.share), c.event.0))
+    }
 }
 
 /// One event's part in a node's salience.
@@ -411,8 +445,6 @@ pub struct Ses {
     /// blocks scanned with their best.
     factors: Vec<f64>,
     scanned: Vec<(usize, f64)>,
-    /// Reused buffer of the focus's contributors as sort keys.
-    contributor_keys: Vec<u128>,
     /// Reused buffers of the band spreads of one-dimensional events.
     band_scratch: BandScratch,
 
@@ -492,7 +524,6 @@ impl Ses {
             scratch: vec![0.0; n],
             factors: Vec::new(),
             scanned: Vec::new(),
-            contributor_keys: Vec::new(),
             band_scratch: BandScratch::default(),
             neighbourhoods,
             expiry: ExpiryWheel::default(),
@@ -1348,9 +1379,7 @@ impl Ses {
     pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
         let Some((node, salience)) = self.focus_node(t)? else { return Ok(None) };
         let k = node.index();
-        let mut keys = std::mem::take(&mut self.contributor_keys);
-        let contributors = self.contributors_of(k, self.exact_salience(k), &mut keys);
-        self.contributor_keys = keys;
+        let contributors = self.contributors_of(k, self.exact_salience(k));
         let n = self.dome.node(node);
         Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
     }
@@ -1482,17 +1511,20 @@ impl Ses {
     /// Every live event whose spread reaches node `k`, with its share of `total`. Table
     /// spreads are symmetric (hops and distances are), so the events reaching `k` are those
     /// registered within `max_edges` of it, and the weight of `j -> k` is that of `k -> j`.
-    fn contributors_of(&self, k: usize, total: f64, keys: &mut Vec<u128>) -> Vec<Contributor> {
+    fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
         let t = self.now;
-        // Each contributor as one integer whose order is the list's: the share's total order
-        // inverted (largest first), then the id. Sorting plain integers is several times
-        // faster than sorting structs by a float comparison, and the key decodes exactly.
-        keys.clear();
+        let explicit = self.explicit_at.get(k).map_or(&[][..], |list| &list.ids);
+        // At most every event registered in the neighbourhood, and every explicit one listed.
+        let capacity = self.neighbourhoods.as_ref().map_or(0, |hood| {
+            (hood.offsets[k]..hood.offsets[k + 1]).map(|i| self.by_node[hood.nodes[i as usize] as usize].len()).sum()
+        });
+        let mut contributors = Vec::with_capacity(capacity + explicit.len());
+        // One division for all: a share is within an ulp of `s / total`.
+        let per_total = if total > 0.0 { 1.0 / total } else { 0.0 };
         let mut emit = |hot: &Hot, weight: f64| {
             let decay = self.decay_factor(event::age(t, hot.t_detect, hot.age_limit_secs));
             let s = weight * (hot.alpha * decay + hot.beta);
-            let share = if total > 0.0 { s / total } else { 0.0 };
-            keys.push((u128::from(!total_order_key(share)) << 64) | u128::from(hot.id.0));
+            contributors.push(Contributor { event: hot.id, share: s * per_total });
         };
         if let Some(hood) = &self.neighbourhoods {
             let (start, end) = (hood.offsets[k] as usize, hood.offsets[k + 1] as usize);
@@ -1505,19 +1537,14 @@ impl Ses {
                 }
             }
         }
-        for slot in
-            self.explicit_at.get(k).map_or(&[][..], |list| &list.ids).iter().filter_map(|&id| self.slots.get(id))
-        {
+        for slot in explicit.iter().filter_map(|&id| self.slots.get(id)) {
             if let Some(Spread::Explicit(entries)) = self.records[slot as usize].as_ref().map(|r| &r.spread)
                 && let Ok(i) = entries.binary_search_by_key(&(k as u32), |e| e.0)
             {
                 emit(&self.hot[slot as usize], entries[i].1);
             }
         }
-        keys.sort_unstable();
-        keys.iter()
-            .map(|&key| Contributor { event: EventId(key as u64), share: from_total_order_key(!((key >> 64) as u64)) })
-            .collect()
+        contributors
     }
 
     fn expire_inhibition(&mut self, t: f64) {

@@ -189,6 +189,47 @@ fn focus_is_the_most_salient_node_with_contributor_shares() {
 }
 
 #[test]
+fn contributors_come_nearest_first_and_sort_by_share() {
+    let mut ses = ses(SesOptions::default());
+    let centre = ses.post(EventInput::new("ir", "ir", 30.0, Some(0.0)), 1.0).unwrap();
+    let node = ses.event(centre).unwrap().node;
+    // Events on the winner's first and second rings, and a band through it, posted in an
+    // order unlike the gathering order: second ring first, the band, then the first ring.
+    let rings = ses.dome().ring_neighbourhood(node, 2);
+    let at = |ses: &Ses, hops: u32| {
+        let n = ses.dome().node(rings.iter().find(|r| r.hops == hops).unwrap().node);
+        (n.az_deg, n.el_deg)
+    };
+    let (az2, el2) = at(&ses, 2);
+    let far = ses.post(EventInput::new("ir", "ir", az2, Some(el2)), 1.0).unwrap();
+    let band = ses.post(EventInput::new("sound", "sound", 30.0, None), 1.0).unwrap();
+    let (az1, el1) = at(&ses, 1);
+    let near = ses.post(EventInput::new("ir", "ir", az1, Some(el1)), 1.0).unwrap();
+    // A second event at the centre with a larger share than the first (less decayed).
+    let late = ses.post(EventInput::new("colour", "visual", 30.0, Some(0.0)), 2.0).unwrap();
+    let mut focus = ses.focus(2.0).unwrap().expect("a winner");
+    assert_eq!(focus.node, node);
+    let gathered: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
+    assert_eq!(gathered, [centre, late, near, far, band], "winner's events, then hop by hop, then bands");
+
+    let strongest = focus.strongest().unwrap();
+    let gathered_shares = focus.contributors.clone();
+    focus.sort_by_share();
+    assert_eq!(focus.contributors[0], strongest);
+    assert!(
+        focus.contributors.windows(2).all(|w| w[0].share > w[1].share
+            || (w[0].share == w[1].share && w[0].event < w[1].event)),
+        "{:?}",
+        focus.contributors
+    );
+    let mut a = gathered_shares.clone();
+    let mut b = focus.contributors.clone();
+    a.sort_by_key(|c| c.event);
+    b.sort_by_key(|c| c.event);
+    assert_eq!(a, b, "sorting keeps every contributor and its share bit for bit");
+}
+
+#[test]
 fn one_dimensional_events_are_contributors_wherever_their_band_reaches() {
     // Band spreads (explicit lists) among point events, several reaching the focus.
     let mut ses = ses(SesOptions::default());

@@ -203,19 +203,24 @@ impl<W: Write> ResultsWriter<W> {
     pub fn foa(&mut self, t: f64, focus: Option<&Focus>) -> std::io::Result<()> {
         self.counts.foa_changes += 1;
         let line = match focus {
-            Some(f) => FoaLine {
-                kind: "foa",
-                t,
-                node: Some(f.node),
-                az: Some(f.az_deg),
-                el: Some(f.el_deg),
-                salience: f.salience,
-                contributors: f
-                    .contributors
-                    .iter()
-                    .map(|c| ContributorLine { event: c.event, share: c.share })
-                    .collect(),
-            },
+            Some(f) => {
+                // Largest share first, for whoever reads the line.
+                let mut by_share = f.clone();
+                by_share.sort_by_share();
+                FoaLine {
+                    kind: "foa",
+                    t,
+                    node: Some(f.node),
+                    az: Some(f.az_deg),
+                    el: Some(f.el_deg),
+                    salience: f.salience,
+                    contributors: by_share
+                        .contributors
+                        .iter()
+                        .map(|c| ContributorLine { event: c.event, share: c.share })
+                        .collect(),
+                }
+            }
             None => FoaLine { kind: "foa", t, node: None, az: None, el: None, salience: 0.0, contributors: Vec::new() },
         };
         self.line(&line)
