@@ -201,8 +201,7 @@ pub(crate) fn build(frequency: u32) -> Result<Built, DomeError> {
     // away from the poles.
     let az_el = azel::AzElLocator::new(frequency, &nodes, |az_deg, el_deg| {
         let direction = unit_from_az_el(az_deg, el_deg);
-        let raw = [direction.x, direction.y, direction.z];
-        sphere_query(&direction).map_or(0, |query| sphere.nearest(&raw, &query).0)
+        sphere.nearest(&[direction.x, direction.y, direction.z], || sphere_query(&direction)).0
     });
     Ok(Built {
         nodes,
@@ -216,13 +215,7 @@ pub(crate) fn build(frequency: u32) -> Result<Built, DomeError> {
 /// [`Dome::nearest`]: constant-time lookup, equal to [`nearest_brute_force`] for every input.
 pub(crate) fn nearest(dome: &Dome, direction: &Vector3<f64>, metric: Metric) -> NodeId {
     match metric {
-        Metric::Sphere => match sphere_query(direction) {
-            Some(query) => {
-                let raw = [direction.x, direction.y, direction.z];
-                dome.locator.sphere.nearest(&raw, &query)
-            }
-            None => NodeId(0),
-        },
+        Metric::Sphere => dome.locator.sphere.nearest(&[direction.x, direction.y, direction.z], || sphere_query(direction)),
         Metric::AzEl => match az_el_query(direction) {
             Some((az_deg, el_deg)) => dome.locator.az_el.nearest(az_deg, el_deg),
             None => NodeId(0),
@@ -233,10 +226,10 @@ pub(crate) fn nearest(dome: &Dome, direction: &Vector3<f64>, metric: Metric) -> 
 /// [`Dome::nearest_from`].
 pub(crate) fn nearest_from(dome: &Dome, hint: NodeId, direction: &Vector3<f64>, metric: Metric) -> NodeId {
     match metric {
-        Metric::Sphere => match sphere_query(direction) {
-            Some(query) => dome.locator.sphere.nearest_from(hint.0, &[direction.x, direction.y, direction.z], &query),
-            None => NodeId(0),
-        },
+        Metric::Sphere => {
+            let raw = [direction.x, direction.y, direction.z];
+            dome.locator.sphere.nearest_from(hint.0, &raw, || sphere_query(direction))
+        }
         Metric::AzEl => nearest(dome, direction, Metric::AzEl),
     }
 }
