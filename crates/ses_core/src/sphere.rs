@@ -84,10 +84,7 @@ impl Focus {
     /// is none.
     #[must_use]
     pub fn strongest(&self) -> Option<Contributor> {
-        self.contributors
-            .iter()
-            .copied()
-            .min_by_key(|c| (!total_order_key(c.share), c.event.0))
+        self.contributors.iter().copied().min_by_key(|c| (!total_order_key(c.share), c.event.0))
     }
 }
 

@@ -217,8 +217,10 @@ fn contributors_come_nearest_first_and_sort_by_share() {
     focus.sort_by_share();
     assert_eq!(focus.contributors[0], strongest);
     assert!(
-        focus.contributors.windows(2).all(|w| w[0].share > w[1].share
-            || (w[0].share == w[1].share && w[0].event < w[1].event)),
+        focus
+            .contributors
+            .windows(2)
+            .all(|w| w[0].share > w[1].share || (w[0].share == w[1].share && w[0].event < w[1].event)),
         "{:?}",
         focus.contributors
     );

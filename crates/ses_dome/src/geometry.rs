@@ -215,7 +215,9 @@ pub(crate) fn build(frequency: u32) -> Result<Built, DomeError> {
 /// [`Dome::nearest`]: constant-time lookup, equal to [`nearest_brute_force`] for every input.
 pub(crate) fn nearest(dome: &Dome, direction: &Vector3<f64>, metric: Metric) -> NodeId {
     match metric {
-        Metric::Sphere => dome.locator.sphere.nearest(&[direction.x, direction.y, direction.z], || sphere_query(direction)),
+        Metric::Sphere => {
+            dome.locator.sphere.nearest(&[direction.x, direction.y, direction.z], || sphere_query(direction))
+        }
         Metric::AzEl => match az_el_query(direction) {
             Some((az_deg, el_deg)) => dome.locator.az_el.nearest(az_deg, el_deg),
             None => NodeId(0),
