@@ -18,6 +18,16 @@ pub enum Decay {
     Exponential,
 }
 
+impl Decay {
+    /// The decay of incidence at an age: eq 4.3 (`1 - Age`) or eq 4.4 (`exp(-Age)`).
+    pub(crate) fn factor(self, age: f64) -> f64 {
+        match self {
+            Decay::Linear => 1.0 - age,
+            Decay::Exponential => (-age).exp(),
+        }
+    }
+}
+
 /// How events with an azimuth but no elevation are spread (spec 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

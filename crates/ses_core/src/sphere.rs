@@ -931,14 +931,6 @@ impl Ses {
         self.exp_classes.len() - 1
     }
 
-    /// The decay of incidence at an age: eq 4.3 (`1 - Age`) or eq 4.4 (`exp(-Age)`).
-    fn decay_factor(&self, age: f64) -> f64 {
-        match self.options.decay {
-            Decay::Linear => 1.0 - age,
-            Decay::Exponential => (-age).exp(),
-        }
-    }
-
     /// The constant (task relevance) part of an event's salience per unit of kernel weight:
     /// `a_TR * H` in the paper's form, `a_TR` in the forms where habituation spares it.
     fn task_term(&self, record: &Record) -> f64 {
@@ -1352,7 +1344,7 @@ impl Ses {
         };
         let mut weight_sum = vec![0.0; n];
         for record in self.records.iter().flatten() {
-            let decay = self.decay_factor(record.event.age(t));
+            let decay = self.options.decay.factor(record.event.age(t));
             let beta = self.task_term(record);
             for (k, weight) in reach(self.neighbourhoods.as_ref(), &record.spread, record.event.node.0) {
                 layers.incidence[k] += weight * record.alpha * decay;
@@ -1518,10 +1510,12 @@ impl Ses {
         let mut contributors = Vec::with_capacity(capacity + explicit.len());
         // One division for all: a share is within an ulp of `s / total`.
         let per_total = if total > 0.0 { 1.0 / total } else { 0.0 };
-        let mut emit = |hot: &Hot, weight: f64| {
-            let decay = self.decay_factor(event::age(t, hot.t_detect, hot.age_limit_secs));
-            let s = weight * (hot.alpha * decay + hot.beta);
-            contributors.push(Contributor { event: hot.id, share: s * per_total });
+        let decay = self.options.decay;
+        // A plain closure of copies: one capturing `self` and the list kept its values on the
+        // stack between contributors (5-10% slower).
+        let share = |hot: &Hot, weight: f64| {
+            let factor = decay.factor(event::age(t, hot.t_detect, hot.age_limit_secs));
+            weight * (hot.alpha * factor + hot.beta) * per_total
         };
         if let Some(hood) = &self.neighbourhoods {
             let (start, end) = (hood.offsets[k] as usize, hood.offsets[k + 1] as usize);
@@ -1529,7 +1523,8 @@ impl Ses {
                 for &(_, slot) in &self.by_node[hood.nodes[i] as usize] {
                     let hot = &self.hot[slot as usize];
                     if let Some(table) = hot.table {
-                        emit(hot, hood.kernels[usize::from(table)].1[i]);
+                        let weight = hood.kernels[usize::from(table)].1[i];
+                        contributors.push(Contributor { event: hot.id, share: share(hot, weight) });
                     }
                 }
             }
@@ -1538,7 +1533,8 @@ impl Ses {
             if let Some(Spread::Explicit(entries)) = self.records[slot as usize].as_ref().map(|r| &r.spread)
                 && let Ok(i) = entries.binary_search_by_key(&(k as u32), |e| e.0)
             {
-                emit(&self.hot[slot as usize], entries[i].1);
+                let hot = &self.hot[slot as usize];
+                contributors.push(Contributor { event: hot.id, share: share(hot, entries[i].1) });
             }
         }
         contributors
