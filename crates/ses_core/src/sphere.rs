@@ -56,10 +56,10 @@ pub struct Focus {
     /// order they were gathered: the events registered at the winner, then at nodes further
     /// out (hop by hop, nodes by id), each node's in registration order; then the events with
     /// an explicit spread (one-dimensional bands, and every event on a dome too large for the
-    /// spread tables) in registration order. Sorting is left to
-    /// callers that need an order by share ([`Focus::sort_by_share`], [`Focus::strongest`]):
-    /// the scan's binders do not, and for a focus reached by a few hundred events the sort
-    /// costs as much as everything else the focus does.
+    /// spread tables) in registration order. Sorting is left to callers that need an order by
+    /// share ([`Focus::sort_by_share`], [`Focus::strongest`]): the scan's binders do not, and
+    /// for a focus reached by a few hundred events the sort costs as much as everything else
+    /// the focus does.
     pub contributors: Vec<Contributor>,
 }
 
