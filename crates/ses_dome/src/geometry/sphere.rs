@@ -268,8 +268,9 @@ impl SphereLocator {
         NodeId(self.climb_nodes[self.climb(record, &query) as usize].id)
     }
 
-    /// Walks from record `start` over fences: while some plane proves a neighbour better, to
-    /// the neighbour that plane proves best; `Ok` with the node once every plane proves it the
+    /// Walks from record `start` over fences: while some plane proves a neighbour strictly
+    /// better, to the neighbour of the least product (the planes share one scale, so roughly
+    /// the best); `Ok` with the node once every plane proves it the
     /// answer; `Err` with the record reached when a plane cannot decide (the query within
     /// the margin of a cell boundary, an equidistant point, a direction out of
     /// [`FENCE_RANGE`] or not finite) or after [`MAX_FENCE_STEPS`].
