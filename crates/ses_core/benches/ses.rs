@@ -1,5 +1,6 @@
 //! The SES's hot operations at N = 14 and N = 128 with 10,000 live events (issue 2's targets),
-//! each beside a brute-force reference measured in the same run.
+//! each beside a brute-force reference measured in the same run; and purge at 1,000, 10,000
+//! and 100,000 live events, whose per-event cost should not grow with the store.
 //!
 //! `cargo bench -p ses_core --bench ses`; medians are what the closing notes report.
 
@@ -44,6 +45,59 @@ fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
     (ses, t, rng)
 }
 
+/// `iters` operations at a steady state, in steps of `STEP` posts: the clock moves `STEP`
+/// milliseconds (purging about `STEP` events), then `STEP` events are posted at that time;
+/// the posts are timed when `time_posts`, the purge otherwise. Returns the time for `iters`.
+fn steps(iters: u64, ses: &mut Ses, t: &mut f64, inputs: &[EventInput], i: &mut usize, time_posts: bool) -> Duration {
+    let steps = iters.div_ceil(STEP as u64);
+    let mut total = Duration::ZERO;
+    for _ in 0..steps {
+        let batch: Vec<EventInput> = (0..STEP)
+            .map(|_| {
+                *i = (*i + 1) % inputs.len();
+                inputs[*i].clone()
+            })
+            .collect();
+        *t += STEP as f64 * 1e-3;
+        let start = Instant::now();
+        ses.advance(*t).expect("time moves forward");
+        let purge = start.elapsed();
+        let start = Instant::now();
+        for input in batch {
+            black_box(ses.post(input, *t).expect("valid event"));
+        }
+        total += if time_posts { start.elapsed() } else { purge };
+    }
+    // Per operation: `STEP` of them a step.
+    total.mul_f64(iters as f64 / (steps * STEP as u64) as f64)
+}
+
+/// Purge per event at N = 14 with 1,000, 10,000 and 100,000 events live (one post a
+/// millisecond, the age limit set for that many): "amortised O(1)" is the same figure at
+/// every size.
+fn bench_purge_scaling(c: &mut Criterion) {
+    let mut group = c.benchmark_group("purge_scaling_n14");
+    for live in [1_000_u32, 10_000, 100_000] {
+        // Events live for their age limit less their latency (0.2 s).
+        let age_limit_secs = f64::from(live) * 1e-3 + 0.2;
+        let mut rng = StdRng::seed_from_u64(4);
+        let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).expect("valid options");
+        let mut t = 0.0;
+        for _ in 0..live {
+            t += 1e-3;
+            ses.post(random_input(&mut rng, age_limit_secs), t).expect("valid event");
+        }
+        let inputs: Vec<EventInput> = (0..4096).map(|_| random_input(&mut rng, age_limit_secs)).collect();
+        let mut i = 0;
+        group.bench_function(BenchmarkId::new("purge", live), |b| {
+            b.iter_custom(|iters| steps(iters, &mut ses, &mut t, &inputs, &mut i, false));
+        });
+        let held = ses.live_count().abs_diff(live as usize);
+        assert!(held < 50 + STEP, "steady state held at {live}: {}", ses.live_count());
+    }
+    group.finish();
+}
+
 fn bench_frequency(c: &mut Criterion, frequency: u32) {
     let mut group = c.benchmark_group(format!("ses_n{frequency}"));
 
@@ -76,38 +130,10 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         });
         // Events live for their age limit less their latency: 9.8 s at one post a millisecond.
         assert!(ses.live_count().abs_diff(9_800) < 50, "steady state held: {}", ses.live_count());
-        // Registration and purge apart, at the same steady state, in steps of `STEP` posts:
-        // the clock moves `STEP` milliseconds (purging about `STEP` events), then `STEP`
-        // events are posted at that time; one of the two is timed.
-        let step = |ses: &mut Ses, t: &mut f64, i: &mut usize, time_posts: bool| -> Duration {
-            let batch: Vec<EventInput> = (0..STEP)
-                .map(|_| {
-                    *i = (*i + 1) % inputs.len();
-                    inputs[*i].clone()
-                })
-                .collect();
-            *t += STEP as f64 * 1e-3;
-            let start = Instant::now();
-            ses.advance(*t).expect("time moves forward");
-            let purge = start.elapsed();
-            let start = Instant::now();
-            for input in batch {
-                black_box(ses.post(input, *t).expect("valid event"));
-            }
-            let posts = start.elapsed();
-            if time_posts { posts } else { purge }
-        };
+        // Registration and purge apart, at the same steady state (see `step`).
         for (name, time_posts) in [("register", true), ("purge", false)] {
             group.bench_function(name, |b| {
-                b.iter_custom(|iters| {
-                    let steps = iters.div_ceil(STEP as u64);
-                    let mut total = Duration::ZERO;
-                    for _ in 0..steps {
-                        total += step(&mut ses, &mut t, &mut i, time_posts);
-                    }
-                    // Per operation: `STEP` of them a step.
-                    total.mul_f64(iters as f64 / (steps * STEP as u64) as f64)
-                });
+                b.iter_custom(|iters| steps(iters, &mut ses, &mut t, &inputs, &mut i, time_posts));
             });
             assert!(ses.live_count().abs_diff(9_800) < 50 + STEP, "steady state held: {}", ses.live_count());
         }
@@ -241,6 +267,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
 fn benches(c: &mut Criterion) {
     bench_frequency(c, 14);
     bench_frequency(c, 128);
+    bench_purge_scaling(c);
 }
 
 criterion_group! {
