@@ -1368,7 +1368,7 @@ impl Ses {
     pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
         let Some((node, salience)) = self.focus_node(t)? else { return Ok(None) };
         let k = node.index();
-        let contributors = self.contributors_of(k, self.exact_salience(k));
+        let contributors = self.contributors_of(k);
         let n = self.dome.node(node);
         Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
     }
@@ -1497,10 +1497,11 @@ impl Ses {
         (max_lanes(scratch), magnitude, bound)
     }
 
-    /// Every live event whose spread reaches node `k`, with its share of `total`. Table
+    /// Every live event whose spread reaches node `k`, with its share of the node's salience
+    /// (without inhibition of return, which scales the whole node). Table
     /// spreads are symmetric (hops and distances are), so the events reaching `k` are those
     /// registered within `max_edges` of it, and the weight of `j -> k` is that of `k -> j`.
-    fn contributors_of(&self, k: usize, total: f64) -> Vec<Contributor> {
+    fn contributors_of(&self, k: usize) -> Vec<Contributor> {
         let t = self.now;
         let explicit = self.explicit_at.get(k).map_or(&[][..], |list| &list.ids);
         // At most every event registered in the neighbourhood, and every explicit one listed.
@@ -1508,14 +1509,12 @@ impl Ses {
             (hood.offsets[k]..hood.offsets[k + 1]).map(|i| self.by_node[hood.nodes[i as usize] as usize].len()).sum()
         });
         let mut contributors = Vec::with_capacity(capacity + explicit.len());
-        // One division for all: a share is within an ulp of `s / total`.
-        let per_total = if total > 0.0 { 1.0 / total } else { 0.0 };
         let decay = self.options.decay;
         // A plain closure of copies: one capturing `self` and the list kept its values on the
         // stack between contributors (5-10% slower).
         let share = |hot: &Hot, weight: f64| {
             let factor = decay.factor(event::age(t, hot.t_detect, hot.age_limit_secs));
-            weight * (hot.alpha * factor + hot.beta) * per_total
+            weight * (hot.alpha * factor + hot.beta)
         };
         if let Some(hood) = &self.neighbourhoods {
             let (start, end) = (hood.offsets[k] as usize, hood.offsets[k + 1] as usize);
@@ -1536,6 +1535,12 @@ impl Ses {
                 let hot = &self.hot[slot as usize];
                 contributors.push(Contributor { event: hot.id, share: share(hot, entries[i].1) });
             }
+        }
+        // Each part over the sum of the parts (the node's salience to within rounding), so the
+        // shares add up to 1 to within rounding and a lone contributor's is exactly 1.
+        let total: f64 = contributors.iter().map(|c| c.share).sum();
+        for c in &mut contributors {
+            c.share = if total > 0.0 { c.share / total } else { 0.0 };
         }
         contributors
     }

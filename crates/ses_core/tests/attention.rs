@@ -189,6 +189,19 @@ fn focus_is_the_most_salient_node_with_contributor_shares() {
 }
 
 #[test]
+fn a_lone_contributor_has_the_whole_share() {
+    // Shares are parts over their sum: exactly 1 for one event, at any age, under both decays.
+    for decay in [Decay::Linear, Decay::Exponential] {
+        let mut ses = ses(SesOptions { decay, ..SesOptions::default() });
+        let id = ses.post(EventInput::new("ir", "ir", 12.3, Some(4.5)).with_age_limit(7.0), 1.0).unwrap();
+        for t in [1.0, 2.7, 6.9] {
+            let focus = ses.focus(t).unwrap().expect("a winner");
+            assert_eq!(focus.contributors, [ses_core::Contributor { event: id, share: 1.0 }], "{decay:?} at {t}");
+        }
+    }
+}
+
+#[test]
 fn contributors_come_nearest_first_and_sort_by_share() {
     let mut ses = ses(SesOptions::default());
     let centre = ses.post(EventInput::new("ir", "ir", 30.0, Some(0.0)), 1.0).unwrap();
