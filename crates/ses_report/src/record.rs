@@ -30,7 +30,7 @@ pub struct FocusRecord {
     pub el_deg: f64,
     /// Its salience.
     pub salience: f64,
-    /// Contributing events and their shares, largest first.
+    /// Contributing events and their shares, largest first (equal shares by id).
     pub contributors: Vec<(EventId, f64)>,
 }
 
@@ -139,12 +139,16 @@ impl Observer for Recorder {
     }
 
     fn scan(&mut self, t: f64, _ses: &Ses, scan: &Scan) -> Result<(), String> {
-        let focus = scan.focus.as_ref().map(|f| FocusRecord {
-            node: f.node,
-            az_deg: f.az_deg,
-            el_deg: f.el_deg,
-            salience: f.salience,
-            contributors: f.contributors.iter().map(|c| (c.event, c.share)).collect(),
+        let focus = scan.focus.as_ref().map(|f| {
+            let mut by_share = f.clone();
+            by_share.sort_by_share();
+            FocusRecord {
+                node: f.node,
+                az_deg: f.az_deg,
+                el_deg: f.el_deg,
+                salience: f.salience,
+                contributors: by_share.contributors.iter().map(|c| (c.event, c.share)).collect(),
+            }
         });
         let binding = scan.binding.as_ref().map(|b| b.events.clone()).unwrap_or_default();
         self.recording.scans.push(ScanRecord { t, focus, binding });
@@ -187,5 +191,27 @@ pub fn replay_scenario(
         sources: Vec::new(),
         tasks,
         events,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ses_core::{BindingOptions, EventInput, SesOptions};
+
+    #[test]
+    fn recorded_contributors_are_largest_share_first() {
+        let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).expect("valid options");
+        // The older event, registered first at the node, has decayed: the focus gathers it
+        // first, with the smaller share.
+        for (spm, az_deg, t) in [("ir", 30.0, 1.0), ("colour", 30.0, 5.0), ("sound", 31.0, 5.0)] {
+            ses.post(EventInput::new(spm, spm, az_deg, Some(0.0)), t).expect("valid event");
+        }
+        let scan = ses.scan(5.0).expect("time moves forward");
+        let mut recorder = Recorder::default();
+        recorder.scan(5.0, &ses, &scan).expect("recorded");
+        let focus = recorder.recording.scans[0].focus.as_ref().expect("a focus");
+        let shares: Vec<f64> = focus.contributors.iter().map(|c| c.1).collect();
+        assert!(shares.len() >= 2 && shares.windows(2).all(|w| w[0] >= w[1]), "{shares:?}");
     }
 }
