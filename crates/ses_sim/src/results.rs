@@ -278,3 +278,27 @@ impl<W: Write> ResultsWriter<W> {
         Ok(self.out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ses_core::Contributor;
+
+    #[test]
+    fn a_foa_line_lists_contributors_largest_share_first() {
+        let contributors = [(3, 0.2), (1, 0.5), (2, 0.2), (0, 0.1)]
+            .map(|(id, share)| Contributor { event: EventId(id), share })
+            .to_vec();
+        let focus = Focus { t: 1.0, node: NodeId(7), az_deg: 10.0, el_deg: 0.0, salience: 2.0, contributors };
+        let mut writer = ResultsWriter::new(Vec::new());
+        writer.foa(1.0, Some(&focus)).expect("written to memory");
+        let line: serde_json::Value = serde_json::from_slice(&writer.out).expect("one JSON line");
+        let order: Vec<u64> = line["contributors"]
+            .as_array()
+            .expect("a list")
+            .iter()
+            .map(|c| c["event"].as_u64().expect("an id"))
+            .collect();
+        assert_eq!(order, [1, 2, 3, 0], "largest share first, equal shares by id");
+    }
+}
