@@ -181,6 +181,31 @@ fn every_node_direction_finds_its_node() {
     }
 }
 
+/// Nudges off an edge's midpoint, in multiples of the edge's chord: from rounding-sized,
+/// through the fast path's decision margin (products within 4e-7 of the query's size are left
+/// to the climb: about 1e-6 of a chord on the coarsest domes, 4e-5 at N = 128), to well clear.
+const NUDGES: [f64; 9] = [1e-16, 1e-13, 1e-10, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3];
+
+/// On finer domes, a sample of edges: midpoints and the nudges either side of them.
+#[test]
+fn near_edge_midpoints_of_fine_domes_match_brute_force() {
+    let mut rng = SmallRng::seed_from_u64(31);
+    for (frequency, edges) in [(14, 300), (40, 60), (128, 12)] {
+        let dome = dome(frequency);
+        for _ in 0..edges {
+            let node = dome.node(NodeId(rng.random_range(0..dome.node_count() as u32)));
+            let neighbours = dome.neighbours(node.id);
+            let other = dome.node(neighbours[rng.random_range(0..neighbours.len())]);
+            let midpoint = node.unit + other.unit;
+            check_direction(&dome, &midpoint);
+            for nudge in NUDGES {
+                check_direction(&dome, &(midpoint + (node.unit - other.unit) * nudge));
+                check_direction(&dome, &(midpoint - (node.unit - other.unit) * nudge));
+            }
+        }
+    }
+}
+
 #[test]
 fn exhaustive_small_domes_match_brute_force() {
     let mut rng = SmallRng::seed_from_u64(0x5e5_d0e);
@@ -203,7 +228,7 @@ fn exhaustive_small_domes_match_brute_force() {
                 let midpoint = node.unit + other.unit;
                 check_direction(&dome, &midpoint);
                 check_direction(&dome, &(midpoint * 1e-200));
-                for nudge in [1e-16, 1e-13, 1e-10] {
+                for nudge in NUDGES {
                     check_direction(&dome, &(midpoint + (node.unit - other.unit) * nudge));
                     check_direction(&dome, &(midpoint - (node.unit - other.unit) * nudge));
                 }
