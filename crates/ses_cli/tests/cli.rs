@@ -166,15 +166,20 @@ fn batch_runs_seeds_in_parallel_and_writes_one_stream_each() {
     assert_eq!(ses(&["batch", &scenario("two-events.toml"), "--seeds", "5..2"]).status.code(), Some(2));
 }
 
-#[test]
-fn an_error_with_stderr_gone_still_ends_with_its_status() {
-    // `ses ... 2>&1 | head` with the reader gone: the diagnostic is lost, not turned into a panic.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ses"))
-        .args(["run", "no/such/scenario.toml"])
+/// `ses` with `args`, its stdout and stderr each a pipe the test holds.
+fn spawn_piped(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
-        .expect("the ses binary runs");
+        .expect("the ses binary runs")
+}
+
+#[test]
+fn an_error_with_stderr_gone_still_ends_with_its_status() {
+    // `ses ... 2>&1 | head` with the reader gone: the diagnostic is lost, not turned into a panic.
+    let mut child = spawn_piped(&["run", "no/such/scenario.toml"]);
     drop(child.stderr.take());
     let output = child.wait_with_output().expect("the command ends");
     assert_eq!(output.status.code(), Some(2), "bad input keeps its exit status: {:?}", output.status);
@@ -184,12 +189,7 @@ fn an_error_with_stderr_gone_still_ends_with_its_status() {
 fn a_reader_that_goes_away_ends_the_command_quietly() {
     // `ses ... | head`: the read end of stdout closes before the command writes.
     for args in [&["dome", "--frequency", "64"][..], &["generate", "--seed", "3"][..]] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_ses"))
-            .args(args)
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("the ses binary runs");
+        let mut child = spawn_piped(args);
         drop(child.stdout.take());
         let output = child.wait_with_output().expect("the command ends");
         let stderr = String::from_utf8_lossy(&output.stderr);

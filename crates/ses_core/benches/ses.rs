@@ -10,12 +10,12 @@ use std::collections::HashSet;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Bencher, BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use ses_core::{BindingOptions, EventInput, Metric, Ses, SesOptions};
 
-const LIVE_EVENTS: usize = 10_000;
+const LIVE_EVENTS: u32 = 10_000;
 /// Posts per step of the separate registration and purge benchmarks.
 const STEP: usize = 64;
 
@@ -43,6 +43,38 @@ fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
         ses.post(input, t).expect("valid event");
     }
     (ses, t, rng)
+}
+
+/// An SES after `count` posts, one a millisecond, each with `age_limit_secs` (events live for
+/// that less their 0.2 s latency), with 4,096 more inputs like them to post; the clock at the
+/// last post.
+fn steady_state(frequency: u32, count: u32, age_limit_secs: f64, seed: u64) -> (Ses, f64, Vec<EventInput>) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut ses =
+        Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default()).expect("valid options");
+    let mut t = 0.0;
+    for _ in 0..count {
+        t += 1e-3;
+        ses.post(random_input(&mut rng, age_limit_secs), t).expect("valid event");
+    }
+    let inputs = (0..4096).map(|_| random_input(&mut rng, age_limit_secs)).collect();
+    (ses, t, inputs)
+}
+
+/// Posts `inputs` in turn (the `i`th next), the clock moving `dt` before each; the clone of an
+/// input is not timed.
+fn post_in_turn(b: &mut Bencher<'_>, ses: &mut Ses, t: &mut f64, dt: f64, inputs: &[EventInput], i: &mut usize) {
+    b.iter_batched(
+        || {
+            *i = (*i + 1) % inputs.len();
+            inputs[*i].clone()
+        },
+        |input| {
+            *t += dt;
+            black_box(ses.post(input, *t).expect("valid event"))
+        },
+        BatchSize::SmallInput,
+    );
 }
 
 /// `iters` operations at a steady state, in steps of `STEP` posts: the clock moves `STEP`
@@ -78,16 +110,7 @@ fn steps(iters: u64, ses: &mut Ses, t: &mut f64, inputs: &[EventInput], i: &mut 
 fn bench_purge_scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("purge_scaling_n14");
     for live in [1_000_u32, 10_000, 100_000] {
-        // Events live for their age limit less their latency (0.2 s).
-        let age_limit_secs = f64::from(live) * 1e-3 + 0.2;
-        let mut rng = StdRng::seed_from_u64(4);
-        let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).expect("valid options");
-        let mut t = 0.0;
-        for _ in 0..live {
-            t += 1e-3;
-            ses.post(random_input(&mut rng, age_limit_secs), t).expect("valid event");
-        }
-        let inputs: Vec<EventInput> = (0..4096).map(|_| random_input(&mut rng, age_limit_secs)).collect();
+        let (mut ses, mut t, inputs) = steady_state(14, live, f64::from(live) * 1e-3 + 0.2, 4);
         let mut i = 0;
         group.bench_function(BenchmarkId::new("purge", live), |b| {
             b.iter_custom(|iters| steps(iters, &mut ses, &mut t, &inputs, &mut i, false));
@@ -105,29 +128,9 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     // age limit, so each post also pays for one purge on average (amortised purge included);
     // then the two apart.
     {
-        let mut rng = StdRng::seed_from_u64(2);
-        let mut ses = Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default())
-            .expect("valid options");
-        let mut t = 0.0;
-        for _ in 0..LIVE_EVENTS {
-            t += 1e-3;
-            ses.post(random_input(&mut rng, 10.0), t).expect("valid event");
-        }
-        let inputs: Vec<EventInput> = (0..4096).map(|_| random_input(&mut rng, 10.0)).collect();
+        let (mut ses, mut t, inputs) = steady_state(frequency, LIVE_EVENTS, 10.0, 2);
         let mut i = 0;
-        group.bench_function("register_and_purge", |b| {
-            b.iter_batched(
-                || {
-                    i = (i + 1) % inputs.len();
-                    inputs[i].clone()
-                },
-                |input| {
-                    t += 1e-3;
-                    black_box(ses.post(input, t).expect("valid event"))
-                },
-                BatchSize::SmallInput,
-            );
-        });
+        group.bench_function("register_and_purge", |b| post_in_turn(b, &mut ses, &mut t, 1e-3, &inputs, &mut i));
         // Events live for their age limit less their latency: 9.8 s at one post a millisecond.
         assert!(ses.live_count().abs_diff(9_800) < 50, "steady state held: {}", ses.live_count());
         // Registration and purge apart, at the same steady state (see `step`).
@@ -164,19 +167,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             })
             .collect();
         let mut i = 0;
-        group.bench_function("register_one_d", |b| {
-            b.iter_batched(
-                || {
-                    i = (i + 1) % inputs.len();
-                    inputs[i].clone()
-                },
-                |input| {
-                    t += 1e-2;
-                    black_box(ses.post(input, t).expect("valid event"))
-                },
-                BatchSize::SmallInput,
-            );
-        });
+        group.bench_function("register_one_d", |b| post_in_turn(b, &mut ses, &mut t, 1e-2, &inputs, &mut i));
     }
     let (mut ses, mut t, mut rng) = filled(frequency, 0.0);
     group.bench_function("focus", |b| {
