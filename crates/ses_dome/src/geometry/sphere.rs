@@ -78,17 +78,15 @@ pub(super) struct SphereLocator {
     climb_is_exact: bool,
 }
 
-/// A node as the climb needs it. Records are stored in cube-map order, not id order (see
-/// [`SphereLocator::new`]), so they refer to each other by record index.
+/// A node as the climb scores it (its neighbours' records are in its [`Fence`]). Records are
+/// stored in cube-map order, not id order (see [`SphereLocator::new`]), so they refer to each
+/// other by record index.
 #[derive(Debug, Clone, Copy)]
 struct ClimbNode {
     /// Unit vector (bit-for-bit `Node::unit`).
     unit: [f64; 3],
     /// The node's id, for ties and for the answer.
     id: u32,
-    /// Record indices of the neighbours; a five-neighbour node repeats its own index in the
-    /// last slot, which can never win a comparison against itself.
-    neighbours: [u32; 6],
 }
 
 /// A node's Voronoi cell as seen by the walk: the plane between the node and each neighbour,
@@ -164,20 +162,7 @@ impl SphereLocator {
         for (record, &id) in ids.iter().enumerate() {
             record_of_id[id as usize] = record as u32;
         }
-        locator.climb_nodes = ids
-            .iter()
-            .enumerate()
-            .map(|(record, &id)| {
-                let id = id as usize;
-                let run =
-                    &mesh.neighbours[mesh.neighbour_offsets[id] as usize..mesh.neighbour_offsets[id + 1] as usize];
-                let mut neighbours = [record as u32; 6];
-                for (slot, &neighbour) in neighbours.iter_mut().zip(run) {
-                    *slot = record_of_id[neighbour as usize];
-                }
-                ClimbNode { unit: mesh.units[id], id: id as u32, neighbours }
-            })
-            .collect();
+        locator.climb_nodes = ids.iter().map(|&id| ClimbNode { unit: mesh.units[id as usize], id }).collect();
         locator.fences = ids
             .iter()
             .map(|&id| {
@@ -374,7 +359,9 @@ impl SphereLocator {
         let mut best_score = sphere_score(&best_node.unit, query);
         loop {
             let (mut next, mut next_node, mut next_score) = (best, best_node, best_score);
-            for candidate in best_node.neighbours {
+            // A five-neighbour node's sixth slot repeats its first neighbour, which cannot
+            // beat itself.
+            for candidate in self.fences[best as usize].neighbours {
                 let node = &self.climb_nodes[candidate as usize];
                 let score = sphere_score(&node.unit, query);
                 if score > next_score || (score == next_score && node.id < next_node.id) {
@@ -464,13 +451,14 @@ mod tests {
         let mesh = Mesh::build(7);
         let locator = SphereLocator::new(&mesh);
         let mut seen = vec![false; mesh.units.len()];
-        for node in &locator.climb_nodes {
+        for (node, fence) in locator.climb_nodes.iter().zip(&locator.fences) {
             let id = node.id as usize;
             assert!(!seen[id]);
             seen[id] = true;
             assert_eq!(node.unit, mesh.units[id]);
+            assert_eq!(fence.id, node.id);
             let mut neighbour_ids: Vec<u32> =
-                node.neighbours.iter().map(|&r| locator.climb_nodes[r as usize].id).collect();
+                fence.neighbours.iter().map(|&r| locator.climb_nodes[r as usize].id).collect();
             neighbour_ids.sort_unstable();
             neighbour_ids.dedup();
             neighbour_ids.retain(|&n| n != node.id);
