@@ -45,16 +45,16 @@ fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
     (ses, t, rng)
 }
 
-/// An SES after `count` posts, one a millisecond, each with `age_limit_secs` (events live for
-/// that less their 0.2 s latency), with 4,096 more inputs like them to post; the clock at the
-/// last post.
-fn steady_state(frequency: u32, count: u32, age_limit_secs: f64, seed: u64) -> (Ses, f64, Vec<EventInput>) {
+/// An SES after `count` posts, one every `dt` seconds, each with `age_limit_secs` (events
+/// live for that less their 0.2 s latency), with 4,096 more inputs like them to post; the
+/// clock at the last post.
+fn steady_state(frequency: u32, count: u32, dt: f64, age_limit_secs: f64, seed: u64) -> (Ses, f64, Vec<EventInput>) {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut ses =
         Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default()).expect("valid options");
     let mut t = 0.0;
     for _ in 0..count {
-        t += 1e-3;
+        t += dt;
         ses.post(random_input(&mut rng, age_limit_secs), t).expect("valid event");
     }
     let inputs = (0..4096).map(|_| random_input(&mut rng, age_limit_secs)).collect();
@@ -110,7 +110,7 @@ fn steps(iters: u64, ses: &mut Ses, t: &mut f64, inputs: &[EventInput], i: &mut 
 fn bench_purge_scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("purge_scaling_n14");
     for live in [1_000_u32, 10_000, 100_000] {
-        let (mut ses, mut t, inputs) = steady_state(14, live, f64::from(live) * 1e-3 + 0.2, 4);
+        let (mut ses, mut t, inputs) = steady_state(14, live, 1e-3, f64::from(live) * 1e-3 + 0.2, 4);
         let mut i = 0;
         group.bench_function(BenchmarkId::new("purge", live), |b| {
             b.iter_custom(|iters| steps(iters, &mut ses, &mut t, &inputs, &mut i, false));
@@ -128,7 +128,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     // age limit, so each post also pays for one purge on average (amortised purge included);
     // then the two apart.
     {
-        let (mut ses, mut t, inputs) = steady_state(frequency, LIVE_EVENTS, 10.0, 2);
+        let (mut ses, mut t, inputs) = steady_state(frequency, LIVE_EVENTS, 1e-3, 10.0, 2);
         let mut i = 0;
         group.bench_function("register_and_purge", |b| post_in_turn(b, &mut ses, &mut t, 1e-3, &inputs, &mut i));
         // Events live for their age limit less their latency: 9.8 s at one post a millisecond.
@@ -142,6 +142,16 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         }
         // What registration costs without incremental salience: recompute the map.
         group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses.salience_from_scratch())));
+    }
+
+    // A sparse stream, as from a robot at rest: one post every 10 ms, 980 live. Whatever the
+    // SES does per second of its clock rather than per event (a sweep of every node, say) is
+    // shared by a tenth as many posts as above, and shows here.
+    {
+        let (mut ses, mut t, inputs) = steady_state(frequency, 1_000, 1e-2, 10.0, 5);
+        let mut i = 0;
+        group.bench_function("register_and_purge_sparse", |b| post_in_turn(b, &mut ses, &mut t, 1e-2, &inputs, &mut i));
+        assert!(ses.live_count().abs_diff(980) < 5, "steady state held: {}", ses.live_count());
     }
 
     {

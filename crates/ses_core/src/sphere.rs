@@ -33,7 +33,8 @@ pub const MAX_TIME_SECS: f64 = 1e12;
 pub const MAX_HABIT_BOOST: f64 = 1e6;
 /// Nodes per block of the focus search's upper bounds.
 const BLOCK: usize = 64;
-/// The linear-decay epoch moves once it is this many seconds old.
+/// A node's linear-decay epoch moves to the present when an event is added there and the
+/// epoch is more than this many seconds old.
 const EPOCH_SECS: f64 = 8.0;
 /// Neighbourhood tables larger than this many entries are not precomputed; spreads are then
 /// found by breadth-first search per registration.
@@ -308,14 +309,26 @@ struct Record {
 /// Terms an event adds to its nodes' accumulators (per unit of kernel weight).
 #[derive(Debug, Clone, Copy)]
 struct Terms {
-    /// Linear decay: `alpha * ((t_detect - epoch) / L + 1)`.
-    v: f64,
+    /// Linear decay: `alpha`; the term of `P` at a node with epoch `e` is
+    /// `u * (t_detect - e) + alpha` (see [`Terms::v`]).
+    alpha: f64,
+    /// Linear decay: the detection time.
+    t_detect: f64,
     /// Linear decay: `alpha / L`.
     u: f64,
     /// Exponential decay: `alpha * exp((t_detect - t_ref) / L)`.
     w: f64,
     /// Constant part (task relevance).
     beta: f64,
+}
+
+impl Terms {
+    /// Linear decay: the term of `P` at a node whose epoch is `epoch`,
+    /// `alpha * ((t_detect - epoch) / L + 1)`.
+    #[inline(always)]
+    fn v(&self, epoch: f64) -> f64 {
+        self.u * (self.t_detect - epoch) + self.alpha
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -336,7 +349,8 @@ struct ExpClass {
 #[repr(align(64))]
 struct NodeSums {
     /// Leading parts of the linear decay's `P = sum w alpha ((t_detect - epoch) / L + 1)` and
-    /// `Q = sum w alpha / L`, side by side so one packed two-sum updates both.
+    /// `Q = sum w alpha / L`, side by side so one packed two-sum updates both; the salience
+    /// is `P - (t - epoch) Q + C`.
     pq_hi: [f64; 2],
     /// Trailing parts of `P` and `Q`.
     pq_lo: [f64; 2],
@@ -344,6 +358,14 @@ struct NodeSums {
     c: Dd,
     /// Live events whose spread reaches the node.
     reach: u32,
+    /// The linear decay's epoch at this node: set when an event first reaches it, moved to
+    /// the present (rewriting `P` as `P - (t - epoch) Q`) when an event is added and it is
+    /// more than [`EPOCH_SECS`] old. `P`'s terms then stay within a few of the salience they
+    /// stand for instead of growing with the clock (which would cost their last digits to the
+    /// cancellation in `P - t Q`): an event live at `t` was added at most `EPOCH_SECS` after
+    /// the epoch and detected at most `L` before `t`, so `t - epoch <= L + EPOCH_SECS`. Per
+    /// node, so that no step of the clock rewrites every node of the dome.
+    epoch: f64,
 }
 
 impl NodeSums {
@@ -434,8 +456,6 @@ pub struct Ses {
     block_bound: Vec<f64>,
     /// Per-node sums of the linear decay form and of the constant part.
     sums: Vec<NodeSums>,
-    /// Time origin of the linear-decay terms, seconds.
-    epoch: f64,
     exp_classes: Vec<ExpClass>,
     scratch: Vec<f64>,
     /// Reused buffers of the focus search: decay factors of the exponential classes, and the
@@ -498,7 +518,7 @@ impl Ses {
         }
         let n = dome.node_count();
         let neighbourhoods = build_neighbourhoods(&dome, options.max_edges, options.metric);
-        Ok(Self {
+        let mut ses = Self {
             options,
             binding_options,
             now: f64::NEG_INFINITY,
@@ -516,7 +536,6 @@ impl Ses {
             explicit_at: Vec::new(),
             block_bound: vec![0.0; n.div_ceil(BLOCK)],
             sums: vec![NodeSums::default(); n],
-            epoch: 0.0,
             exp_classes: Vec::new(),
             scratch: vec![0.0; n],
             factors: Vec::new(),
@@ -534,7 +553,15 @@ impl Ses {
             inhibited: Vec::new(),
             dwell: None,
             dome,
-        })
+        };
+        // The kernels of the configured widths now rather than at the first post that needs
+        // each (a table of the whole dome: 48 ms at N = 128); those of azimuth-only events'
+        // bands (`a_I / 2`) stay on first use.
+        let widths = std::iter::once(ses.options.a_i).chain(ses.options.spm.values().filter_map(|s| s.a_i));
+        for a_i in widths.collect::<Vec<_>>() {
+            ses.kernel_table(a_i);
+        }
+        Ok(ses)
     }
 
     /// The dome.
@@ -945,16 +972,14 @@ impl Ses {
         let l = hot.age_limit_secs;
         match self.options.decay {
             Decay::Linear => {
-                let v = hot.alpha * ((hot.t_detect - self.epoch) / l + 1.0);
-                let u = hot.alpha / l;
-                Terms { v, u, w: 0.0, beta: hot.beta }
+                Terms { alpha: hot.alpha, t_detect: hot.t_detect, u: hot.alpha / l, w: 0.0, beta: hot.beta }
             }
             Decay::Exponential => {
                 let bits = l.to_bits();
                 let t_ref =
                     self.exp_classes.iter().find(|c| c.age_limit_bits == bits).map_or(hot.t_detect, |c| c.t_ref);
                 let w = hot.alpha * ((hot.t_detect - t_ref) / l).exp();
-                Terms { v: 0.0, u: 0.0, w, beta: hot.beta }
+                Terms { alpha: 0.0, t_detect: 0.0, u: 0.0, w, beta: hot.beta }
             }
         }
     }
@@ -989,7 +1014,7 @@ impl Ses {
         };
         // Borrowed field by field, so that the loop keeps every array at hand instead of
         // reloading it through `self` after each store.
-        let Self { records, neighbourhoods, sums, exp_classes, block_bound, factors, now, epoch, .. } = self;
+        let Self { records, neighbourhoods, sums, exp_classes, block_bound, factors, now, .. } = self;
         let pairs = match (hot.table, neighbourhoods.as_ref()) {
             (Some(table), Some(hood)) => table_reach(hood, table, hot.node),
             (Some(_), None) => return,
@@ -1001,8 +1026,7 @@ impl Ses {
         // The exponential classes' decay factors now, for the new bounds.
         factors.clear();
         factors.extend(exp_classes.iter().map(|c| (-(*now - c.t_ref) / c.age_limit_secs).exp()));
-        let mut accumulators =
-            Accumulators { sums, block_bound, exp_classes, factors, dt: *now - *epoch, class, terms };
+        let mut accumulators = Accumulators { sums, block_bound, exp_classes, factors, now: *now, class, terms };
         // One loop per direction, each with its step inlined.
         if sign > 0.0 {
             for (k, weight) in pairs {
@@ -1013,23 +1037,6 @@ impl Ses {
                 accumulators.remove(k, weight);
             }
         }
-    }
-
-    /// Moves the linear-decay epoch to `t`, rewriting `P` as `P - (t - epoch) Q`, so that
-    /// `P`'s terms stay near the salience they stand for instead of growing with the clock
-    /// (which would cost their last digits to the cancellation in `P - t Q`).
-    fn maybe_move_epoch(&mut self, t: f64) {
-        if self.options.decay != Decay::Linear || t - self.epoch <= EPOCH_SECS {
-            return;
-        }
-        let shift = t - self.epoch;
-        for node in &mut self.sums {
-            if node.reach != 0 {
-                let p = node.p().sub(node.q().mul_f64(shift));
-                (node.pq_hi[0], node.pq_lo[0]) = (p.hi, p.lo);
-            }
-        }
-        self.epoch = t;
     }
 
     /// Adds a stored record's terms to the accumulators.
@@ -1091,7 +1098,6 @@ impl Ses {
 
     fn advance_unchecked(&mut self, t: f64) {
         self.now = t;
-        self.maybe_move_epoch(t);
         let mut expired = std::mem::take(&mut self.expired);
         expired.clear();
         // Decided from the hot fields (a live event's are its record's as last linked), so
@@ -1298,7 +1304,7 @@ impl Ses {
         let mut s = node.c;
         match self.options.decay {
             Decay::Linear => {
-                s = s.add(node.p()).sub(node.q().mul_f64(t - self.epoch));
+                s = s.add(node.p()).sub(node.q().mul_f64(t - node.epoch));
             }
             Decay::Exponential => {
                 for class in &self.exp_classes {
@@ -1455,19 +1461,16 @@ impl Ses {
         let sums = &self.sums[range.clone()];
         let (magnitude, bound) = match self.options.decay {
             Decay::Linear => {
-                let dt = t - self.epoch;
-                // Largest leading parts of P, Q and C in the block.
-                let (mut p_max, mut q_max, mut c_max) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+                // The largest magnitude of a node's terms in the block (the trailing parts,
+                // dropped here, are below an ulp of each).
+                let mut magnitude = 0.0_f64;
                 for (s, node) in scratch.iter_mut().zip(sums) {
                     let [p, q] = node.pq_hi;
-                    *s = p - dt * q + node.c.hi;
-                    p_max = if p > p_max { p } else { p_max };
-                    q_max = if q > q_max { q } else { q_max };
-                    c_max = if node.c.hi > c_max { node.c.hi } else { c_max };
+                    let decayed = (t - node.epoch) * q;
+                    *s = p - decayed + node.c.hi;
+                    let m = p.abs() + decayed.abs() + node.c.hi.abs();
+                    magnitude = if m > magnitude { m } else { magnitude };
                 }
-                // The sums are non-negative up to rounding, so this bounds every node's terms
-                // (the trailing parts, dropped here, are below an ulp of each).
-                let magnitude = p_max.abs() + (dt * q_max).abs() + c_max.abs();
                 // Salience only falls while nothing is registered (`Q >= 0`), and every
                 // registration raises the bound again, so the block's present best, within
                 // the leading parts' error, bounds it from now on.
@@ -1927,8 +1930,8 @@ struct Accumulators<'a> {
     exp_classes: &'a mut [ExpClass],
     /// Each exponential class's decay factor at the present time.
     factors: &'a [f64],
-    /// The present time less the linear-decay epoch.
-    dt: f64,
+    /// The present time.
+    now: f64,
     /// The exponential class of the record, if the decay is exponential.
     class: Option<usize>,
     terms: Terms,
@@ -1954,10 +1957,18 @@ impl Accumulators<'_> {
                 (s + node.c.hi, s.abs() + node.c.hi.abs())
             }
             None => {
-                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [weight * terms.v, weight * terms.u]);
+                if node.reach == 0 {
+                    node.epoch = self.now;
+                } else if self.now - node.epoch > EPOCH_SECS {
+                    let p = node.p().sub(node.q().mul_f64(self.now - node.epoch));
+                    (node.pq_hi[0], node.pq_lo[0]) = (p.hi, p.lo);
+                    node.epoch = self.now;
+                }
+                let v = terms.v(node.epoch);
+                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [weight * v, weight * terms.u]);
                 let [p, q] = node.pq_hi;
-                let magnitude = p.abs() + (self.dt * q).abs() + node.c.hi.abs();
-                (p - self.dt * q + node.c.hi, magnitude)
+                let decayed = (self.now - node.epoch) * q;
+                (p - decayed + node.c.hi, p.abs() + decayed.abs() + node.c.hi.abs())
             }
         };
         node.reach += 1;
@@ -1971,8 +1982,8 @@ impl Accumulators<'_> {
         }
     }
 
-    /// Subtracts what [`Accumulators::add`] added (the same bits, negated), and resets a node
-    /// nothing reaches any more to an exact zero.
+    /// Subtracts what [`Accumulators::add`] added (the same bits, negated, unless the node's
+    /// epoch has moved since), and resets a node nothing reaches any more to an exact zero.
     #[inline(always)]
     fn remove(&mut self, k: usize, weight: f64) {
         let Some(node) = self.sums.get_mut(k) else { return };
@@ -1984,7 +1995,8 @@ impl Accumulators<'_> {
                 }
             }
             None => {
-                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [-(weight * terms.v), -(weight * terms.u)]);
+                let v = terms.v(node.epoch);
+                crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [-(weight * v), -(weight * terms.u)]);
             }
         }
         if terms.beta != 0.0 {
@@ -2059,7 +2071,48 @@ fn build_neighbourhoods(dome: &Dome, max_edges: u32, metric: Metric) -> Option<N
 
 #[cfg(test)]
 mod tests {
-    use super::{from_total_order_key, total_order_key};
+    use super::{NodeSums, Ses, from_total_order_key, total_order_key};
+    use crate::{BindingOptions, EventInput, SesOptions};
+
+    fn sums_bits(ses: &Ses) -> Vec<[u64; 8]> {
+        let bits = |n: &NodeSums| {
+            [n.pq_hi[0], n.pq_hi[1], n.pq_lo[0], n.pq_lo[1], n.c.hi, n.c.lo, f64::from(n.reach), n.epoch]
+                .map(f64::to_bits)
+        };
+        ses.sums.iter().map(bits).collect()
+    }
+
+    /// The linear-decay epoch moves per node, when an event is added there: a step of the
+    /// clock, however long, rewrites no node (a sweep of the dome would cost milliseconds at
+    /// N = 128), and salience stays exact across it.
+    #[test]
+    fn a_clock_step_rewrites_no_node_and_a_late_post_moves_only_its_nodes_epochs() {
+        let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).unwrap();
+        let landmark = EventInput::new("ir_motion", "ir", 30.0, Some(10.0)).with_age_limit(1e6);
+        ses.post(landmark, 1.0).unwrap();
+        let before = sums_bits(&ses);
+        ses.advance(5_000.0).unwrap();
+        assert_eq!(sums_bits(&ses), before);
+        // A post beside the landmark, long after the epochs of the landmark's nodes: the nodes
+        // it reaches, the landmark's among them, move their epochs to now; the others are
+        // left alone.
+        ses.post(EventInput::new("ir_motion", "ir", 32.0, Some(10.0)).with_age_limit(1e6), 5_000.0).unwrap();
+        let mut overlap = 0;
+        for (b, a) in before.iter().zip(&sums_bits(&ses)) {
+            let reach = |bits: &[u64; 8]| f64::from_bits(bits[6]);
+            if reach(a) > reach(b) {
+                assert_eq!(f64::from_bits(a[7]), 5_000.0);
+                overlap += usize::from(reach(b) > 0.0);
+            } else {
+                assert_eq!(a, b);
+            }
+        }
+        assert!(overlap > 0, "the two spreads overlap");
+        let scratch = ses.salience_from_scratch();
+        for (a, b) in ses.salience().iter().zip(&scratch) {
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-300), "{a} vs {b}");
+        }
+    }
 
     #[test]
     fn total_order_keys_sort_like_total_cmp_and_decode_exactly() {
