@@ -740,41 +740,32 @@ impl Ses {
     fn prefilter(&mut self, event: &Event) -> u32 {
         let band = (event.confidence / self.options.habituation.confidence_band).floor() as i64;
         let window = self.options.habituation.window;
-        let previous = self.history.get(&event.spm);
-        let count = match previous {
-            Some(h)
-                if h.node == event.node
-                    && h.identifier == event.identifier
-                    && h.band == band
-                    && event.t_detect - h.t_detect <= window
-                    && event.t_detect >= h.t_detect - window
-                    && !self.task_became_current_since(event, h.t_posted) =>
-            {
-                h.count.saturating_add(1)
-            }
-            _ => 0,
+        let tasks = &self.tasks;
+        let Some(h) = self.history.get_mut(&event.spm) else {
+            let first = History {
+                node: event.node,
+                identifier: event.identifier.clone(),
+                band,
+                t_detect: event.t_detect,
+                t_posted: event.t_posted,
+                count: 0,
+            };
+            self.history.insert(event.spm.clone(), first);
+            return 0;
         };
-        match self.history.get_mut(&event.spm) {
-            Some(h) => {
-                h.node = event.node;
-                h.identifier.clone_from(&event.identifier);
-                h.band = band;
-                h.t_detect = event.t_detect;
-                h.t_posted = event.t_posted;
-                h.count = count;
-            }
-            None => {
-                let entry = History {
-                    node: event.node,
-                    identifier: event.identifier.clone(),
-                    band,
-                    t_detect: event.t_detect,
-                    t_posted: event.t_posted,
-                    count,
-                };
-                self.history.insert(event.spm.clone(), entry);
-            }
-        }
+        let repeated = h.node == event.node
+            && h.identifier == event.identifier
+            && h.band == band
+            && event.t_detect - h.t_detect <= window
+            && event.t_detect >= h.t_detect - window
+            && !task_became_current_since(tasks, event, h.t_posted);
+        let count = if repeated { h.count.saturating_add(1) } else { 0 };
+        h.node = event.node;
+        h.identifier.clone_from(&event.identifier);
+        h.band = band;
+        h.t_detect = event.t_detect;
+        h.t_posted = event.t_posted;
+        h.count = count;
         count
     }
 
@@ -785,13 +776,6 @@ impl Ses {
         }
         let effective = count.saturating_sub(h.min_repeats);
         (-h.b_h * f64::from(effective)).exp()
-    }
-
-    fn task_became_current_since(&self, event: &Event, since: f64) -> bool {
-        self.tasks
-            .tasks()
-            .iter()
-            .any(|task| task.value > 0.0 && task.changed_at > since && task.words.iter().any(|w| event.has_word(w)))
     }
 
     /// `a_TR` of an event: the largest value among current tasks it matches (0 if none).
@@ -1861,6 +1845,15 @@ fn total_order_key(x: f64) -> u64 {
 /// The inverse of [`total_order_key`].
 fn from_total_order_key(key: u64) -> f64 {
     f64::from_bits(if key >> 63 == 1 { key ^ (1 << 63) } else { !key })
+}
+
+/// Whether a task that `event` matches is current and had its value changed after `since`:
+/// a change of task resets habituation.
+fn task_became_current_since(tasks: &TaskTable, event: &Event, since: f64) -> bool {
+    tasks
+        .tasks()
+        .iter()
+        .any(|task| task.value > 0.0 && task.changed_at > since && task.words.iter().any(|w| event.has_word(w)))
 }
 
 /// Reused buffers of [`Ses::band_kernel`]: a weight and a mark per node, and the nodes marked.
