@@ -15,6 +15,11 @@ pub enum Decay {
     #[default]
     Linear,
     /// `I(t) = I(t0) * exp(-Age)` (eq 4.4).
+    ///
+    /// Events decay at rates set by their age limits, and rates do not combine: each distinct
+    /// age limit among the live events keeps its own accumulator (16 bytes a node of the
+    /// dome), and registration and the focus pay once per distinct limit. Meant for a few
+    /// limits (one per SPM, one per binding rule), not a different one for every event.
     Exponential,
 }
 
