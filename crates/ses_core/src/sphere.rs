@@ -36,6 +36,9 @@ const BLOCK: usize = 64;
 /// A node's linear-decay epoch moves to the present when an event is added there and the
 /// epoch is more than this many seconds old.
 const EPOCH_SECS: f64 = 8.0;
+/// Domes with more nodes than this (1 MiB of [`NodeSums`], half a core's L2 cache here) load
+/// the lines of a spread's nodes before updating them.
+const PREFETCH_NODES: usize = 16_384;
 /// Neighbourhood tables larger than this many entries are not precomputed; spreads are then
 /// found by breadth-first search per registration.
 const MAX_TABLE_ENTRIES: usize = 24_000_000;
@@ -1011,6 +1014,17 @@ impl Ses {
         factors.clear();
         factors.extend(exp_classes.iter().map(|c| (-(*now - c.t_ref) / c.age_limit_secs).exp()));
         let mut accumulators = Accumulators { sums, block_bound, exp_classes, factors, now: *now, class, terms };
+        // On a dome whose sums outgrow the cache, a first pass loads every node's line, so
+        // that their misses overlap instead of each waiting behind the arithmetic of the
+        // nodes before it (10 % of a registration at N = 128; at N = 14 the lines are in
+        // the cache and the pass would only cost).
+        if accumulators.sums.len() > PREFETCH_NODES {
+            let mut reach = 0_u32;
+            for (k, _) in pairs.clone() {
+                reach |= accumulators.sums.get(k).map_or(0, |n| n.reach);
+            }
+            std::hint::black_box(reach);
+        }
         // One loop per direction, each with its step inlined.
         if sign > 0.0 {
             for (k, weight) in pairs {
@@ -1881,6 +1895,7 @@ fn table_reach(hood: &Neighbourhoods, table: u16, node: u32) -> Reach<'_> {
 }
 
 /// Iterator of [`reach`]: a row of the neighbourhood table, or an explicit list.
+#[derive(Clone)]
 enum Reach<'a> {
     Table(std::iter::Zip<std::slice::Iter<'a, u32>, std::slice::Iter<'a, f64>>),
     Explicit(std::slice::Iter<'a, (u32, f64)>),
