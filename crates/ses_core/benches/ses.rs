@@ -152,6 +152,27 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         let mut i = 0;
         group.bench_function("register_and_purge_sparse", |b| post_in_turn(b, &mut ses, &mut t, 1e-2, &inputs, &mut i));
         assert!(ses.live_count().abs_diff(980) < 5, "steady state held: {}", ses.live_count());
+        // The slowest posts of a minute of that stream, which a median hides: what a robot's
+        // control loop would wait for now and then.
+        let mut times: Vec<Duration> = (0..6_000)
+            .map(|_| {
+                i = (i + 1) % inputs.len();
+                let input = inputs[i].clone();
+                t += 1e-2;
+                let start = Instant::now();
+                black_box(ses.post(input, t).expect("valid event"));
+                start.elapsed()
+            })
+            .collect();
+        times.sort_unstable();
+        let at = |q: f64| times[((times.len() - 1) as f64 * q) as usize];
+        eprintln!(
+            "N={frequency}: a minute at one post every 10 ms: median {:?}, 99th percentile {:?}, 99.9th {:?}, slowest {:?}",
+            at(0.5),
+            at(0.99),
+            at(0.999),
+            at(1.0)
+        );
     }
 
     {
