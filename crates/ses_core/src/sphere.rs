@@ -521,6 +521,10 @@ impl Ses {
         }
         let n = dome.node_count();
         let neighbourhoods = build_neighbourhoods(&dome, options.max_edges, options.metric);
+        // The kernels of the configured widths are built now rather than by the first post
+        // that needs each (a table of the whole dome: 48 ms at N = 128); those of
+        // azimuth-only events' bands (`a_I / 2`) on first use.
+        let widths: Vec<f64> = std::iter::once(options.a_i).chain(options.spm.values().filter_map(|s| s.a_i)).collect();
         let mut ses = Self {
             options,
             binding_options,
@@ -557,11 +561,7 @@ impl Ses {
             dwell: None,
             dome,
         };
-        // The kernels of the configured widths now rather than at the first post that needs
-        // each (a table of the whole dome: 48 ms at N = 128); those of azimuth-only events'
-        // bands (`a_I / 2`) stay on first use.
-        let widths = std::iter::once(ses.options.a_i).chain(ses.options.spm.values().filter_map(|s| s.a_i));
-        for a_i in widths.collect::<Vec<_>>() {
+        for a_i in widths {
             ses.kernel_table(a_i);
         }
         Ok(ses)
@@ -2080,7 +2080,25 @@ fn build_neighbourhoods(dome: &Dome, max_edges: u32, metric: Metric) -> Option<N
 #[cfg(test)]
 mod tests {
     use super::{NodeSums, Ses, from_total_order_key, total_order_key};
-    use crate::{BindingOptions, EventInput, SesOptions};
+    use crate::{BindingOptions, EventInput, SesOptions, SpmAttention};
+
+    /// The kernel tables of the SES-wide width and of each SPM's own are there before the
+    /// first post (which would otherwise build them, a table of the whole dome each); a post
+    /// of a configured width adds none, an azimuth-only one (half the width) adds its own.
+    #[test]
+    fn the_configured_kernels_are_built_with_the_ses() {
+        let mut options = SesOptions::default();
+        options.spm.insert("face_detection".into(), SpmAttention { a_i: Some(50.0), ..SpmAttention::default() });
+        options.spm.insert("ir_motion".into(), SpmAttention { a_i: Some(options.a_i), ..SpmAttention::default() });
+        let mut ses = Ses::new(options, BindingOptions::default()).unwrap();
+        let tables = |ses: &Ses| ses.neighbourhoods.as_ref().map_or(0, |h| h.kernels.len());
+        assert_eq!(tables(&ses), 2);
+        ses.post(EventInput::new("face_detection", "visual", 10.0, Some(0.0)), 1.0).unwrap();
+        ses.post(EventInput::new("colour_segmentation", "visual", 10.0, Some(0.0)), 1.0).unwrap();
+        assert_eq!(tables(&ses), 2);
+        ses.post(EventInput::new("sound_localization", "sound", 10.0, None), 1.0).unwrap();
+        assert_eq!(tables(&ses), 3);
+    }
 
     fn sums_bits(ses: &Ses) -> Vec<[u64; 8]> {
         let bits = |n: &NodeSums| {
