@@ -34,8 +34,10 @@ pub const MAX_HABIT_BOOST: f64 = 1e6;
 /// Nodes per block of the focus search's upper bounds.
 const BLOCK: usize = 64;
 /// A node's linear-decay epoch moves to the present when an event is added there and the
-/// epoch is more than this many seconds old.
-const EPOCH_SECS: f64 = 8.0;
+/// epoch is more than this many seconds away (see [`NodeSums::epoch`]): rarely, so that the
+/// branch is predicted (at 8 s, on a large dome where a node is touched every few seconds,
+/// 28 % of the nodes a registration reached moved, at random: N = 128, 10,000 live events).
+const EPOCH_SECS: f64 = 1024.0;
 /// Domes with more nodes than this (1 MiB of [`NodeSums`], half a core's L2 cache here) load
 /// the lines of a spread's nodes before updating them.
 const PREFETCH_NODES: usize = 16_384;
@@ -361,17 +363,29 @@ struct NodeSums {
     c: Dd,
     /// Live events whose spread reaches the node.
     reach: u32,
-    /// The linear decay's epoch at this node: set when an event first reaches it, moved to
-    /// the present (rewriting `P` as `P - (t - epoch) Q`) when an event is added and it is
-    /// more than [`EPOCH_SECS`] old. `P`'s terms then stay within a few of the salience they
-    /// stand for instead of growing with the clock (which would cost their last digits to the
-    /// cancellation in `P - t Q`): an event live at `t` was added at most `EPOCH_SECS` after
-    /// the epoch and detected at most `L` before `t`, so `t - epoch <= L + EPOCH_SECS`. Per
-    /// node, so that no step of the clock rewrites every node of the dome.
+    /// The linear decay's epoch at this node: moved to the present (rewriting `P` as
+    /// `P - (t - epoch) Q`) when an event is added and it is more than [`EPOCH_SECS`] away, and
+    /// set to the present when the node is left with nothing reaching it. An event live at `t`
+    /// was added at most `EPOCH_SECS` after the epoch and detected at most `L` before `t`, so
+    /// `t - epoch <= L + EPOCH_SECS`, and its terms in `P` and `(t - epoch) Q` are at most
+    /// `1 + (L + EPOCH_SECS) / L` times its incidence instead of growing with the clock: the
+    /// leading parts then err by about 1e-11 of an event's incidence at `L = 0.5 s`, the
+    /// double-double sums by 1e-28. Per node, so that no step of the clock rewrites every node
+    /// of the dome.
     epoch: f64,
 }
 
 impl NodeSums {
+    /// Moves the linear-decay epoch to `epoch`, rewriting `P` as `P - (epoch - old) Q`. Rare,
+    /// and kept out of the registration loop.
+    #[cold]
+    #[inline(never)]
+    fn move_epoch(&mut self, epoch: f64) {
+        let p = self.p().sub(self.q().mul_f64(epoch - self.epoch));
+        (self.pq_hi[0], self.pq_lo[0]) = (p.hi, p.lo);
+        self.epoch = epoch;
+    }
+
     fn p(&self) -> Dd {
         Dd { hi: self.pq_hi[0], lo: self.pq_lo[0] }
     }
@@ -1978,12 +1992,10 @@ impl Accumulators<'_> {
                 (s + node.c.hi, s.abs() + node.c.hi.abs())
             }
             None => {
-                if node.reach == 0 {
-                    node.epoch = self.now;
-                } else if self.now - node.epoch > EPOCH_SECS {
-                    let p = node.p().sub(node.q().mul_f64(self.now - node.epoch));
-                    (node.pq_hi[0], node.pq_lo[0]) = (p.hi, p.lo);
-                    node.epoch = self.now;
+                // (A node nothing reaches has zero sums, which the move keeps exactly; one never
+                // reached has epoch 0, which may lie ahead of a clock that started negative.)
+                if (self.now - node.epoch).abs() > EPOCH_SECS {
+                    node.move_epoch(self.now);
                 }
                 let v = terms.v(node.epoch);
                 crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [weight * v, weight * terms.u]);
@@ -2025,7 +2037,8 @@ impl Accumulators<'_> {
         }
         node.reach -= 1;
         if node.reach == 0 {
-            *node = NodeSums::default();
+            // The epoch stays recent, so that the next event here need not move it.
+            *node = NodeSums { epoch: self.now, ..NodeSums::default() };
             for class in self.exp_classes.iter_mut() {
                 class.hi[k] = 0.0;
                 class.lo[k] = 0.0;
