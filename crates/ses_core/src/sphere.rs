@@ -368,10 +368,11 @@ struct NodeSums {
     /// set to the present when the node is left with nothing reaching it. An event live at `t`
     /// was added at most `EPOCH_SECS` after the epoch and detected at most `L` before `t`, so
     /// `t - epoch <= L + EPOCH_SECS`, and its terms in `P` and `(t - epoch) Q` are at most
-    /// `1 + (L + EPOCH_SECS) / L` times its incidence instead of growing with the clock: the
-    /// leading parts then err by about 1e-11 of an event's incidence at `L = 0.5 s`, the
-    /// double-double sums by 1e-28. Per node, so that no step of the clock rewrites every node
-    /// of the dome.
+    /// `1 + (L + EPOCH_SECS) / L` times its incidence instead of growing with the clock. A term
+    /// removed after its node's epoch moved is subtracted as recomputed at the new epoch, not
+    /// with the bits added, so it leaves up to an ulp of its size (about 2e-13 of its incidence
+    /// at `L = 0.5 s`) until the node empties and is reset. Per node, so that no step of the
+    /// clock rewrites every node of the dome.
     epoch: f64,
 }
 
@@ -513,7 +514,9 @@ pub struct Ses {
 }
 
 impl Ses {
-    /// A new, empty SES with its own dome.
+    /// A new, empty SES with its own dome. A kernel table is built for the SES-wide `a_i` and
+    /// for each distinct SPM `a_i` configured (8 bytes a node per node of its spread: 25 MB at
+    /// N = 128), so that no first post pays for one.
     ///
     /// # Errors
     /// An [`OptionError`] naming the first option out of range.
