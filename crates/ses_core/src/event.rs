@@ -274,8 +274,15 @@ impl Rejection {
     }
 }
 
+#[inline]
 fn finite(field: &'static str, x: f64) -> Result<(), Rejection> {
-    if x.is_finite() { Ok(()) } else { Err(Rejection::NotFinite { field, value: x.to_string() }) }
+    if x.is_finite() { Ok(()) } else { Err(not_finite(field, x)) }
+}
+
+#[cold]
+#[inline(never)]
+fn not_finite(field: &'static str, x: f64) -> Rejection {
+    Rejection::NotFinite { field, value: x.to_string() }
 }
 
 /// Checks an input against the spec's rules (spec 3), given the SES's time `now`.

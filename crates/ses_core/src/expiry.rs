@@ -40,8 +40,15 @@ pub(crate) struct ExpiryWheel {
 const SPARE_BUCKETS: usize = 64;
 
 fn bucket_of(t: f64) -> i64 {
-    // The saturating float-to-int cast keeps absurd times from wrapping.
-    (t / BUCKET_SECS).floor() as i64
+    floor_to_i64(t / BUCKET_SECS)
+}
+
+/// `x.floor() as i64`, saturating (NaN gives 0), without the call to the C library that
+/// `floor` is on an x86-64 without SSE 4.1 (two of them a registration).
+#[inline]
+pub(crate) fn floor_to_i64(x: f64) -> i64 {
+    let truncated = x as i64;
+    if truncated as f64 > x { truncated.saturating_sub(1) } else { truncated }
 }
 
 fn margin(t: f64) -> f64 {
@@ -178,6 +185,38 @@ impl ExpiryWheel {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn floor_to_i64_is_the_saturating_cast_of_floor() {
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0 - f64::EPSILON,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            2f64.powi(52) + 0.5,
+            -(2f64.powi(52)) - 0.5,
+            2f64.powi(63),
+            -(2f64.powi(63)),
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut x = -1e13_f64;
+        let steps = std::iter::from_fn(|| {
+            x = x * -0.9 + 0.37;
+            Some(x)
+        });
+        for x in specials.into_iter().chain(steps.take(10_000)) {
+            assert_eq!(super::floor_to_i64(x), x.floor() as i64, "x = {x:e}");
+        }
+    }
+
     #[test]
     fn negative_times_expire_on_time() {
         // Found by the bad-input property test: posted at t = -90 with a 21 s age limit, the
