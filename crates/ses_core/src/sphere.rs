@@ -11,7 +11,7 @@ use ses_dome::{Dome, Metric, NodeId, unit_from_az_el, wrap_az_deg};
 use crate::binding::{self, GateInput};
 use crate::dd::Dd;
 use crate::event::{self, Event, EventId, EventInput, Rejection};
-use crate::expiry::ExpiryWheel;
+use crate::expiry::{ExpiryWheel, floor_to_i64};
 use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder};
 use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
@@ -771,7 +771,7 @@ impl Ses {
     /// The pre-filter (the History table): the habituation count `S` for this event, updating
     /// the SPM's last event.
     fn prefilter(&mut self, event: &Event) -> u32 {
-        let band = (event.confidence / self.options.habituation.confidence_band).floor() as i64;
+        let band = floor_to_i64(event.confidence / self.options.habituation.confidence_band);
         let window = self.options.habituation.window;
         let tasks = &self.tasks;
         let Some(h) = self.history.get_mut(&event.spm) else {
@@ -1055,15 +1055,9 @@ impl Ses {
             }
             std::hint::black_box(reach);
         }
-        // One loop per direction, each with its step inlined.
-        if sign > 0.0 {
-            for (k, weight) in pairs {
-                accumulators.add(k, weight);
-            }
-        } else {
-            for (k, weight) in pairs {
-                accumulators.remove(k, weight);
-            }
+        match pairs {
+            Reach::Table(pairs) => accumulators.each(pairs.map(|(&k, &w)| (k as usize, w)), sign),
+            Reach::Explicit(pairs) => accumulators.each(pairs.map(|&(k, w)| (k as usize, w)), sign),
         }
     }
 
@@ -1125,6 +1119,12 @@ impl Ses {
     }
 
     fn advance_unchecked(&mut self, t: f64) {
+        if t == self.now {
+            // Nothing live at `t` has expired by `t`: the last advance purged what had, and
+            // whatever changed since (a post, a new age limit) was checked against `t` as it
+            // came. So a sensor frame's many posts at one time stamp pay for one purge.
+            return;
+        }
         self.now = t;
         let mut expired = std::mem::take(&mut self.expired);
         expired.clear();
@@ -1976,25 +1976,44 @@ struct Accumulators<'a> {
 }
 
 impl Accumulators<'_> {
-    /// Adds the record's terms at node `k` with kernel weight `weight`, raising the node's
-    /// block bound to cover them.
+    /// Adds (`sign = 1`) or removes (`sign = -1`) the record's terms at each (node, kernel
+    /// weight) of `pairs`: one loop for each direction, decay form and presence of a task
+    /// term, so that none of them tests at every node what is the same at all of them.
     #[inline(always)]
-    fn add(&mut self, k: usize, weight: f64) {
+    fn each(&mut self, pairs: impl Iterator<Item = (usize, f64)>, sign: f64) {
+        let exp = self.class.is_some();
+        match (sign > 0.0, exp, self.terms.beta != 0.0) {
+            (true, false, false) => pairs.for_each(|(k, w)| self.add::<false, false>(k, w)),
+            (true, false, true) => pairs.for_each(|(k, w)| self.add::<false, true>(k, w)),
+            (true, true, false) => pairs.for_each(|(k, w)| self.add::<true, false>(k, w)),
+            (true, true, true) => pairs.for_each(|(k, w)| self.add::<true, true>(k, w)),
+            (false, false, false) => pairs.for_each(|(k, w)| self.remove::<false, false>(k, w)),
+            (false, false, true) => pairs.for_each(|(k, w)| self.remove::<false, true>(k, w)),
+            (false, true, false) => pairs.for_each(|(k, w)| self.remove::<true, false>(k, w)),
+            (false, true, true) => pairs.for_each(|(k, w)| self.remove::<true, true>(k, w)),
+        }
+    }
+
+    /// Adds the record's terms at node `k` with kernel weight `weight`, raising the node's
+    /// block bound to cover them. `EXP`: the decay is exponential (the record has a class);
+    /// `TASK`: the record has a task term.
+    #[inline(always)]
+    fn add<const EXP: bool, const TASK: bool>(&mut self, k: usize, weight: f64) {
         let Some(node) = self.sums.get_mut(k) else { return };
         let terms = &self.terms;
-        if terms.beta != 0.0 {
+        if TASK {
             node.c.accumulate(weight * terms.beta);
         }
         // The node's salience now (leading parts) and the magnitude of its terms.
         let (salience, magnitude) = match self.class {
-            Some(c) => {
+            Some(c) if EXP => {
                 if let Some(class) = self.exp_classes.get_mut(c) {
                     add_at(&mut class.hi, &mut class.lo, k, weight * terms.w);
                 }
                 let s: f64 = self.exp_classes.iter().zip(self.factors).map(|(class, f)| class.hi[k] * f).sum();
                 (s + node.c.hi, s.abs() + node.c.hi.abs())
             }
-            None => {
+            _ => {
                 // (A node nothing reaches has zero sums, which the move keeps exactly; one never
                 // reached has epoch 0, which may lie ahead of a clock that started negative.)
                 if (self.now - node.epoch).abs() > EPOCH_SECS {
@@ -2021,30 +2040,32 @@ impl Accumulators<'_> {
     /// Subtracts what [`Accumulators::add`] added (the same bits, negated, unless the node's
     /// epoch has moved since), and resets a node nothing reaches any more to an exact zero.
     #[inline(always)]
-    fn remove(&mut self, k: usize, weight: f64) {
+    fn remove<const EXP: bool, const TASK: bool>(&mut self, k: usize, weight: f64) {
         let Some(node) = self.sums.get_mut(k) else { return };
         let terms = &self.terms;
         match self.class {
-            Some(c) => {
+            Some(c) if EXP => {
                 if let Some(class) = self.exp_classes.get_mut(c) {
                     add_at(&mut class.hi, &mut class.lo, k, -(weight * terms.w));
                 }
             }
-            None => {
+            _ => {
                 let v = terms.v(node.epoch);
                 crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [-(weight * v), -(weight * terms.u)]);
             }
         }
-        if terms.beta != 0.0 {
+        if TASK {
             node.c.accumulate(-(weight * terms.beta));
         }
         node.reach -= 1;
         if node.reach == 0 {
             // The epoch stays recent, so that the next event here need not move it.
             *node = NodeSums { epoch: self.now, ..NodeSums::default() };
-            for class in self.exp_classes.iter_mut() {
-                class.hi[k] = 0.0;
-                class.lo[k] = 0.0;
+            if EXP {
+                for class in self.exp_classes.iter_mut() {
+                    class.hi[k] = 0.0;
+                    class.lo[k] = 0.0;
+                }
             }
         }
     }
@@ -2139,6 +2160,49 @@ mod tests {
     use crate::event::EventId;
     use crate::slots::SlotIndex;
     use crate::{BindingOptions, EventInput, SesOptions, SpmAttention};
+
+    /// Posts come in frames, many at one time stamp, and a post at the time of the last
+    /// advance skips the purge. Whatever the mix of stamps, age limits (some shorter than the
+    /// step between stamps, some shortened after the post) and frame sizes, nothing live is
+    /// ever of age 1 or more, and the sums left are those of a recomputation.
+    #[test]
+    fn posts_at_one_time_stamp_leave_nothing_expired_live() {
+        let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).expect("valid options");
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut t, mut last_post) = (0.0, f64::NEG_INFINITY);
+        let mut ids = Vec::new();
+        for frame in 0..2_000 {
+            t += if next() < 0.2 { 0.0 } else { 0.05 * next() };
+            for _ in 0..(next() * 6.0) as usize {
+                let age_limit = if next() < 0.5 { 0.01 + 0.1 * next() } else { 0.5 + 2.0 * next() };
+                let input = EventInput::new("ir_motion", "ir", 360.0 * next() - 180.0, Some(120.0 * next() - 60.0))
+                    .with_latency(0.01 * next())
+                    .with_age_limit(age_limit);
+                if let Ok(id) = ses.post(input, t) {
+                    ids.push(id);
+                    last_post = t;
+                }
+            }
+            if frame % 7 == 0
+                && let Some(&id) = ids.get((next() * ids.len() as f64) as usize)
+            {
+                let _ = ses.set_age_limit(id, 0.005 + 0.05 * next());
+            }
+            assert_eq!(ses.now(), last_post, "frame {frame}");
+            assert!(ses.events().all(|e| e.age(last_post) < 1.0), "frame {frame}: an expired event is live");
+            assert_eq!(ses.events().count(), ses.live_count(), "frame {frame}");
+        }
+        let (incremental, scratch) = (ses.salience(), ses.salience_from_scratch());
+        for (k, (a, b)) in incremental.iter().zip(&scratch).enumerate() {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-12), "node {k}: {a} vs {b}");
+        }
+    }
 
     /// An id list's compaction is spread over the pushes after it starts, a bounded number of
     /// entries each, and keeps every live id once and in order, and the list within about
