@@ -46,6 +46,7 @@ mod event;
 mod expiry;
 pub mod frames;
 mod options;
+mod prefetch;
 mod slots;
 mod sphere;
 mod tasks;

@@ -13,6 +13,7 @@ use crate::dd::Dd;
 use crate::event::{self, Event, EventId, EventInput, Rejection};
 use crate::expiry::{ExpiryWheel, floor_to_i64};
 use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder};
+use crate::prefetch::prefetch;
 use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
 
@@ -677,6 +678,17 @@ impl Ses {
         let az_deg = wrap_az_deg(input.az_deg);
         let one_d = input.el_deg.is_none();
         let node = self.dome.nearest_az_el(az_deg, input.el_deg.unwrap_or(0.0), self.options.metric);
+        let spm_options = self.options.spm.get(&input.spm);
+        let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
+        let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
+        let spread = if one_d && self.options.one_d == OneD::Band {
+            Spread::Explicit(self.band_kernel(az_deg, a_i / 2.0))
+        } else {
+            self.point_spread(node, a_i)
+        };
+        if let Spread::Table(table) = spread {
+            self.prefetch_reach(node, table);
+        }
         let t_detect = t_posted - input.latency_secs;
         let mut tags = input.tags;
         tags.sort_unstable();
@@ -708,15 +720,6 @@ impl Ses {
         let habituation = self.habituation_value(count);
         event.habituation_count = count;
         event.habituation = habituation;
-
-        let spm_options = self.options.spm.get(&event.spm);
-        let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
-        let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
-        let spread = if one_d && self.options.one_d == OneD::Band {
-            Spread::Explicit(self.band_kernel(az_deg, a_i / 2.0))
-        } else {
-            self.point_spread(node, a_i)
-        };
 
         let slot = self.free_slots.pop().unwrap_or_else(|| {
             self.records.push(None);
@@ -766,6 +769,35 @@ impl Ses {
             Some(Record { event, spread, alpha: habituation, a_tr, boosted: false, jitter_secs, applied_age_rules: 0 });
         self.link_contributions(slot);
         Ok(id)
+    }
+
+    /// Starts loading what a spread from `node` with kernel `table` will use (each reached
+    /// node's sums, the row's weights, the node's event list) on a dome whose sums outgrow
+    /// the cache, so that the wait for them overlaps with the rest of the registration
+    /// instead of stalling the spread.
+    fn prefetch_reach(&self, node: NodeId, table: u16) {
+        if self.sums.len() <= PREFETCH_NODES {
+            return;
+        }
+        let Some(hood) = self.neighbourhoods.as_ref() else { return };
+        let (Some(&from), Some(&to)) = (hood.offsets.get(node.index()), hood.offsets.get(node.index() + 1)) else {
+            return;
+        };
+        let row = from as usize..to as usize;
+        for &k in hood.nodes.get(row.clone()).unwrap_or_default() {
+            if let Some(sums) = self.sums.get(k as usize) {
+                prefetch(sums);
+            }
+        }
+        if let Some(weights) = hood.kernels.get(usize::from(table)).and_then(|(_, w)| w.get(row)) {
+            // A line holds eight weights.
+            for w in weights.iter().step_by(8).chain(weights.last()) {
+                prefetch(w);
+            }
+        }
+        if let Some(events) = self.by_node.get(node.index()) {
+            prefetch(events);
+        }
     }
 
     /// The pre-filter (the History table): the habituation count `S` for this event, updating
