@@ -76,6 +76,17 @@ pub struct HabituationOptions {
     pub confidence_band: f64,
 }
 
+impl HabituationOptions {
+    /// The habituation factor `H` after `count` repeats (1 when habituation is off).
+    pub(crate) fn value(&self, count: u32) -> f64 {
+        if !self.on {
+            return 1.0;
+        }
+        let effective = count.saturating_sub(self.min_repeats);
+        (-self.b_h * f64::from(effective)).exp()
+    }
+}
+
 impl Default for HabituationOptions {
     fn default() -> Self {
         Self { on: true, b_h: 1.0, window: 2.0, min_repeats: 0, confidence_band: 0.25 }

@@ -12,7 +12,9 @@ use crate::binding::{self, GateInput};
 use crate::dd::Dd;
 use crate::event::{self, Event, EventId, EventInput, Rejection};
 use crate::expiry::{ExpiryWheel, floor_to_i64};
-use crate::options::{BindingOptions, Decay, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder};
+use crate::options::{
+    BindingOptions, Decay, HabituationOptions, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder,
+};
 use crate::prefetch::prefetch;
 use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
@@ -695,41 +697,53 @@ impl Ses {
         tags.dedup();
         let id = EventId(self.next_id);
         self.next_id += 1;
-        let mut event = Event {
-            id,
-            spm: input.spm,
-            sensor: input.sensor,
-            identifier: input.identifier,
-            tags,
-            az_deg,
-            el_deg: input.el_deg,
-            range_m: input.range_m,
-            verge_deg: input.verge_deg,
-            confidence: input.confidence,
-            t_detect,
-            t_posted,
-            age_limit_secs: input.age_limit_secs,
-            node,
-            attributes: input.attributes,
-            source: input.source,
-            habituation_count: 0,
-            habituation: 1.0,
-        };
-        let a_tr = self.task_weight(&event);
-        let count = self.prefilter(&event);
-        let habituation = self.habituation_value(count);
-        event.habituation_count = count;
-        event.habituation = habituation;
-
         let slot = self.free_slots.pop().unwrap_or_else(|| {
             self.records.push(None);
             self.hot.push(Hot::default());
             (self.records.len() - 1) as u32
         });
+        // The record is made in its slot, and the pre-filter and the indexes read it there:
+        // every move of the record (the event and its spread, some 300 bytes) is a copy.
+        let record = self.records[slot as usize].insert(Record {
+            event: Event {
+                id,
+                spm: input.spm,
+                sensor: input.sensor,
+                identifier: input.identifier,
+                tags,
+                az_deg,
+                el_deg: input.el_deg,
+                range_m: input.range_m,
+                verge_deg: input.verge_deg,
+                confidence: input.confidence,
+                t_detect,
+                t_posted,
+                age_limit_secs: input.age_limit_secs,
+                node,
+                attributes: input.attributes,
+                source: input.source,
+                habituation_count: 0,
+                habituation: 1.0,
+            },
+            spread,
+            alpha: 1.0,
+            a_tr: 0.0,
+            boosted: false,
+            jitter_secs,
+            applied_age_rules: 0,
+        });
+        record.a_tr = self.tasks.weight(&record.event);
+        let count = prefilter(&mut self.history, &self.tasks, &self.options.habituation, &record.event);
+        let habituation = self.options.habituation.value(count);
+        record.event.habituation_count = count;
+        record.event.habituation = habituation;
+        record.alpha = habituation;
+        let (event, spread) = (&record.event, &record.spread);
+
         self.by_node[node.index()].push_back((id, slot));
         self.slots.push(id, slot);
         let live = &self.slots;
-        if let Spread::Explicit(entries) = &spread {
+        if let Spread::Explicit(entries) = spread {
             if self.explicit_at.is_empty() {
                 self.explicit_at.resize_with(self.dome.node_count(), IdList::default);
             }
@@ -760,13 +774,11 @@ impl Ses {
             alpha: habituation,
             beta: 0.0,
             node: node.0,
-            table: match spread {
+            table: match *spread {
                 Spread::Table(table) => Some(table),
                 Spread::Explicit(_) => None,
             },
         };
-        self.records[slot as usize] =
-            Some(Record { event, spread, alpha: habituation, a_tr, boosted: false, jitter_secs, applied_age_rules: 0 });
         self.link_contributions(slot);
         Ok(id)
     }
@@ -798,59 +810,6 @@ impl Ses {
         if let Some(events) = self.by_node.get(node.index()) {
             prefetch(events);
         }
-    }
-
-    /// The pre-filter (the History table): the habituation count `S` for this event, updating
-    /// the SPM's last event.
-    fn prefilter(&mut self, event: &Event) -> u32 {
-        let band = floor_to_i64(event.confidence / self.options.habituation.confidence_band);
-        let window = self.options.habituation.window;
-        let tasks = &self.tasks;
-        let Some(h) = self.history.get_mut(&event.spm) else {
-            let first = History {
-                node: event.node,
-                identifier: event.identifier.clone(),
-                band,
-                t_detect: event.t_detect,
-                t_posted: event.t_posted,
-                count: 0,
-            };
-            self.history.insert(event.spm.clone(), first);
-            return 0;
-        };
-        let repeated = h.node == event.node
-            && h.identifier == event.identifier
-            && h.band == band
-            && event.t_detect - h.t_detect <= window
-            && event.t_detect >= h.t_detect - window
-            && !task_became_current_since(tasks, event, h.t_posted);
-        let count = if repeated { h.count.saturating_add(1) } else { 0 };
-        h.node = event.node;
-        h.identifier.clone_from(&event.identifier);
-        h.band = band;
-        h.t_detect = event.t_detect;
-        h.t_posted = event.t_posted;
-        h.count = count;
-        count
-    }
-
-    fn habituation_value(&self, count: u32) -> f64 {
-        let h = &self.options.habituation;
-        if !h.on {
-            return 1.0;
-        }
-        let effective = count.saturating_sub(h.min_repeats);
-        (-h.b_h * f64::from(effective)).exp()
-    }
-
-    /// `a_TR` of an event: the largest value among current tasks it matches (0 if none).
-    fn task_weight(&self, event: &Event) -> f64 {
-        self.tasks
-            .tasks()
-            .iter()
-            .filter(|task| task.value > 0.0 && task.words.iter().any(|w| event.has_word(w)))
-            .map(|task| task.value)
-            .fold(0.0, f64::max)
     }
 
     fn kernel_weight(&self, hops: u32, dist2_deg2: f64, a_i: f64) -> f64 {
@@ -1345,7 +1304,7 @@ impl Ses {
         slots.dedup();
         for slot in slots {
             let Some(record) = self.records[slot as usize].as_ref() else { continue };
-            let a_tr = self.task_weight(&record.event);
+            let a_tr = self.tasks.weight(&record.event);
             if a_tr != record.a_tr {
                 self.reweight(slot, |r| r.a_tr = a_tr);
             }
@@ -1925,6 +1884,44 @@ fn from_total_order_key(key: u64) -> f64 {
 
 /// Whether a task that `event` matches is current and had its value changed after `since`:
 /// a change of task resets habituation.
+/// The pre-filter (the History table): the habituation count `S` for this event, updating
+/// the SPM's last event.
+fn prefilter(
+    history: &mut FxHashMap<String, History>,
+    tasks: &TaskTable,
+    options: &HabituationOptions,
+    event: &Event,
+) -> u32 {
+    let band = floor_to_i64(event.confidence / options.confidence_band);
+    let window = options.window;
+    let Some(h) = history.get_mut(&event.spm) else {
+        let first = History {
+            node: event.node,
+            identifier: event.identifier.clone(),
+            band,
+            t_detect: event.t_detect,
+            t_posted: event.t_posted,
+            count: 0,
+        };
+        history.insert(event.spm.clone(), first);
+        return 0;
+    };
+    let repeated = h.node == event.node
+        && h.identifier == event.identifier
+        && h.band == band
+        && event.t_detect - h.t_detect <= window
+        && event.t_detect >= h.t_detect - window
+        && !task_became_current_since(tasks, event, h.t_posted);
+    let count = if repeated { h.count.saturating_add(1) } else { 0 };
+    h.node = event.node;
+    h.identifier.clone_from(&event.identifier);
+    h.band = band;
+    h.t_detect = event.t_detect;
+    h.t_posted = event.t_posted;
+    h.count = count;
+    count
+}
+
 fn task_became_current_since(tasks: &TaskTable, event: &Event, since: f64) -> bool {
     tasks
         .tasks()

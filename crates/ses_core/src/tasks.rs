@@ -3,6 +3,8 @@
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
+use crate::event::Event;
+
 /// One task: a name, the words that make an event relevant to it, and its weight `a_TR`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Task {
@@ -49,6 +51,15 @@ impl TaskTable {
             task.value = value;
             task.changed_at = t;
         }
+    }
+
+    /// `a_TR` of an event: the largest value among current tasks it matches (0 if none).
+    pub(crate) fn weight(&self, event: &Event) -> f64 {
+        self.tasks()
+            .iter()
+            .filter(|task| task.value > 0.0 && task.words.iter().any(|w| event.has_word(w)))
+            .map(|task| task.value)
+            .fold(0.0, f64::max)
     }
 
     pub(crate) fn get(&self, i: usize) -> &Task {
