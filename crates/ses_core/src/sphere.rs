@@ -15,7 +15,7 @@ use crate::expiry::{ExpiryWheel, floor_to_i64};
 use crate::options::{
     BindingOptions, Decay, HabituationOptions, OneD, OptionError, SalienceForm, SesOptions, TemporalBinder,
 };
-use crate::prefetch::prefetch;
+use crate::prefetch::{prefetch, prefetch_all};
 use crate::slots::SlotIndex;
 use crate::tasks::{Task, TaskTable};
 
@@ -812,6 +812,22 @@ impl Ses {
         }
     }
 
+    /// On a dome whose sums outgrow the cache, starts loading what removing the event in
+    /// `slot` will use: its spread's sums and weights, its node's event list, and its record
+    /// (whose text fields are freed).
+    fn prefetch_removal(&self, slot: u32) {
+        if self.sums.len() <= PREFETCH_NODES {
+            return;
+        }
+        let Some(hot) = self.hot.get(slot as usize) else { return };
+        if let Some(table) = hot.table {
+            self.prefetch_reach(NodeId(hot.node), table);
+        }
+        if let Some(record) = self.records.get(slot as usize) {
+            prefetch_all(record);
+        }
+    }
+
     fn kernel_weight(&self, hops: u32, dist2_deg2: f64, a_i: f64) -> f64 {
         let g = if hops == 0 || !self.options.edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
         g * (-dist2_deg2 / a_i).exp()
@@ -1137,7 +1153,11 @@ impl Ses {
             }
         });
         expired.sort_unstable_by_key(|&slot| self.hot[slot as usize].id);
-        for &slot in &expired {
+        for (i, &slot) in expired.iter().enumerate() {
+            // The next removal's lines load while this one runs.
+            if let Some(&next) = expired.get(i + 1) {
+                self.prefetch_removal(next);
+            }
             self.remove_slot(slot);
         }
         self.expired = expired;
