@@ -65,6 +65,15 @@ fn hand_over(len: &mut usize, again: &mut Vec<Entry>, check: &mut impl FnMut(Eve
 }
 
 impl ExpiryWheel {
+    /// The next candidate, if the bucket time has reached holds it (its entries are sorted
+    /// then); `None` otherwise. A hint: it may have been purged or rescheduled since.
+    pub(crate) fn next_due(&self) -> Option<EventId> {
+        if !self.front_sorted {
+            return None;
+        }
+        self.buckets.front().and_then(|bucket| bucket.last()).map(|&(_, id)| id)
+    }
+
     /// Schedules `id` for a check at about `t_expiry`.
     pub(crate) fn insert(&mut self, id: EventId, t_expiry: f64) {
         self.len += 1;

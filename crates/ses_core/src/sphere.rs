@@ -1161,6 +1161,10 @@ impl Ses {
             self.remove_slot(slot);
         }
         self.expired = expired;
+        // And the removal after those, which the next advance will likely make.
+        if let Some(slot) = self.expiry.next_due().and_then(|id| self.slot(id)) {
+            self.prefetch_removal(slot);
+        }
         if self.options.decay == Decay::Exponential {
             for c in 0..self.exp_classes.len() {
                 self.maybe_rebase(c, t);
