@@ -1,6 +1,7 @@
 //! The SES's hot operations at N = 14 and N = 128 with 10,000 live events (issue 2's targets),
-//! each beside a brute-force reference measured in the same run; and purge at 1,000, 10,000
-//! and 100,000 live events, whose per-event cost should not grow with the store.
+//! each beside a brute-force reference measured in the same run, and the nearest-node search
+//! alone as a gauge of the machine's speed in that run; and purge at 1,000, 10,000 and
+//! 100,000 live events, whose per-event cost should not grow with the store.
 //!
 //! `cargo bench -p ses_core --bench ses`; medians are what the closing notes report.
 
@@ -280,6 +281,16 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             let centre = dome.nearest_az_el(az, el, Metric::Sphere);
             let ring: HashSet<_> = dome.ring_neighbourhood(centre, 1).iter().map(|r| r.node).collect();
             black_box(ses.events().filter(|e| ring.contains(&e.node)).count())
+        });
+    });
+    // The nearest-node search alone, on the same random directions: a figure that depends
+    // on little but the processor, measured in this run, to read the others against when
+    // the machine is shared (ses_dome's own bench has it beside brute force).
+    group.bench_function("nearest_node", |b| {
+        b.iter(|| {
+            i = (i + 1) % directions.len();
+            let (az, el) = directions[i];
+            black_box(ses.dome().nearest_az_el(az, el, Metric::Sphere))
         });
     });
     group.finish();
