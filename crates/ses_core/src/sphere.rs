@@ -399,6 +399,15 @@ impl NodeSums {
     }
 }
 
+/// What the SES keeps per SPM.
+#[derive(Debug, Clone, Default)]
+struct SpmState {
+    /// Its events' ids.
+    ids: IdList,
+    /// Its last event, as the pre-filter compares the next one with it.
+    last: Option<History>,
+}
+
 #[derive(Debug, Clone)]
 struct History {
     node: NodeId,
@@ -474,7 +483,8 @@ pub struct Ses {
     slots: SlotIndex,
     live: usize,
 
-    by_spm: FxHashMap<String, IdList>,
+    /// Per SPM, its events and its entry in the History table (one lookup a post for both).
+    by_spm: FxHashMap<String, SpmState>,
     by_sensor: FxHashMap<String, IdList>,
     by_identifier: FxHashMap<String, IdList>,
     by_tag: FxHashMap<String, IdList>,
@@ -501,7 +511,6 @@ pub struct Ses {
 
     neighbourhoods: Option<Neighbourhoods>,
     expiry: ExpiryWheel,
-    history: FxHashMap<String, History>,
     tasks: TaskTable,
     rejected: BTreeMap<&'static str, u64>,
     /// Purge notices not yet taken, with their purge times, at most [`PURGE_NOTICE_SECS`] old.
@@ -583,7 +592,6 @@ impl Ses {
             band_scratch: BandScratch::default(),
             neighbourhoods,
             expiry: ExpiryWheel::default(),
-            history: FxHashMap::default(),
             tasks: TaskTable::default(),
             rejected: BTreeMap::new(),
             purged: VecDeque::new(),
@@ -732,8 +740,15 @@ impl Ses {
             jitter_secs,
             applied_age_rules: 0,
         });
+        self.slots.push(id, slot);
+        let live = &self.slots;
         record.a_tr = self.tasks.weight(&record.event);
-        let count = prefilter(&mut self.history, &self.tasks, &self.options.habituation, &record.event);
+        let spm = match self.by_spm.get_mut(&record.event.spm) {
+            Some(spm) => spm,
+            None => self.by_spm.entry(record.event.spm.clone()).or_default(),
+        };
+        let count = prefilter(&mut spm.last, &self.tasks, &self.options.habituation, &record.event);
+        spm.ids.push(id, live);
         let habituation = self.options.habituation.value(count);
         record.event.habituation_count = count;
         record.event.habituation = habituation;
@@ -741,8 +756,6 @@ impl Ses {
         let (event, spread) = (&record.event, &record.spread);
 
         self.by_node[node.index()].push_back((id, slot));
-        self.slots.push(id, slot);
-        let live = &self.slots;
         if let Spread::Explicit(entries) = spread {
             if self.explicit_at.is_empty() {
                 self.explicit_at.resize_with(self.dome.node_count(), IdList::default);
@@ -753,11 +766,9 @@ impl Ses {
                 }
             }
         }
-        for (map, key) in [
-            (&mut self.by_spm, Some(&event.spm)),
-            (&mut self.by_sensor, Some(&event.sensor)),
-            (&mut self.by_identifier, event.identifier.as_ref()),
-        ] {
+        for (map, key) in
+            [(&mut self.by_sensor, Some(&event.sensor)), (&mut self.by_identifier, event.identifier.as_ref())]
+        {
             if let Some(key) = key {
                 push_id(map, key, id, live);
             }
@@ -1318,10 +1329,11 @@ impl Ses {
     fn refresh_task_relevance(&mut self, task: usize) {
         let mut slots: Vec<u32> = Vec::new();
         for word in &self.tasks.get(task).words {
-            for map in [&self.by_spm, &self.by_sensor, &self.by_identifier, &self.by_tag] {
-                if let Some(list) = map.get(word) {
-                    slots.extend(list.ids.iter().filter_map(|&id| self.slot(id)));
-                }
+            let by_spm = self.by_spm.get(word).map(|spm| &spm.ids);
+            let others =
+                [&self.by_sensor, &self.by_identifier, &self.by_tag].into_iter().filter_map(|map| map.get(word));
+            for list in by_spm.into_iter().chain(others) {
+                slots.extend(list.ids.iter().filter_map(|&id| self.slot(id)));
             }
         }
         slots.sort_unstable();
@@ -1848,7 +1860,7 @@ impl Ses {
         let list = q
             .identifier
             .and_then(|i| self.by_identifier.get(i))
-            .or_else(|| q.spm.and_then(|s| self.by_spm.get(s)))
+            .or_else(|| q.spm.and_then(|s| self.by_spm.get(s)).map(|spm| &spm.ids))
             .or_else(|| q.tag.and_then(|w| self.by_tag.get(w)));
         if let Some(list) = list {
             for &id in &list.ids {
@@ -1906,28 +1918,20 @@ fn from_total_order_key(key: u64) -> f64 {
     f64::from_bits(if key >> 63 == 1 { key ^ (1 << 63) } else { !key })
 }
 
-/// Whether a task that `event` matches is current and had its value changed after `since`:
-/// a change of task resets habituation.
-/// The pre-filter (the History table): the habituation count `S` for this event, updating
-/// the SPM's last event.
-fn prefilter(
-    history: &mut FxHashMap<String, History>,
-    tasks: &TaskTable,
-    options: &HabituationOptions,
-    event: &Event,
-) -> u32 {
+/// The pre-filter: the habituation count `S` for this event, given the SPM's last event in
+/// the History table (`last`), which it then becomes.
+fn prefilter(last: &mut Option<History>, tasks: &TaskTable, options: &HabituationOptions, event: &Event) -> u32 {
     let band = floor_to_i64(event.confidence / options.confidence_band);
     let window = options.window;
-    let Some(h) = history.get_mut(&event.spm) else {
-        let first = History {
+    let Some(h) = last else {
+        *last = Some(History {
             node: event.node,
             identifier: event.identifier.clone(),
             band,
             t_detect: event.t_detect,
             t_posted: event.t_posted,
             count: 0,
-        };
-        history.insert(event.spm.clone(), first);
+        });
         return 0;
     };
     let repeated = h.node == event.node
@@ -1946,6 +1950,8 @@ fn prefilter(
     count
 }
 
+/// Whether a task that `event` matches is current and had its value changed after `since`:
+/// a change of task resets habituation.
 fn task_became_current_since(tasks: &TaskTable, event: &Event, since: f64) -> bool {
     tasks
         .tasks()
