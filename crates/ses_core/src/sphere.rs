@@ -743,12 +743,10 @@ impl Ses {
         self.slots.push(id, slot);
         let live = &self.slots;
         record.a_tr = self.tasks.weight(&record.event);
-        let spm = match self.by_spm.get_mut(&record.event.spm) {
-            Some(spm) => spm,
-            None => self.by_spm.entry(record.event.spm.clone()).or_default(),
-        };
-        let count = prefilter(&mut spm.last, &self.tasks, &self.options.habituation, &record.event);
-        spm.ids.push(id, live);
+        let count = with_entry(&mut self.by_spm, &record.event.spm, |spm| {
+            spm.ids.push(id, live);
+            prefilter(&mut spm.last, &self.tasks, &self.options.habituation, &record.event)
+        });
         let habituation = self.options.habituation.value(count);
         record.event.habituation_count = count;
         record.event.habituation = habituation;
@@ -1065,8 +1063,9 @@ impl Ses {
         // On a dome whose sums outgrow the cache, a first pass loads every node's line, so
         // that their misses overlap instead of each waiting behind the arithmetic of the
         // nodes before it (10 % of a registration at N = 128; at N = 14 the lines are in
-        // the cache and the pass would only cost).
-        if accumulators.sums.len() > PREFETCH_NODES {
+        // the cache and the pass would only cost). A registration with a table spread has
+        // prefetched them already (`prefetch_reach`).
+        if accumulators.sums.len() > PREFETCH_NODES && (sign < 0.0 || hot.table.is_none()) {
             let mut reach = 0_u32;
             for (k, _) in pairs.clone() {
                 reach |= accumulators.sums.get(k).map_or(0, |n| n.reach);
@@ -2139,11 +2138,16 @@ fn add_at(hi: &mut [f64], lo: &mut [f64], k: usize, x: f64) {
 }
 
 fn push_id(map: &mut FxHashMap<String, IdList>, key: &str, id: EventId, live: &SlotIndex) {
-    let list = match map.get_mut(key) {
-        Some(list) => list,
-        None => map.entry(key.to_owned()).or_default(),
-    };
-    list.push(id, live);
+    with_entry(map, key, |list| list.push(id, live));
+}
+
+/// `f` of the value under `key`, made if missing: one lookup, and the key is copied only for
+/// a new entry.
+fn with_entry<V: Default, R>(map: &mut FxHashMap<String, V>, key: &str, f: impl FnOnce(&mut V) -> R) -> R {
+    match map.get_mut(key) {
+        Some(value) => f(value),
+        None => f(map.entry(key.to_owned()).or_default()),
+    }
 }
 
 impl IdList {
