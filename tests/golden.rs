@@ -1,0 +1,54 @@
+//! Golden digests of two results streams: the demo scenario (the whole simulation in the loop)
+//! and a replay of recorded events with other attention options (the SES alone). A change
+//! that alters what the testbed computes changes a digest and fails here, so a refactor that
+//! was meant to change nothing is seen to. When a change of behaviour is intended, run the
+//! test, take the new digest it prints, and say in the commit message why the stream changed.
+
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+use ses_testbed::ses_sim::runner::{self, NoObserver};
+use ses_testbed::ses_sim::scenario::Scenario;
+
+/// The stream of `path` at its own seed, less the summary's wall-clock figure, hashed.
+fn digest(path: &str) -> (String, usize) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scenario = Scenario::load(&root.join(path)).unwrap();
+    let mut out = Vec::new();
+    runner::run(&scenario, scenario.scenario.seed, None, &mut out, &mut NoObserver).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut hasher = Sha256::new();
+    let mut lines = 0;
+    for line in text.lines() {
+        let mut value: serde_json::Value = serde_json::from_str(line).unwrap();
+        if value["kind"] == "summary" {
+            value.as_object_mut().unwrap().remove("wall_clock_secs");
+        }
+        hasher.update(serde_json::to_string(&value).unwrap().as_bytes());
+        hasher.update(b"\n");
+        lines += 1;
+    }
+    let hex = hasher.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    (hex, lines)
+}
+
+fn check(path: &str, expected: &str) {
+    let (found, lines) = digest(path);
+    assert_eq!(
+        found, expected,
+        "the results stream of {path} ({lines} lines) changed; if that is intended, put the new digest \
+         here and say why in the commit message"
+    );
+}
+
+#[test]
+fn the_demo_scenarios_stream_is_unchanged() {
+    check("scenarios/demo.toml", "667bd072f4b62475a0e8d10c9ff61b57f1ef46cd95e37cfc88e1c202c3874973");
+}
+
+#[test]
+fn a_replay_of_the_demos_events_is_unchanged() {
+    check("tests/golden/demo-events.toml", "c0f8a475dc4e0cdd28bac874205707c5a005f04ee0ac29a1960dada641e7da4a");
+}
