@@ -53,7 +53,7 @@ mod tasks;
 
 pub use event::{Event, EventId, EventInput, Rejection};
 pub use options::{
-    AgeRule, BindingOptions, ContextRule, Decay, HabituationOptions, InhibitionOptions, Metric, OneD, OptionError,
+    AgeRule, BindingOptions, ContextRule, Decay, HabituationOptions, InhibitionOptions, MAX_AGE_RULES, Metric, OneD, OptionError,
     SalienceForm, SesOptions, SpmAttention, TemporalBinder,
 };
 pub use ses_dome::{Dome, NodeId};

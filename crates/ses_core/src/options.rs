@@ -228,7 +228,7 @@ pub struct BindingOptions {
     pub gate_sigmas: f64,
     /// Pairs of event kinds that cannot share a source.
     pub context: Vec<ContextRule>,
-    /// Age limits that depend on what was bound.
+    /// Age limits that depend on what was bound (at most [`MAX_AGE_RULES`]).
     pub age_rules: Vec<AgeRule>,
 }
 
@@ -245,6 +245,10 @@ impl Default for BindingOptions {
         }
     }
 }
+
+/// Most age rules a [`BindingOptions`] may hold: each event records in one 64-bit mask which
+/// rules have changed its age limit, so that none applies twice.
+pub const MAX_AGE_RULES: usize = 64;
 
 /// Why a set of options was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -316,6 +320,12 @@ impl BindingOptions {
             "seconds >= 0",
         )?;
         check(positive(self.gate_sigmas), "binding.gate_sigmas", self.gate_sigmas, "a positive number")?;
+        check(
+            self.age_rules.len() <= MAX_AGE_RULES,
+            "binding.age_rules",
+            format!("a list of {} rules", self.age_rules.len()),
+            "at most 64 rules",
+        )?;
         for (i, rule) in self.age_rules.iter().enumerate() {
             check(positive(rule.factor), &format!("binding.age_rules[{i}].factor"), rule.factor, "a positive factor")?;
             check(!rule.when.is_empty(), &format!("binding.age_rules[{i}].when"), "[]", "at least one word")?;

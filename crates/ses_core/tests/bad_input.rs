@@ -157,3 +157,17 @@ fn each_kind_of_bad_event_is_refused_with_its_reason() {
     assert_eq!(ses.event(id).unwrap().az_deg, 180.0);
     assert_eq!(ses.rejected().values().sum::<u64>(), 10);
 }
+
+/// The age rules applied to an event are kept in a 64-bit mask: a 65th rule is refused when
+/// the SES is built, naming the option, instead of being silently ignored (issue 21).
+#[test]
+fn more_age_rules_than_the_mask_holds_are_refused_by_name() {
+    use ses_core::{AgeRule, MAX_AGE_RULES};
+    let rule = AgeRule { when: vec!["face".into()], factor: 2.0 };
+    let mut binding = BindingOptions { age_rules: vec![rule; MAX_AGE_RULES], ..BindingOptions::default() };
+    assert!(Ses::new(SesOptions::default(), binding.clone()).is_ok());
+    binding.age_rules.push(AgeRule { when: vec!["sound".into()], factor: 2.0 });
+    let error = Ses::new(SesOptions::default(), binding).unwrap_err();
+    assert_eq!(error.field, "binding.age_rules");
+    assert!(error.to_string().contains("65 rules"), "{error}");
+}
