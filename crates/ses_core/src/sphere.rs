@@ -1289,12 +1289,17 @@ impl Ses {
     // ----- tasks --------------------------------------------------------------------------
 
     /// Adds a task (not current: value 0) or replaces the match words of an existing one.
+    ///
+    /// When the task is current, every live event it concerned or now concerns has its task
+    /// relevance recomputed at once: those that matched only the old words lose it.
     pub fn define_task(&mut self, name: &str, words: &[&str]) {
+        let old_words = self.tasks.index(name).map(|i| self.tasks.get(i).words.clone()).unwrap_or_default();
         let words = words.iter().map(|w| (*w).to_owned()).collect();
         let i = self.tasks.define(name, words);
-        let value = self.tasks.get(i).value;
-        if value > 0.0 {
-            self.refresh_task_relevance(i);
+        if self.tasks.get(i).value > 0.0 {
+            let mut affected = old_words;
+            affected.extend(self.tasks.get(i).words.iter().cloned());
+            self.refresh_task_relevance(&affected);
         }
     }
 
@@ -1321,13 +1326,15 @@ impl Ses {
         }
         self.advance_unchecked(t);
         self.tasks.set_value(i, value, t);
-        self.refresh_task_relevance(i);
+        let words = self.tasks.get(i).words.clone();
+        self.refresh_task_relevance(&words);
         Ok(())
     }
 
-    fn refresh_task_relevance(&mut self, task: usize) {
+    /// Recomputes the task weight of every live event carrying one of `words`.
+    fn refresh_task_relevance(&mut self, words: &[String]) {
         let mut slots: Vec<u32> = Vec::new();
-        for word in &self.tasks.get(task).words {
+        for word in words {
             let by_spm = self.by_spm.get(word).map(|spm| &spm.ids);
             let others =
                 [&self.by_sensor, &self.by_identifier, &self.by_tag].into_iter().filter_map(|map| map.get(word));
@@ -1722,7 +1729,8 @@ impl Ses {
 
     fn apply_binding_effects(&mut self, binding: &Binding) {
         let rules = self.binding_options.age_rules.clone();
-        for (i, rule) in rules.iter().enumerate().take(64) {
+        // `BindingOptions::validate` keeps the rules within the mask's 64 bits.
+        for (i, rule) in rules.iter().enumerate() {
             let matches = rule.when.iter().all(|word| {
                 binding
                     .events
