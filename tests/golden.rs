@@ -8,9 +8,9 @@
 
 use std::path::Path;
 
-use sha2::{Digest, Sha256};
 use ses_testbed::ses_sim::runner::{self, NoObserver};
 use ses_testbed::ses_sim::scenario::Scenario;
+use sha2::{Digest, Sha256};
 
 /// The stream of `path` at its own seed, less the summary's wall-clock figure, hashed.
 fn digest(path: &str) -> (String, usize) {

@@ -142,7 +142,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             assert!(ses.live_count().abs_diff(9_800) < 50 + STEP, "steady state held: {}", ses.live_count());
         }
         // What registration costs without incremental salience: recompute the map.
-        group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses.salience_from_scratch())));
+        group.bench_function("reference_recompute_map", |b| b.iter(|| black_box(ses_core::reference::salience(&ses))));
     }
 
     // A sparse stream, as from a robot at rest: one post every 10 ms, 980 live. Whatever the
@@ -256,7 +256,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     eprintln!("N={frequency}: the focus has {contributors} contributors");
     group.bench_function("reference_focus_from_scratch", |b| {
         b.iter(|| {
-            let s = ses.salience_from_scratch();
+            let s = ses_core::reference::salience(&ses);
             black_box(s.iter().enumerate().fold((0, 0.0), |best, (k, &v)| if v > best.1 { (k, v) } else { best }))
         });
     });

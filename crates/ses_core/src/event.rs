@@ -164,6 +164,9 @@ pub struct Event {
     pub habituation_count: u32,
     /// Habituation value `H = exp(-b_H * S)` the pre-filter assigned.
     pub habituation: f64,
+    /// Whether binding found this habitual event co-occurring with others and boosted its
+    /// incidence to `1 / H` (the habit-boost salience form, eq 6.3).
+    pub boosted: bool,
 }
 
 impl Event {
@@ -271,6 +274,66 @@ impl Rejection {
             Self::UnknownTask { .. } => "unknown_task",
             Self::UnknownEvent(_) => "unknown_event",
         }
+    }
+}
+
+/// Refused inputs counted by kind (see [`Rejection::kind`] for the names).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub struct RejectionCounts {
+    /// [`Rejection::EmptyField`].
+    pub empty_field: u64,
+    /// [`Rejection::NotFinite`].
+    pub not_finite: u64,
+    /// [`Rejection::OutOfRange`].
+    pub out_of_range: u64,
+    /// [`Rejection::Future`].
+    pub future: u64,
+    /// [`Rejection::ExpiredOnArrival`].
+    pub expired_on_arrival: u64,
+    /// [`Rejection::ClockBackwards`].
+    pub clock_backwards: u64,
+    /// [`Rejection::UnknownTask`].
+    pub unknown_task: u64,
+    /// [`Rejection::UnknownEvent`].
+    pub unknown_event: u64,
+}
+
+impl RejectionCounts {
+    /// Counts one refusal.
+    pub(crate) fn count(&mut self, rejection: &Rejection) {
+        let counter = match rejection {
+            Rejection::EmptyField { .. } => &mut self.empty_field,
+            Rejection::NotFinite { .. } => &mut self.not_finite,
+            Rejection::OutOfRange { .. } => &mut self.out_of_range,
+            Rejection::Future { .. } => &mut self.future,
+            Rejection::ExpiredOnArrival { .. } => &mut self.expired_on_arrival,
+            Rejection::ClockBackwards { .. } => &mut self.clock_backwards,
+            Rejection::UnknownTask { .. } => &mut self.unknown_task,
+            Rejection::UnknownEvent(_) => &mut self.unknown_event,
+        };
+        *counter += 1;
+    }
+
+    /// Every refusal counted.
+    #[must_use]
+    pub fn total(&self) -> u64 {
+        self.iter().map(|(_, n)| n).sum()
+    }
+
+    /// Each kind's name (as [`Rejection::kind`] gives it) with its count, in a fixed order.
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, u64)> {
+        [
+            ("empty_field", self.empty_field),
+            ("not_finite", self.not_finite),
+            ("out_of_range", self.out_of_range),
+            ("future", self.future),
+            ("expired_on_arrival", self.expired_on_arrival),
+            ("clock_backwards", self.clock_backwards),
+            ("unknown_task", self.unknown_task),
+            ("unknown_event", self.unknown_event),
+        ]
+        .into_iter()
     }
 }
 

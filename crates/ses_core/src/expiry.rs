@@ -320,3 +320,37 @@ mod tests {
         assert_eq!(calls, 2);
     }
 }
+
+/// How long, in seconds of SES time, a purge notice waits to be taken (see
+/// [`crate::Ses::take_purged`]).
+pub const PURGE_NOTICE_SECS: f64 = 60.0;
+
+/// Purge notices not yet taken, with their purge times, at most [`PURGE_NOTICE_SECS`] old:
+/// a caller that never takes them holds a minute's worth, not one per event ever purged.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct PurgeNotices {
+    queue: VecDeque<(f64, EventId)>,
+    /// Notices dropped untaken for their age.
+    dropped: u64,
+}
+
+impl PurgeNotices {
+    /// Notes that `id` was purged at `t`, dropping notices older than a minute.
+    pub(crate) fn note(&mut self, t: f64, id: EventId) {
+        while self.queue.front().is_some_and(|&(at, _)| at < t - PURGE_NOTICE_SECS) {
+            self.queue.pop_front();
+            self.dropped += 1;
+        }
+        self.queue.push_back((t, id));
+    }
+
+    /// The notices in purge order, emptied.
+    pub(crate) fn take(&mut self) -> Vec<EventId> {
+        self.queue.drain(..).map(|(_, id)| id).collect()
+    }
+
+    /// Notices dropped untaken.
+    pub(crate) fn dropped(&self) -> u64 {
+        self.dropped
+    }
+}

@@ -40,22 +40,35 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod binder;
 pub mod binding;
 mod dd;
 mod event;
 mod expiry;
+mod focus;
 pub mod frames;
+mod id_list;
+mod inhibition;
 mod options;
 mod prefetch;
+mod prefilter;
+mod query;
+pub mod reference;
+mod salience;
+mod ses;
 mod slots;
-mod sphere;
+mod spread;
+mod store;
 mod tasks;
 
-pub use event::{Event, EventId, EventInput, Rejection};
+pub use event::{Event, EventId, EventInput, Rejection, RejectionCounts};
+pub use expiry::PURGE_NOTICE_SECS;
+pub use focus::{Binding, Contributor, Focus, Layers, Scan};
 pub use options::{
-    AgeRule, BindingOptions, ContextRule, Decay, HabituationOptions, InhibitionOptions, MAX_AGE_RULES, Metric, OneD, OptionError,
-    SalienceForm, SesOptions, SpmAttention, TemporalBinder,
+    AgeRule, BindingOptions, ContextRule, Decay, HabituationOptions, InhibitionOptions, MAX_AGE_RULES, Metric, OneD,
+    OptionError, SalienceForm, SesOptions, SpmAttention, TemporalBinder,
 };
+pub use query::{Cone, Near, Query};
+pub use ses::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
 pub use ses_dome::{Dome, NodeId};
-pub use sphere::{Binding, Cone, Contributor, Focus, Layers, Near, PURGE_NOTICE_SECS, Query, Scan, Ses};
 pub use tasks::Task;

@@ -78,7 +78,8 @@ pub struct HabituationOptions {
 
 impl HabituationOptions {
     /// The habituation factor `H` after `count` repeats (1 when habituation is off).
-    pub(crate) fn value(&self, count: u32) -> f64 {
+    #[must_use]
+    pub fn value(&self, count: u32) -> f64 {
         if !self.on {
             return 1.0;
         }

@@ -79,7 +79,7 @@ fn task_relevance_follows_the_task_table_at_once_and_does_not_decay() {
     assert!(close(ses.node_salience(node), 1.0 - 16.0 / 30.0, 1e-12));
     assert!(ses.set_task_value("no such task", 1.0, 18.0).is_err());
     assert!(ses.set_task_value("look at person", f64::NAN, 18.0).is_err());
-    assert_eq!(ses.rejected().get("unknown_task"), Some(&1));
+    assert_eq!(ses.rejected().unknown_task, 1);
 }
 
 #[test]
@@ -416,7 +416,7 @@ fn an_event_whose_age_limit_was_shortened_is_purged_once() {
         ses.advance(20.0).unwrap();
         assert_eq!(ses.take_purged(), vec![short], "{decay:?}");
         assert!(ses.event(stays).is_some());
-        let (incremental, scratch) = (ses.salience(), ses.salience_from_scratch());
+        let (incremental, scratch) = (ses.salience(), ses_core::reference::salience(&ses));
         for (k, (a, b)) in incremental.iter().zip(&scratch).enumerate() {
             assert!(close(*a, *b, 1e-9) || (a - b).abs() < 1e-12, "{decay:?}: node {k}: {a} vs {b}");
         }

@@ -123,7 +123,7 @@ proptest! {
                 prop_assert!(e.az_deg > -180.0 && e.az_deg <= 180.0);
             }
         }
-        let counted: u64 = ses.rejected().values().sum();
+        let counted: u64 = ses.rejected().total();
         prop_assert_eq!(counted, refused, "every refusal is counted");
     }
 }
@@ -155,7 +155,7 @@ fn each_kind_of_bad_event_is_refused_with_its_reason() {
     assert!((ses.event(id).unwrap().az_deg - 10.0).abs() < 1e-9);
     let id = ses.post(EventInput { az_deg: -180.0, ..ok() }, 5.0).unwrap();
     assert_eq!(ses.event(id).unwrap().az_deg, 180.0);
-    assert_eq!(ses.rejected().values().sum::<u64>(), 10);
+    assert_eq!(ses.rejected().total(), 10);
 }
 
 /// The age rules applied to an event are kept in a 64-bit mask: a 65th rule is refused when

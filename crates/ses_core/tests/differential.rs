@@ -35,7 +35,7 @@ fn random_event(rng: &mut StdRng) -> EventInput {
 
 fn worst_relative_error(ses: &Ses) -> f64 {
     let incremental = ses.salience();
-    let scratch = ses.salience_from_scratch();
+    let scratch = ses_core::reference::salience(ses);
     let scale = scratch.iter().copied().fold(0.0_f64, f64::max);
     // Relative error per node; values below a millionth of the map's peak (nodes whose every
     // event is about to expire, where the reference's own `1 - Age` has lost its digits) are

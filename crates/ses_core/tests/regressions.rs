@@ -56,7 +56,7 @@ fn seed_257_focus_is_the_most_salient_node_before_binding_effects() {
         }
         let focus = ses.focus(t).unwrap();
         let salience = ses.salience();
-        let scratch = ses.salience_from_scratch();
+        let scratch = ses_core::reference::salience(&ses);
         let best = scratch.iter().copied().fold(0.0_f64, f64::max);
         let scan = ses.scan(t).unwrap();
         assert_eq!(scan.focus, focus, "the scan's focus is the focus at the same time");

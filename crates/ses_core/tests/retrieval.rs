@@ -161,7 +161,7 @@ fn age_limits_change_with_what_was_bound() {
     ses.scan(20.0).unwrap();
     assert_eq!(ses.event(person).unwrap().age_limit_secs, 20.0);
     let s = ses.salience();
-    let r = ses.salience_from_scratch();
+    let r = ses_core::reference::salience(&ses);
     assert!(s.iter().zip(&r).all(|(a, b)| (a - b).abs() <= 1e-12 * b.max(1.0)));
 }
 

@@ -163,7 +163,7 @@ impl InvariantChecker {
             self.map_before_scan = before;
         }
         if self.from_scratch_probability > 0.0 && self.rng.random_bool(self.from_scratch_probability) {
-            let scratch = ses.salience_from_scratch();
+            let scratch = ses_core::reference::salience(ses);
             let scale = scratch.iter().copied().fold(0.0_f64, f64::max);
             let floor = (1e-6 * scale).max(1e-300);
             let mut worst = (0.0_f64, 0usize);
