@@ -179,7 +179,7 @@ fn the_head_follows_the_focus() {
     let mut sim = ses_testbed::ses_sim::sim::Simulation::new(&s, 1).unwrap();
     let focus = ses_testbed::ses_core::Focus {
         t: 0.0,
-        node: ses_testbed::ses_core::NodeId(0),
+        node: ses_testbed::ses_core::NodeId::try_from(0).unwrap(),
         az_deg: 30.0,
         el_deg: 10.0,
         salience: 1.0,

@@ -32,7 +32,7 @@ fn random_input(rng: &mut StdRng, age_limit_secs: f64) -> EventInput {
 /// fraction `one_d` of them have an azimuth only (band spreads, stored explicitly).
 fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
     let mut rng = StdRng::seed_from_u64(1);
-    let options = SesOptions { frequency, ..SesOptions::default() };
+    let options = SesOptions { frequency: frequency.try_into().expect("a frequency"), ..SesOptions::default() };
     let mut ses = Ses::new(options, BindingOptions::default()).expect("valid options");
     let mut t = 1.0;
     for _ in 0..LIVE_EVENTS {
@@ -51,8 +51,11 @@ fn filled(frequency: u32, one_d: f64) -> (Ses, f64, StdRng) {
 /// clock at the last post.
 fn steady_state(frequency: u32, count: u32, dt: f64, age_limit_secs: f64, seed: u64) -> (Ses, f64, Vec<EventInput>) {
     let mut rng = StdRng::seed_from_u64(seed);
-    let mut ses =
-        Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default()).expect("valid options");
+    let mut ses = Ses::new(
+        SesOptions { frequency: frequency.try_into().expect("a frequency"), ..SesOptions::default() },
+        BindingOptions::default(),
+    )
+    .expect("valid options");
     let mut t = 0.0;
     for _ in 0..count {
         t += dt;
@@ -183,10 +186,17 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
         group.bench_function("focus_one_d_third", |b| {
             b.iter(|| {
                 t += 1e-6;
-                black_box(ses.focus(t).expect("time moves forward"))
+                black_box({
+                    ses.advance(t).expect("time moves forward");
+                    ses.focus()
+                })
             });
         });
-        let contributors = ses.focus(t).ok().flatten().map_or(0, |f| f.contributors.len());
+        let contributors = {
+            ses.advance(t).ok();
+            ses.focus()
+        }
+        .map_or(0, |f| f.contributors.len());
         eprintln!("N={frequency}: with a third azimuth-only, the focus has {contributors} contributors");
         // Registering an azimuth-only event (its band: a nearest-node search at every eighth
         // of a node spacing from el -45 to 10 deg, and a kernel from each node found), each
@@ -205,14 +215,20 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     group.bench_function("focus", |b| {
         b.iter(|| {
             t += 1e-6;
-            black_box(ses.focus(t).expect("time moves forward"))
+            black_box({
+                ses.advance(t).expect("time moves forward");
+                ses.focus()
+            })
         });
     });
     // With the contributors in order of share, as the results stream writes them.
     group.bench_function("focus_sorted", |b| {
         b.iter(|| {
             t += 1e-6;
-            let mut focus = ses.focus(t).expect("time moves forward");
+            let mut focus = {
+                ses.advance(t).expect("time moves forward");
+                ses.focus()
+            };
             if let Some(f) = &mut focus {
                 f.sort_by_share();
             }
@@ -222,7 +238,10 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
     group.bench_function("focus_node", |b| {
         b.iter(|| {
             t += 1e-6;
-            black_box(ses.focus_node(t).expect("time moves forward"))
+            black_box({
+                ses.advance(t).expect("time moves forward");
+                ses.focus_node()
+            })
         });
     });
     // Between scans a running robot registers events, each raising the bounds of the blocks
@@ -247,12 +266,19 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             |input| {
                 t += 1e-5;
                 black_box(busy.post(input, t).expect("valid event"));
-                black_box(busy.focus_node(t).expect("time moves forward"))
+                black_box({
+                    busy.advance(t).expect("time moves forward");
+                    busy.focus_node()
+                })
             },
             BatchSize::SmallInput,
         );
     });
-    let contributors = ses.focus(t).ok().flatten().map_or(0, |f| f.contributors.len());
+    let contributors = {
+        ses.advance(t).ok();
+        ses.focus()
+    }
+    .map_or(0, |f| f.contributors.len());
     eprintln!("N={frequency}: the focus has {contributors} contributors");
     group.bench_function("reference_focus_from_scratch", |b| {
         b.iter(|| {
@@ -278,7 +304,7 @@ fn bench_frequency(c: &mut Criterion, frequency: u32) {
             i = (i + 1) % directions.len();
             let (az, el) = directions[i];
             let dome = ses.dome();
-            let centre = dome.nearest_az_el(az, el, Metric::Sphere);
+            let centre = dome.nearest_az_el(az, el, Metric::Sphere).expect("finite angles");
             let ring: HashSet<_> = dome.ring_neighbourhood(centre, 1).iter().map(|r| r.node).collect();
             black_box(ses.events().filter(|e| ring.contains(&e.node)).count())
         });

@@ -8,8 +8,11 @@ use ses_core::{BindingOptions, EventInput, Ses, SesOptions};
 fn main() {
     let frequency = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(14);
     let mut rng = StdRng::seed_from_u64(2);
-    let mut ses =
-        Ses::new(SesOptions { frequency, ..SesOptions::default() }, BindingOptions::default()).expect("valid options");
+    let mut ses = Ses::new(
+        SesOptions { frequency: frequency.try_into().expect("a frequency"), ..SesOptions::default() },
+        BindingOptions::default(),
+    )
+    .expect("valid options");
     let mut t = 0.0;
     let mut focus_nodes = 0_u64;
     for i in 0..60_000 {
@@ -22,9 +25,12 @@ fn main() {
                 .with_tags(["person"]);
         ses.post(input, t).expect("valid event");
         if i % 100 == 0
-            && let Some(f) = ses.focus(t).expect("time moves forward")
+            && let Some(f) = {
+                ses.advance(t).expect("time moves forward");
+                ses.focus()
+            }
         {
-            focus_nodes += u64::from(f.node.0);
+            focus_nodes += u64::from(f.node.get());
         }
     }
     println!("live {} focus checksum {focus_nodes}", ses.live_count());

@@ -5,10 +5,52 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 use ses_dome::NodeId;
 
-/// Identifier of a registered event. Ids increase in posting order and are never reused.
+/// Identifier of a registered event. Ids increase in posting order and are never reused;
+/// the SES hands them out. A raw number read back (from a results stream, a database, a
+/// wire message) becomes one with `EventId::try_from`.
+///
+/// # Example
+/// ```
+/// use ses_core::EventId;
+/// let id = EventId::try_from(17).unwrap();
+/// assert_eq!(id.get(), 17);
+/// assert!(EventId::try_from(u64::MAX).is_err(), "reserved");
+/// ```
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(transparent)]
-pub struct EventId(pub u64);
+#[serde(try_from = "u64", into = "u64")]
+pub struct EventId(u64);
+
+impl EventId {
+    /// The SES's own id `raw` (never `u64::MAX`).
+    pub(crate) const fn new(raw: u64) -> Self {
+        Self(raw)
+    }
+
+    /// The id as a number.
+    #[must_use]
+    pub const fn get(self) -> u64 {
+        self.0
+    }
+}
+
+/// `u64::MAX`, the one number that is not an event id (the SES keeps it for itself).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{0} is not an event id: u64::MAX is reserved")]
+pub struct ReservedEventId(pub u64);
+
+impl TryFrom<u64> for EventId {
+    type Error = ReservedEventId;
+
+    fn try_from(raw: u64) -> Result<Self, ReservedEventId> {
+        if raw == u64::MAX { Err(ReservedEventId(raw)) } else { Ok(Self(raw)) }
+    }
+}
+
+impl From<EventId> for u64 {
+    fn from(id: EventId) -> u64 {
+        id.0
+    }
+}
 
 impl std::fmt::Display for EventId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -198,8 +240,11 @@ pub(crate) fn age(t: f64, t_detect: f64, age_limit_secs: f64) -> f64 {
     (t - t_detect) / age_limit_secs
 }
 
-/// Why an input was refused. Refusals are counted and leave the store untouched.
+/// Why an input was refused: what an SPM reported cannot be stored (spec 3). Refusals are
+/// counted ([`crate::Ses::rejected`]), reported on the results stream, and leave the store
+/// untouched. A mistake in the call itself is a [`UsageError`] instead.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum Rejection {
     /// A required text field is empty.
     #[error("field `{field}` is empty")]
@@ -241,6 +286,27 @@ pub enum Rejection {
         /// Age limit.
         age_limit_secs: f64,
     },
+}
+
+impl Rejection {
+    /// A short stable name of the kind of refusal, for counting and for the results stream.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::EmptyField { .. } => "empty_field",
+            Self::NotFinite { .. } => "not_finite",
+            Self::OutOfRange { .. } => "out_of_range",
+            Self::Future { .. } => "future",
+            Self::ExpiredOnArrival { .. } => "expired_on_arrival",
+        }
+    }
+}
+
+/// A call the SES cannot carry out as asked: the caller's mistake (its clock, a name or id
+/// it does not hold, a value out of range), not a refused input. Nothing changes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum UsageError {
     /// The caller's clock went backwards.
     #[error("time {t} is before the SES clock {now}: time must not go backwards")]
     ClockBackwards {
@@ -248,6 +314,12 @@ pub enum Rejection {
         t: f64,
         /// The SES's time.
         now: f64,
+    },
+    /// A time that is not finite or beyond [`crate::MAX_TIME_SECS`].
+    #[error("time {t} is not a number of seconds within +-1e12")]
+    BadTime {
+        /// The refused time.
+        t: f64,
     },
     /// A task name the task table does not hold.
     #[error("unknown task `{name}`")]
@@ -258,21 +330,51 @@ pub enum Rejection {
     /// An event id the SES does not hold (expired, or never registered).
     #[error("no live event with id {0}")]
     UnknownEvent(EventId),
+    /// An argument outside its range.
+    #[error("`{field}` is {value}: expected {expected}")]
+    BadValue {
+        /// The argument.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The accepted range.
+        expected: &'static str,
+    },
 }
 
-impl Rejection {
-    /// A short stable name of the kind of refusal, for counting.
+impl UsageError {
+    /// A short stable name of the kind of error, as [`Rejection::kind`].
     #[must_use]
     pub fn kind(&self) -> &'static str {
         match self {
-            Self::EmptyField { .. } => "empty_field",
-            Self::NotFinite { .. } => "not_finite",
-            Self::OutOfRange { .. } => "out_of_range",
-            Self::Future { .. } => "future",
-            Self::ExpiredOnArrival { .. } => "expired_on_arrival",
             Self::ClockBackwards { .. } => "clock_backwards",
+            Self::BadTime { .. } => "bad_time",
             Self::UnknownTask { .. } => "unknown_task",
             Self::UnknownEvent(_) => "unknown_event",
+            Self::BadValue { .. } => "out_of_range",
+        }
+    }
+}
+
+/// Why [`crate::Ses::post`] stored nothing: the input was refused, or the call was wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PostError {
+    /// The input was refused (counted).
+    #[error(transparent)]
+    Rejected(#[from] Rejection),
+    /// The call was wrong (its time).
+    #[error(transparent)]
+    Usage(#[from] UsageError),
+}
+
+impl PostError {
+    /// The kind of the refusal or error ([`Rejection::kind`], [`UsageError::kind`]).
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Rejected(r) => r.kind(),
+            Self::Usage(u) => u.kind(),
         }
     }
 }
@@ -291,12 +393,6 @@ pub struct RejectionCounts {
     pub future: u64,
     /// [`Rejection::ExpiredOnArrival`].
     pub expired_on_arrival: u64,
-    /// [`Rejection::ClockBackwards`].
-    pub clock_backwards: u64,
-    /// [`Rejection::UnknownTask`].
-    pub unknown_task: u64,
-    /// [`Rejection::UnknownEvent`].
-    pub unknown_event: u64,
 }
 
 impl RejectionCounts {
@@ -308,9 +404,6 @@ impl RejectionCounts {
             Rejection::OutOfRange { .. } => &mut self.out_of_range,
             Rejection::Future { .. } => &mut self.future,
             Rejection::ExpiredOnArrival { .. } => &mut self.expired_on_arrival,
-            Rejection::ClockBackwards { .. } => &mut self.clock_backwards,
-            Rejection::UnknownTask { .. } => &mut self.unknown_task,
-            Rejection::UnknownEvent(_) => &mut self.unknown_event,
         };
         *counter += 1;
     }
@@ -329,9 +422,6 @@ impl RejectionCounts {
             ("out_of_range", self.out_of_range),
             ("future", self.future),
             ("expired_on_arrival", self.expired_on_arrival),
-            ("clock_backwards", self.clock_backwards),
-            ("unknown_task", self.unknown_task),
-            ("unknown_event", self.unknown_event),
         ]
         .into_iter()
     }

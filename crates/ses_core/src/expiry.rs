@@ -232,7 +232,7 @@ mod tests {
         // event outlived its age because the empty wheel still started at t = 0.
         let mut wheel = ExpiryWheel::default();
         wheel.advance(-90.0, |_| None);
-        wheel.insert(EventId(1), -90.0 + 20.97);
+        wheel.insert(EventId::new(1), -90.0 + 20.97);
         let mut purged = Vec::new();
         wheel.advance(-70.0, |id| {
             purged.push(id);
@@ -243,7 +243,7 @@ mod tests {
             purged.push(id);
             None
         });
-        assert_eq!(purged, [EventId(1)]);
+        assert_eq!(purged, [EventId::new(1)]);
     }
 
     use super::*;
@@ -252,26 +252,26 @@ mod tests {
     fn candidates_come_in_expiry_order_and_only_when_due() {
         let mut wheel = ExpiryWheel::default();
         for (i, t) in [5.0, 0.35, 0.31, 2000.0, 0.33].into_iter().enumerate() {
-            wheel.insert(EventId(i as u64), t);
+            wheel.insert(EventId::new(i as u64), t);
         }
         let mut seen = Vec::new();
         wheel.advance(0.34, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen, [2, 4]);
         wheel.advance(10.0, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen, [2, 4, 1, 0]);
         wheel.advance(1999.0, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen.len(), 4, "the overflow entry is not due yet");
         wheel.advance(2000.5, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen, [2, 4, 1, 0, 3]);
@@ -282,16 +282,16 @@ mod tests {
     fn an_expiry_beyond_the_horizon_is_due_when_the_clock_jumps_to_it() {
         // Scheduled in the overflow map; one advance lands in its bucket, past its time.
         let mut wheel = ExpiryWheel::default();
-        wheel.insert(EventId(1), 2000.0);
-        wheel.insert(EventId(2), 2000.05);
+        wheel.insert(EventId::new(1), 2000.0);
+        wheel.insert(EventId::new(2), 2000.05);
         let mut seen = Vec::new();
         wheel.advance(2000.0, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen, [1], "due at 2000, the other not yet");
         wheel.advance(2000.05, |id| {
-            seen.push(id.0);
+            seen.push(id.get());
             None
         });
         assert_eq!(seen, [1, 2]);
@@ -301,7 +301,7 @@ mod tests {
     #[test]
     fn entries_not_yet_expired_are_scheduled_again() {
         let mut wheel = ExpiryWheel::default();
-        wheel.insert(EventId(1), 1.0);
+        wheel.insert(EventId::new(1), 1.0);
         let mut calls = 0;
         wheel.advance(1.0, |_| {
             calls += 1;

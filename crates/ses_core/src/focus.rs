@@ -41,11 +41,11 @@ impl Focus {
         let mut keys: Vec<u128> = self
             .contributors
             .iter()
-            .map(|c| (u128::from(!total_order_key(c.share)) << 64) | u128::from(c.event.0))
+            .map(|c| (u128::from(!total_order_key(c.share)) << 64) | u128::from(c.event.get()))
             .collect();
         keys.sort_unstable();
         for (c, key) in self.contributors.iter_mut().zip(keys) {
-            *c = Contributor { event: EventId(key as u64), share: from_total_order_key(!((key >> 64) as u64)) };
+            *c = Contributor { event: EventId::new(key as u64), share: from_total_order_key(!((key >> 64) as u64)) };
         }
     }
 
@@ -53,7 +53,7 @@ impl Focus {
     /// is none.
     #[must_use]
     pub fn strongest(&self) -> Option<Contributor> {
-        self.contributors.iter().copied().min_by_key(|c| (!total_order_key(c.share), c.event.0))
+        self.contributors.iter().copied().min_by_key(|c| (!total_order_key(c.share), c.event.get()))
     }
 }
 
@@ -172,7 +172,7 @@ pub(crate) fn layers(store: &Store, spreads: &Spreads, options: &SesOptions, t: 
     for record in store.records.iter().flatten() {
         let decay = options.decay.factor(record.event.age(t));
         let beta = record.task_term(options.salience);
-        for (k, weight) in reach(spreads.hood.as_ref(), &record.spread, record.event.node.0) {
+        for (k, weight) in reach(spreads.hood.as_ref(), &record.spread, record.event.node.get()) {
             layers.incidence[k] += weight * record.alpha * decay;
             layers.task_relevance[k] += weight * beta;
             layers.salience[k] += weight * (record.alpha * decay + beta);

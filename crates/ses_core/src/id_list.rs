@@ -21,7 +21,7 @@ pub(crate) struct IdList {
 }
 
 /// What an [`IdList`] entry moved by its compaction leaves behind: no event has this id.
-const GONE_ID: EventId = EventId(u64::MAX);
+const GONE_ID: EventId = EventId::new(u64::MAX);
 /// Entries an [`IdList`]'s compaction looks at per push: it catches up with the list's end
 /// after a fifteenth as many pushes as there were entries when it started, so it looks at
 /// about as many entries as one pass would.
@@ -96,11 +96,11 @@ mod tests {
         let (mut longest_ratio, mut compactions, mut alive) = (0.0_f64, 0, 0_usize);
         for i in 0..20_000_u64 {
             let before = list.compaction;
-            live.push(EventId(i), i as u32);
-            list.push(EventId(i), &live);
+            live.push(EventId::new(i), i as u32);
+            list.push(EventId::new(i), &live);
             alive += 1;
             if i >= 1_000 && (i - 1_000) % 50 != 0 {
-                live.remove(EventId(i - 1_000));
+                live.remove(EventId::new(i - 1_000));
                 alive -= 1;
             }
             match (before, list.compaction) {
@@ -110,10 +110,10 @@ mod tests {
                 (None, None) => {}
             }
             if i % 101 == 0 {
-                let kept: Vec<u64> = list.ids.iter().filter(|id| live.get(**id).is_some()).map(|id| id.0).collect();
+                let kept: Vec<u64> = list.ids.iter().filter(|id| live.get(**id).is_some()).map(|id| id.get()).collect();
                 let expected: Vec<u64> = (0..=i).filter(|&j| j + 1_000 > i || j % 50 == 0).collect();
                 assert_eq!(kept, expected, "after push {i}");
-                assert!(list.ids.iter().all(|id| *id == GONE_ID || id.0 <= i));
+                assert!(list.ids.iter().all(|id| *id == GONE_ID || id.get() <= i));
             }
             longest_ratio = longest_ratio.max(list.ids.len() as f64 / alive as f64);
         }

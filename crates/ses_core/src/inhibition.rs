@@ -76,7 +76,7 @@ impl Inhibition {
             Some((node, since)) if node == focus.node => {
                 if t - since >= self.options.dwell {
                     let nodes: Vec<u32> =
-                        dome.ring_neighbourhood(node, self.options.radius_edges).iter().map(|r| r.node.0).collect();
+                        dome.ring_neighbourhood(node, self.options.radius_edges).iter().map(|r| r.node.get()).collect();
                     let factor = 1.0 - self.options.strength;
                     for &k in &nodes {
                         self.factor[k as usize] = factor;

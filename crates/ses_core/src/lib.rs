@@ -61,7 +61,7 @@ mod spread;
 mod store;
 mod tasks;
 
-pub use event::{Event, EventId, EventInput, Rejection, RejectionCounts};
+pub use event::{Event, EventId, EventInput, PostError, Rejection, RejectionCounts, ReservedEventId, UsageError};
 pub use expiry::PURGE_NOTICE_SECS;
 pub use focus::{Binding, Contributor, Focus, Layers, Scan};
 pub use options::{
@@ -70,5 +70,5 @@ pub use options::{
 };
 pub use query::{Cone, Near, Query};
 pub use ses::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
-pub use ses_dome::{Dome, NodeId};
+pub use ses_dome::{Dome, Frequency, NodeId};
 pub use tasks::Task;

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-pub use ses_dome::Metric;
+pub use ses_dome::{Frequency, Metric};
 
 /// How incidence decays with an event's age (spec 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -132,7 +132,7 @@ pub struct SpmAttention {
 #[serde(deny_unknown_fields, default)]
 pub struct SesOptions {
     /// Dome frequency N (default: 14, 1962 nodes).
-    pub frequency: u32,
+    pub frequency: Frequency,
     /// Distance metric (default: "sphere").
     pub metric: Metric,
     /// Incidence and task relevance spread to nodes within this many edges (default: 2).
@@ -160,7 +160,7 @@ pub struct SesOptions {
 impl Default for SesOptions {
     fn default() -> Self {
         Self {
-            frequency: 14,
+            frequency: Frequency::SEED,
             metric: Metric::Sphere,
             max_edges: 2,
             edge_factor: true,
@@ -277,13 +277,7 @@ impl SesOptions {
     /// # Errors
     /// The first option out of range, named as in a scenario file.
     pub fn validate(&self) -> Result<(), OptionError> {
-        check(
-            (1..=ses_dome::MAX_FREQUENCY).contains(&self.frequency),
-            "ses.frequency",
-            self.frequency,
-            "an integer in 1..=256",
-        )?;
-        check(self.max_edges <= 3 * self.frequency, "ses.max_edges", self.max_edges, "at most 3 * frequency")?;
+        check(self.max_edges <= 3 * self.frequency.get(), "ses.max_edges", self.max_edges, "at most 3 * frequency")?;
         check(positive(self.a_i), "ses.a_i", self.a_i, "a positive number of square degrees")?;
         check(positive(self.scan_hz), "ses.scan_hz", self.scan_hz, "a positive rate in Hz")?;
         let h = &self.habituation;

@@ -163,7 +163,8 @@ impl<'s> Retrieval<'s> {
     /// into `out` (cleared first), nearest first.
     pub(crate) fn events_near(&self, az_deg: f64, el_deg: f64, rings: u32, out: &mut Vec<EventId>) {
         out.clear();
-        let centre = self.dome.nearest_az_el(az_deg, el_deg, self.metric);
+        // A direction that is not finite has no events near it.
+        let Ok(centre) = self.dome.nearest_az_el(az_deg, el_deg, self.metric) else { return };
         self.spreads.for_each_ring_node(centre, rings, |k| {
             let (front, back) = self.store.by_node[k].as_slices();
             out.extend(front.iter().map(|e| e.0));
@@ -197,7 +198,7 @@ impl<'s> Retrieval<'s> {
             }
         };
         if let Some(near) = q.near {
-            let centre = self.dome.nearest_az_el(near.az_deg, near.el_deg, self.metric);
+            let Ok(centre) = self.dome.nearest_az_el(near.az_deg, near.el_deg, self.metric) else { return };
             self.spreads
                 .for_each_ring_node(centre, near.rings, |k| store.by_node[k].iter().for_each(|&(_, s)| by_slot(s)));
             return;
@@ -214,7 +215,7 @@ impl<'s> Retrieval<'s> {
         {
             // Nodes whose cells can hold a direction inside the cone: those within the cone's
             // angle plus one edge of its axis, found ring by ring.
-            let centre = self.dome.nearest_az_el(cone.az_deg, cone.el_deg, Metric::Sphere);
+            let Ok(centre) = self.dome.nearest_az_el(cone.az_deg, cone.el_deg, Metric::Sphere) else { return };
             let edge_deg = 63.434_948_822_922 / f64::from(self.frequency) / 1.6;
             let rings = ((cone.half_angle_deg.max(0.0) / edge_deg).ceil() as u32).saturating_add(2);
             for r in self.dome.ring_neighbourhood(centre, rings) {

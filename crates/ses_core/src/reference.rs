@@ -64,7 +64,7 @@ pub fn salience(ses: &Ses) -> Vec<f64> {
             if band { (band_nodes(dome, options, event.az_deg), a_i / 2.0) } else { (vec![event.node], a_i) };
         for centre in centres {
             let spread = kernels
-                .entry((centre.0, width.to_bits()))
+                .entry((centre.get(), width.to_bits()))
                 .or_insert_with(|| point_kernel(dome, options, centre, width));
             for &(k, weight) in spread.iter() {
                 out[k] += weight * (alpha * decay + beta);
@@ -123,7 +123,7 @@ fn band_nodes(dome: &Dome, options: &SesOptions, az_deg: f64) -> Vec<NodeId> {
     // (az = 0 on some domes) a sample belongs to whichever cell rounding picks, so the
     // samples must fall on the same elevations bit for bit (atan 2 in degrees, computed,
     // differs in the last place and moved one band's node at frequency 1).
-    let step_deg = 63.434_948_822_922 / f64::from(options.frequency) / 8.0;
+    let step_deg = 63.434_948_822_922 / f64::from(options.frequency.get()) / 8.0;
     let samples = ((BAND_HIGH_DEG - BAND_LOW_DEG) / step_deg).ceil() as u32;
     let mut nodes = Vec::new();
     for s in 0..=samples {
@@ -132,6 +132,8 @@ fn band_nodes(dome: &Dome, options: &SesOptions, az_deg: f64) -> Vec<NodeId> {
             Metric::Sphere => dome.nearest(&ses_dome::unit_from_az_el(az_deg, el), Metric::Sphere),
             Metric::AzEl => dome.nearest_az_el(az_deg, el, Metric::AzEl),
         };
+        // A stored event's azimuth is finite.
+        let Ok(node) = node else { continue };
         if !nodes.contains(&node) {
             nodes.push(node);
         }

@@ -19,7 +19,7 @@ use std::sync::Arc;
 use ses_dome::{Dome, NodeId, wrap_az_deg};
 
 use crate::binder;
-use crate::event::{self, Event, EventId, EventInput, Rejection, RejectionCounts};
+use crate::event::{self, Event, EventId, EventInput, PostError, Rejection, RejectionCounts, UsageError};
 use crate::expiry::{ExpiryWheel, PurgeNotices};
 use crate::focus::{self, Binding, Focus, Layers, Scan};
 use crate::inhibition::Inhibition;
@@ -168,21 +168,19 @@ impl Ses {
         &self.rejected
     }
 
-    fn reject<T>(&mut self, rejection: Rejection) -> Result<T, Rejection> {
+    fn reject<T>(&mut self, rejection: Rejection) -> Result<T, PostError> {
         self.rejected.count(&rejection);
-        Err(rejection)
+        Err(PostError::Rejected(rejection))
     }
 
-    fn check_clock(&mut self, t: f64) -> Result<(), Rejection> {
-        if !t.is_finite() {
-            return self.reject(Rejection::NotFinite { field: "t", value: t.to_string() });
-        }
-        if t.abs() > MAX_TIME_SECS {
-            return self.reject(Rejection::OutOfRange { field: "t", value: t, expected: "seconds within +-1e12" });
+    /// Whether `t` may be the SES's next time: finite, within [`MAX_TIME_SECS`], not before
+    /// the clock.
+    fn check_clock(&self, t: f64) -> Result<(), UsageError> {
+        if !t.is_finite() || t.abs() > MAX_TIME_SECS {
+            return Err(UsageError::BadTime { t });
         }
         if t < self.now {
-            let now = self.now;
-            return self.reject(Rejection::ClockBackwards { t, now });
+            return Err(UsageError::ClockBackwards { t, now: self.now });
         }
         Ok(())
     }
@@ -194,9 +192,10 @@ impl Ses {
     /// storage. Expired events are purged first, as the clock moves to `t_posted`.
     ///
     /// # Errors
-    /// A [`Rejection`] (counted; nothing stored changes) for non-finite or out-of-range
-    /// fields, an event from the future or already expired, or a clock going backwards.
-    pub fn post(&mut self, input: EventInput, t_posted: f64) -> Result<EventId, Rejection> {
+    /// [`PostError::Rejected`] (counted; nothing stored changes) for non-finite or
+    /// out-of-range fields, an event from the future or already expired;
+    /// [`PostError::Usage`] for a time that goes backwards or is not finite.
+    pub fn post(&mut self, input: EventInput, t_posted: f64) -> Result<EventId, PostError> {
         self.check_clock(t_posted)?;
         if let Err(rejection) = event::validate(&input, t_posted) {
             return self.reject(rejection);
@@ -205,17 +204,20 @@ impl Ses {
 
         let az_deg = wrap_az_deg(input.az_deg);
         let band = input.el_deg.is_none() && self.options.one_d == OneD::Band;
-        let node = self.dome.nearest_az_el(az_deg, input.el_deg.unwrap_or(0.0), self.options.metric);
+        // Validated: the azimuth and elevation are finite, so the dome finds a node.
+        let Ok(node) = self.dome.nearest_az_el(az_deg, input.el_deg.unwrap_or(0.0), self.options.metric) else {
+            return self.reject(Rejection::NotFinite { field: "az", value: az_deg.to_string() });
+        };
         let spm_options = self.options.spm.get(&input.spm);
         let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
         let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
         let spread = self.spreads.spread(node, az_deg, band, a_i);
         if let Spread::Table(table) = spread {
-            self.prefetch_reach(node, table);
+            self.prefetch_reach(node.index(), table);
         }
         let t_detect = t_posted - input.latency_secs;
         let expiry = t_detect + input.age_limit_secs;
-        let id = EventId(self.next_id);
+        let id = EventId::new(self.next_id);
         self.next_id += 1;
         let placed = Placed { id, az_deg, node, t_detect, t_posted, spread, jitter_secs };
         let with = Insert { tasks: &self.tasks, habituation: &self.options.habituation };
@@ -229,12 +231,13 @@ impl Ses {
     /// node's sums, the row's weights, the node's event list) on a dome whose sums outgrow
     /// the cache, so that the wait for them overlaps with the rest of the registration
     /// instead of stalling the spread.
-    fn prefetch_reach(&self, node: NodeId, table: u16) {
+    fn prefetch_reach(&self, node: usize, table: u16) {
         if !self.field.wants_prefetch() {
             return;
         }
         let Some(hood) = self.spreads.hood.as_ref() else { return };
-        let row = hood.row(node.index());
+        let (Some(&from), Some(&to)) = (hood.offsets.get(node), hood.offsets.get(node + 1)) else { return };
+        let row = from as usize..to as usize;
         for &k in hood.nodes.get(row.clone()).unwrap_or_default() {
             self.field.prefetch_node(k as usize);
         }
@@ -244,7 +247,7 @@ impl Ses {
                 prefetch(w);
             }
         }
-        if let Some(events) = self.store.at_node(node) {
+        if let Some(events) = self.store.by_node.get(node) {
             prefetch(events);
         }
     }
@@ -258,7 +261,7 @@ impl Ses {
         }
         let Some(hot) = self.store.hot.get(slot as usize) else { return };
         if let Some(table) = hot.table {
-            self.prefetch_reach(NodeId(hot.node), table);
+            self.prefetch_reach(hot.node as usize, table);
         }
         if let Some(record) = self.store.records.get(slot as usize) {
             prefetch_all(record);
@@ -307,8 +310,8 @@ impl Ses {
     /// salience it contributed; inhibited regions whose time is up are released.
     ///
     /// # Errors
-    /// [`Rejection::ClockBackwards`] or [`Rejection::NotFinite`] (counted; nothing changes).
-    pub fn advance(&mut self, t: f64) -> Result<(), Rejection> {
+    /// [`UsageError::ClockBackwards`] or [`UsageError::BadTime`] (nothing changes).
+    pub fn advance(&mut self, t: f64) -> Result<(), UsageError> {
         self.check_clock(t)?;
         self.advance_unchecked(t);
         Ok(())
@@ -401,17 +404,17 @@ impl Ses {
     /// expiry; an event whose age reaches 1 under the new limit is purged now.
     ///
     /// # Errors
-    /// [`Rejection::UnknownEvent`] or [`Rejection::OutOfRange`] for a limit that is not
-    /// positive and finite.
-    pub fn set_age_limit(&mut self, id: EventId, age_limit_secs: f64) -> Result<(), Rejection> {
+    /// [`UsageError::UnknownEvent`], or [`UsageError::BadValue`] for a limit outside
+    /// [1e-6, 1e12] seconds (nothing changes).
+    pub fn set_age_limit(&mut self, id: EventId, age_limit_secs: f64) -> Result<(), UsageError> {
         if !(event::MIN_AGE_LIMIT_SECS..=event::MAX_AGE_LIMIT_SECS).contains(&age_limit_secs) {
-            return self.reject(Rejection::OutOfRange {
+            return Err(UsageError::BadValue {
                 field: "age_limit",
                 value: age_limit_secs,
                 expected: "seconds in [1e-6, 1e12]",
             });
         }
-        let Some(slot) = self.store.slot(id) else { return self.reject(Rejection::UnknownEvent(id)) };
+        let Some(slot) = self.store.slot(id) else { return Err(UsageError::UnknownEvent(id)) };
         self.reweight(slot, |r| r.event.age_limit_secs = age_limit_secs);
         let now = self.now;
         if let Some(record) = self.store.records[slot as usize].as_ref() {
@@ -461,15 +464,15 @@ impl Ses {
     /// habituation.
     ///
     /// # Errors
-    /// [`Rejection::UnknownTask`], a value that is negative or not finite, or a clock going
-    /// backwards (all counted; nothing changes).
-    pub fn set_task_value(&mut self, name: &str, value: f64, t: f64) -> Result<(), Rejection> {
+    /// [`UsageError::UnknownTask`], [`UsageError::BadValue`] for a value that is negative or
+    /// not finite, or a time that goes backwards (nothing changes).
+    pub fn set_task_value(&mut self, name: &str, value: f64, t: f64) -> Result<(), UsageError> {
         self.check_clock(t)?;
         let Some(i) = self.tasks.index(name) else {
-            return self.reject(Rejection::UnknownTask { name: name.to_owned() });
+            return Err(UsageError::UnknownTask { name: name.to_owned() });
         };
         if !(value.is_finite() && value >= 0.0) {
-            return self.reject(Rejection::OutOfRange { field: "value", value, expected: "a task weight >= 0" });
+            return Err(UsageError::BadValue { field: "value", value, expected: "a task weight >= 0" });
         }
         self.advance_unchecked(t);
         self.tasks.set_value(i, value, t);
@@ -511,29 +514,32 @@ impl Ses {
         focus::layers(&self.store, &self.spreads, &self.options, self.now)
     }
 
-    /// The node of highest salience at time `t` (ties: lowest id), after purging what has
-    /// expired by then; `None` when the highest salience is 0.
-    ///
-    /// # Errors
-    /// A clock going backwards or a non-finite time (counted).
-    pub fn focus(&mut self, t: f64) -> Result<Option<Focus>, Rejection> {
-        let Some((node, salience)) = self.focus_node(t)? else { return Ok(None) };
-        let contributors = focus::contributors(&self.store, &self.spreads, node.index(), self.now, self.options.decay);
-        let n = self.dome.node(node);
-        Ok(Some(Focus { t, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }))
+    /// The focus of attention at the SES's present time ([`Ses::now`]): the node of highest
+    /// salience (ties: lowest id) with every contributor's share, `None` when the highest
+    /// salience is 0. A read: it changes nothing (move the clock with [`Ses::advance`], or
+    /// scan with [`Ses::scan`], which also binds). The search skips blocks of nodes by the
+    /// bounds the last scan tightened: reads between scans cost a little more the more
+    /// events were registered since.
+    #[must_use]
+    pub fn focus(&self) -> Option<Focus> {
+        let (node, salience) = self.focus_node()?;
+        Some(self.focus_at(node, salience))
     }
 
-    /// Where to look: the node and salience [`Ses::focus`] would give at time `t`, without
-    /// collecting its contributors (which costs more than finding the node when many events
-    /// reach it). For a head that follows the focus faster than events are bound.
-    ///
-    /// # Errors
-    /// A clock going backwards or a non-finite time (counted).
-    pub fn focus_node(&mut self, t: f64) -> Result<Option<(NodeId, f64)>, Rejection> {
-        self.check_clock(t)?;
-        self.advance_unchecked(t);
-        let winner = self.field.winner(self.now, self.inhibition.factors(), self.inhibition.on());
-        Ok(winner.map(|(k, salience)| (NodeId(k as u32), salience)))
+    /// Where to look: the node and salience [`Ses::focus`] would give, without collecting
+    /// its contributors (which costs more than finding the node when many events reach it).
+    /// For a head that follows the focus faster than events are bound.
+    #[must_use]
+    pub fn focus_node(&self) -> Option<(NodeId, f64)> {
+        let winner = self.field.winner_read(self.now, self.inhibition.factors(), self.inhibition.on());
+        winner.and_then(|(k, salience)| Some((self.dome.node_id(k as u32).ok()?, salience)))
+    }
+
+    /// The focus at `node`, found with `salience`, and its contributors.
+    fn focus_at(&self, node: NodeId, salience: f64) -> Focus {
+        let contributors = focus::contributors(&self.store, &self.spreads, node.index(), self.now, self.options.decay);
+        let n = self.dome.node(node);
+        Focus { t: self.now, node, az_deg: n.az_deg, el_deg: n.el_deg, salience, contributors }
     }
 
     // Binding.
@@ -543,9 +549,14 @@ impl Ses {
     /// evaluator, then the effects of what was bound (age rules, habituation boost).
     ///
     /// # Errors
-    /// A clock going backwards or a non-finite time (counted).
-    pub fn scan(&mut self, t: f64) -> Result<Scan, Rejection> {
-        let focus = self.focus(t)?;
+    /// A time that goes backwards or is not finite (nothing changes).
+    pub fn scan(&mut self, t: f64) -> Result<Scan, UsageError> {
+        self.check_clock(t)?;
+        self.advance_unchecked(t);
+        let winner = self.field.winner(self.now, self.inhibition.factors(), self.inhibition.on());
+        let focus = winner
+            .and_then(|(k, salience)| Some((self.dome.node_id(k as u32).ok()?, salience)))
+            .map(|(node, salience)| self.focus_at(node, salience));
         self.inhibition.track(focus.as_ref(), t, &self.dome);
         let Some(focus) = focus else { return Ok(Scan::default()) };
         let binding = binder::bind(&self.store, &focus, &self.binding_options);
@@ -603,7 +614,7 @@ impl Ses {
             spreads: &self.spreads,
             dome: &self.dome,
             metric: self.options.metric,
-            frequency: self.options.frequency,
+            frequency: self.options.frequency.get(),
             now: self.now,
         }
     }

@@ -42,9 +42,9 @@ impl SlotIndex {
     /// `slot`.
     pub(crate) fn push(&mut self, id: EventId, slot: u32) {
         if self.window.is_empty() {
-            self.first = id.0;
+            self.first = id.get();
         }
-        debug_assert_eq!(id.0, self.first + self.window.len() as u64, "ids come in order");
+        debug_assert_eq!(id.get(), self.first + self.window.len() as u64, "ids come in order");
         self.window.push_back(slot);
         self.live_in_window += 1;
         while self.window.len() > 2 * self.live_in_window + WINDOW_SLACK {
@@ -60,16 +60,16 @@ impl SlotIndex {
 
     /// The slot of a live event.
     pub(crate) fn get(&self, id: EventId) -> Option<u32> {
-        match id.0.checked_sub(self.first) {
+        match id.get().checked_sub(self.first) {
             Some(i) => self.window.get(usize::try_from(i).ok()?).copied().filter(|&s| s != GONE),
-            None => self.passed.get(&id.0).copied(),
+            None => self.passed.get(&id.get()).copied(),
         }
     }
 
     /// Forgets a purged event.
     pub(crate) fn remove(&mut self, id: EventId) {
-        let Some(i) = id.0.checked_sub(self.first) else {
-            self.passed.remove(&id.0);
+        let Some(i) = id.get().checked_sub(self.first) else {
+            self.passed.remove(&id.get());
             if self.passed_order.len() > 2 * self.passed.len() + 64 {
                 let passed = &self.passed;
                 self.passed_order.retain(|id| passed.contains_key(id));
@@ -112,23 +112,23 @@ mod tests {
     #[test]
     fn a_long_lived_event_does_not_hold_the_window_back() {
         let mut index = SlotIndex::default();
-        index.push(EventId(0), 7);
+        index.push(EventId::new(0), 7);
         // 100,000 short-lived events after it, about ten alive at a time.
         for id in 1..100_000_u64 {
-            index.push(EventId(id), (id % 16) as u32);
+            index.push(EventId::new(id), (id % 16) as u32);
             assert!(index.window.len() <= 2 * index.live_in_window + WINDOW_SLACK);
             if id > 10 {
-                index.remove(EventId(id - 10));
+                index.remove(EventId::new(id - 10));
             }
         }
-        assert_eq!(index.get(EventId(0)), Some(7), "the long-lived event is still found");
+        assert_eq!(index.get(EventId::new(0)), Some(7), "the long-lived event is still found");
         assert_eq!(index.passed.len(), 1);
         assert!(index.heap_bytes() < 64 * 1024, "{} bytes", index.heap_bytes());
         let live: Vec<u32> = index.iter().collect();
         assert_eq!(live.len(), 11);
         assert_eq!(live[0], 7, "id order: the passed event first");
-        index.remove(EventId(0));
-        assert_eq!(index.get(EventId(0)), None);
+        index.remove(EventId::new(0));
+        assert_eq!(index.get(EventId::new(0)), None);
         assert!(index.passed.is_empty());
     }
 
@@ -145,7 +145,7 @@ mod tests {
             state
         };
         for id in 0..20_000_u64 {
-            index.push(EventId(id), id as u32);
+            index.push(EventId::new(id), id as u32);
             reference.insert(id, id as u32);
             assert!(index.window.len() <= 2 * index.live_in_window + WINDOW_SLACK);
             // Remove a random live event, or none.
@@ -153,10 +153,10 @@ mod tests {
                 let nth = (next() % reference.len() as u64) as usize;
                 let victim = *reference.keys().nth(nth).unwrap_or(&0);
                 reference.remove(&victim);
-                index.remove(EventId(victim));
+                index.remove(EventId::new(victim));
             }
             let probe = next() % (id + 1);
-            assert_eq!(index.get(EventId(probe)), reference.get(&probe).copied(), "id {probe} after {id}");
+            assert_eq!(index.get(EventId::new(probe)), reference.get(&probe).copied(), "id {probe} after {id}");
         }
         assert!(index.iter().eq(reference.values().copied()));
     }

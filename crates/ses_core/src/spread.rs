@@ -89,7 +89,7 @@ impl Spreads {
             metric: options.metric,
             max_edges: options.max_edges,
             edge_factor: options.edge_factor,
-            frequency: options.frequency,
+            frequency: options.frequency.get(),
             band_scratch: BandScratch::default(),
         };
         for a_i in std::iter::once(options.a_i).chain(options.spm.values().filter_map(|s| s.a_i)) {
@@ -152,7 +152,7 @@ impl Spreads {
             .iter()
             .map(|r| {
                 let d = self.dome.distance_deg(node, r.node, self.metric);
-                (r.node.0, self.kernel_weight(r.hops, d * d, a_i))
+                (r.node.get(), self.kernel_weight(r.hops, d * d, a_i))
             })
             .collect();
         out.sort_unstable_by_key(|e| e.0);
@@ -237,6 +237,8 @@ impl Spreads {
                 }
                 Metric::AzEl => self.dome.nearest_az_el(az_deg, el, Metric::AzEl),
             };
+            // The azimuth was validated, and every sample's elevation is finite.
+            let Ok(node) = node else { continue };
             if nodes.last() != Some(&node) && !nodes.contains(&node) {
                 nodes.push(node);
             }
@@ -322,11 +324,10 @@ fn build_neighbourhoods(dome: &Dome, max_edges: u32, metric: Metric) -> Option<N
         kernels: Vec::new(),
     };
     hood.offsets.push(0);
-    for j in 0..n {
-        let centre = NodeId(j as u32);
+    for centre in dome.node_ids() {
         for r in dome.ring_neighbourhood(centre, max_edges) {
             let d = dome.distance_deg(centre, r.node, metric);
-            hood.nodes.push(r.node.0);
+            hood.nodes.push(r.node.get());
             hood.hops.push(r.hops as u8);
             hood.dist2_deg2.push(d * d);
         }

@@ -248,7 +248,7 @@ impl Store {
             age_limit_secs: event.age_limit_secs,
             alpha: habituation,
             beta: 0.0,
-            node: node.0,
+            node: node.get(),
             table: match *spread {
                 Spread::Table(table) => Some(table),
                 Spread::Explicit(_) => None,
@@ -295,11 +295,6 @@ impl Store {
         slots.sort_unstable();
         slots.dedup();
         slots
-    }
-
-    /// The events registered at a node, as (id, slot), in id order.
-    pub(crate) fn at_node(&self, node: NodeId) -> Option<&VecDeque<(EventId, u32)>> {
-        self.by_node.get(node.index())
     }
 
     /// Approximate heap bytes held per live event (records, spreads, text fields, index

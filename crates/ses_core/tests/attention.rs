@@ -77,9 +77,12 @@ fn task_relevance_follows_the_task_table_at_once_and_does_not_decay() {
     assert!(close(ses.node_salience(node), 0.5 + 3.0, 1e-12));
     ses.set_task_value("look at person", 0.0, 17.0).unwrap();
     assert!(close(ses.node_salience(node), 1.0 - 16.0 / 30.0, 1e-12));
-    assert!(ses.set_task_value("no such task", 1.0, 18.0).is_err());
+    let unknown = ses.set_task_value("no such task", 1.0, 18.0).unwrap_err();
+    assert_eq!(unknown, ses_core::UsageError::UnknownTask { name: "no such task".into() });
+    assert_eq!(unknown.to_string(), "unknown task `no such task`");
     assert!(ses.set_task_value("look at person", f64::NAN, 18.0).is_err());
-    assert_eq!(ses.rejected().unknown_task, 1);
+    // Wrong calls are the caller's mistakes, not refused inputs: they are not counted.
+    assert_eq!(ses.rejected().total(), 0);
 }
 
 #[test]
@@ -172,15 +175,26 @@ fn the_three_salience_forms() {
 #[test]
 fn focus_is_the_most_salient_node_with_contributor_shares() {
     let mut ses = ses(SesOptions::default());
-    assert_eq!(ses.focus(0.5).unwrap(), None, "nothing salient: no winner");
+    assert_eq!(
+        {
+            ses.advance(0.5).unwrap();
+            ses.focus()
+        },
+        None,
+        "nothing salient: no winner"
+    );
     let a = ses.post(EventInput::new("ir", "ir", 30.0, Some(0.0)), 1.0).unwrap();
     let b = ses.post(EventInput::new("sound", "sound", 31.0, Some(0.0)), 1.0).unwrap();
     ses.post(EventInput::new("colour", "visual", -60.0, Some(0.0)), 1.0).unwrap();
-    let focus = ses.focus(1.5).unwrap().expect("a winner");
+    let focus = {
+        ses.advance(1.5).unwrap();
+        ses.focus()
+    }
+    .expect("a winner");
     let salience = ses.salience();
     let (best, best_s) =
         salience.iter().enumerate().fold((0, f64::MIN), |acc, (k, &s)| if s > acc.1 { (k, s) } else { acc });
-    assert_eq!(focus.node, NodeId(best as u32));
+    assert_eq!(focus.node, NodeId::try_from(best as u32).unwrap());
     assert!(close(focus.salience, best_s, 1e-12));
     let ids: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
     assert!(ids.contains(&a) && ids.contains(&b) && ids.len() == 2);
@@ -195,7 +209,11 @@ fn a_lone_contributor_has_the_whole_share() {
         let mut ses = ses(SesOptions { decay, ..SesOptions::default() });
         let id = ses.post(EventInput::new("ir", "ir", 12.3, Some(4.5)).with_age_limit(7.0), 1.0).unwrap();
         for t in [1.0, 2.7, 6.9] {
-            let focus = ses.focus(t).unwrap().expect("a winner");
+            let focus = {
+                ses.advance(t).unwrap();
+                ses.focus()
+            }
+            .expect("a winner");
             assert_eq!(focus.contributors, [ses_core::Contributor { event: id, share: 1.0 }], "{decay:?} at {t}");
         }
     }
@@ -220,7 +238,11 @@ fn contributors_come_nearest_first_and_sort_by_share() {
     let near = ses.post(EventInput::new("ir", "ir", az1, Some(el1)), 1.0).unwrap();
     // A second event at the centre with a larger share than the first (less decayed).
     let late = ses.post(EventInput::new("colour", "visual", 30.0, Some(0.0)), 2.0).unwrap();
-    let mut focus = ses.focus(2.0).unwrap().expect("a winner");
+    let mut focus = {
+        ses.advance(2.0).unwrap();
+        ses.focus()
+    }
+    .expect("a winner");
     assert_eq!(focus.node, node);
     let gathered: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
     assert_eq!(gathered, [centre, late, near, far, band], "winner's events, then hop by hop, then bands");
@@ -255,7 +277,11 @@ fn one_dimensional_events_are_contributors_wherever_their_band_reaches() {
     }
     // The focus sits on the bands, where they overlap a point event.
     let point = ses.post(EventInput::new("colour", "visual", 41.0, Some(-20.0)), 1.0).unwrap();
-    let focus = ses.focus(1.5).unwrap().expect("a winner");
+    let focus = {
+        ses.advance(1.5).unwrap();
+        ses.focus()
+    }
+    .expect("a winner");
     let ids: Vec<_> = focus.contributors.iter().map(|c| c.event).collect();
     assert!(ids.contains(&point), "{ids:?}");
     assert!(one_d.iter().all(|id| ids.contains(id)), "every band reaches the focus: {ids:?}");
@@ -264,7 +290,11 @@ fn one_dimensional_events_are_contributors_wherever_their_band_reaches() {
     // Purged band events leave the list.
     ses.advance(100.0).unwrap();
     let late = ses.post(EventInput::new("sound", "sound", 41.0, None), 100.0).unwrap();
-    let focus = ses.focus(100.0).unwrap().expect("a winner");
+    let focus = {
+        ses.advance(100.0).unwrap();
+        ses.focus()
+    }
+    .expect("a winner");
     assert_eq!(focus.contributors.iter().map(|c| c.event).collect::<Vec<_>>(), [late]);
 }
 
@@ -272,12 +302,16 @@ fn one_dimensional_events_are_contributors_wherever_their_band_reaches() {
 fn ties_go_to_the_lowest_node_id() {
     let mut ses = ses(SesOptions::default());
     // The same event at two nodes far apart: equal salience.
-    let n1 = ses.dome().node(NodeId(100)).clone();
-    let n2 = ses.dome().node(NodeId(900)).clone();
+    let n1 = ses.dome().node(NodeId::try_from(100).unwrap()).clone();
+    let n2 = ses.dome().node(NodeId::try_from(900).unwrap()).clone();
     ses.post(EventInput::new("a", "ir", n2.az_deg, Some(n2.el_deg)), 1.0).unwrap();
     ses.post(EventInput::new("b", "ir", n1.az_deg, Some(n1.el_deg)), 1.0).unwrap();
-    let focus = ses.focus(1.0).unwrap().unwrap();
-    assert_eq!(focus.node, NodeId(100));
+    let focus = {
+        ses.advance(1.0).unwrap();
+        ses.focus()
+    }
+    .unwrap();
+    assert_eq!(focus.node, NodeId::try_from(100).unwrap());
 }
 
 #[test]
@@ -289,7 +323,7 @@ fn one_dimensional_events_spread_along_the_band_or_the_horizon() {
     let node = band.event(a).unwrap().node;
     assert_eq!(node, horizon.event(b).unwrap().node, "registered once at el = 0");
     assert!(band.dome().node(node).el_deg.abs() < 3.0);
-    let low = band.dome().nearest_az_el(45.0, -40.0, ses_core::Metric::Sphere);
+    let low = band.dome().nearest_az_el(45.0, -40.0, ses_core::Metric::Sphere).unwrap();
     assert!(band.node_salience(low) > 0.5, "the band reaches el = -40");
     assert_eq!(horizon.node_salience(low), 0.0, "the horizon spread does not");
     assert_eq!(band.event(a).unwrap().el_deg, None);
@@ -301,7 +335,11 @@ fn a_band_spreads_from_every_node_its_samples_are_nearest() {
     // of an eighth of the node spacing), each spreading a point kernel with a_I halved. Found
     // here with the dome's public nearest-node query at every sample.
     for (frequency, metric) in [(5, Metric::Sphere), (14, Metric::Sphere), (23, Metric::Sphere), (14, Metric::AzEl)] {
-        let base = SesOptions { frequency, metric, ..SesOptions::default() };
+        let base = SesOptions {
+            frequency: ses_core::Frequency::try_from(frequency).unwrap(),
+            metric,
+            ..SesOptions::default()
+        };
         let half = SpmAttention { a_i: Some(base.a_i / 2.0), jitter: None };
         let options = SesOptions { spm: [("probe".to_string(), half)].into(), ..base };
         let mut band = ses(options.clone());
@@ -315,7 +353,7 @@ fn a_band_spreads_from_every_node_its_samples_are_nearest() {
             band.post(EventInput::new("sound", "sound", az, None).with_age_limit(1.0), t).unwrap();
             let mut nodes: Vec<NodeId> = Vec::new();
             for s in 0..=steps {
-                let node = band.dome().nearest_az_el(az, (-45.0 + f64::from(s) * step).min(10.0), metric);
+                let node = band.dome().nearest_az_el(az, (-45.0 + f64::from(s) * step).min(10.0), metric).unwrap();
                 if !nodes.contains(&node) {
                     nodes.push(node);
                 }
@@ -420,6 +458,13 @@ fn an_event_whose_age_limit_was_shortened_is_purged_once() {
         for (k, (a, b)) in incremental.iter().zip(&scratch).enumerate() {
             assert!(close(*a, *b, 1e-9) || (a - b).abs() < 1e-12, "{decay:?}: node {k}: {a} vs {b}");
         }
-        assert!(ses.focus_node(20.0).unwrap().is_some(), "{decay:?}: the remaining event is salient");
+        assert!(
+            {
+                ses.advance(20.0).unwrap();
+                ses.focus_node()
+            }
+            .is_some(),
+            "{decay:?}: the remaining event is salient"
+        );
     }
 }

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)] // a test fails loudly on purpose
 
 use proptest::prelude::*;
-use ses_core::{BindingOptions, Cone, EventInput, NodeId, Query, Rejection, Ses, SesOptions};
+use ses_core::{BindingOptions, Cone, EventInput, NodeId, PostError, Query, Ses, SesOptions, UsageError};
 
 fn any_f64() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -74,7 +74,7 @@ fn any_op() -> impl Strategy<Value = Op> {
 
 /// What must not change when an input is refused.
 fn snapshot(ses: &Ses) -> (usize, Vec<u64>, Vec<u64>, f64) {
-    let ids = ses.events().map(|e| e.id.0).collect();
+    let ids = ses.events().map(|e| e.id.get()).collect();
     let salience = ses.salience().iter().map(|s| s.to_bits()).collect();
     (ses.live_count(), ids, salience, ses.now())
 }
@@ -84,34 +84,41 @@ proptest! {
 
     #[test]
     fn arbitrary_operations_never_panic_and_refusals_change_nothing(ops in proptest::collection::vec(any_op(), 1..40)) {
-        let options = SesOptions { frequency: 4, ..SesOptions::default() };
+        let options = SesOptions { frequency: ses_core::Frequency::try_from(4).unwrap(), ..SesOptions::default() };
         let mut ses = Ses::new(options, BindingOptions::default()).unwrap();
         ses.define_task("look", &["person", "ir"]);
         let mut refused = 0_u64;
         for op in ops {
             let before = snapshot(&ses);
-            let result: Result<(), Rejection> = match op {
+            // Refused inputs are counted; wrong calls (a clock going backwards, an unknown
+            // task or event, a value out of range) are not. Neither changes the store.
+            let result: Result<(), PostError> = match op {
                 Op::Post(e, t) => ses.post(e, t).map(|_| ()),
-                Op::Advance(t) => ses.advance(t),
-                Op::Scan(t) => ses.scan(t).map(|scan| {
+                Op::Advance(t) => ses.advance(t).map_err(PostError::from),
+                Op::Scan(t) => ses.scan(t).map_err(PostError::from).map(|scan| {
                     if let Some(f) = scan.focus {
                         assert!(f.node.index() < ses.dome().node_count());
                         assert!(f.salience.is_finite() && f.salience > 0.0);
                     }
                 }),
-                Op::Task(name, value, t) => ses.set_task_value(&name, value, t),
-                Op::AgeLimit(id, l) => ses.set_age_limit(ses_core::EventId(id), l),
+                Op::Task(name, value, t) => ses.set_task_value(&name, value, t).map_err(PostError::from),
+                Op::AgeLimit(id, l) => match ses_core::EventId::try_from(id) {
+                    Ok(id) => ses.set_age_limit(id, l).map_err(PostError::from),
+                    Err(_) => Ok(()), // u64::MAX is not an id: nothing to call
+                },
                 Op::Query(s, az, el, k) => {
                     let _ = ses.query(&Query::default().near(az, el, k).spm(&s));
                     let _ = ses.query(&Query::default().cone(Cone { az_deg: az, el_deg: el, half_angle_deg: el }));
-                    let _ = ses.query(&Query::default().node(NodeId(k * 7)).between(az, el));
+                    if let Ok(node) = NodeId::try_from(k.saturating_mul(7)) {
+                        let _ = ses.query(&Query::default().node(node).between(az, el));
+                    }
                     let mut out = Vec::new();
                     ses.events_near(az, el, k, &mut out);
                     Ok(())
                 }
             };
-            if result.is_err() {
-                refused += 1;
+            if let Err(error) = result {
+                refused += u64::from(matches!(error, PostError::Rejected(_)));
                 prop_assert_eq!(snapshot(&ses), before, "a refusal changed the store");
             }
             for s in ses.salience() {
@@ -148,14 +155,16 @@ fn each_kind_of_bad_event_is_refused_with_its_reason() {
         assert_eq!(err.kind(), kind, "{err}");
     }
     ses.post(ok(), 5.0).unwrap();
-    assert_eq!(ses.post(ok(), 4.0).unwrap_err().kind(), "clock_backwards");
+    let backwards = ses.post(ok(), 4.0).unwrap_err();
+    assert!(matches!(backwards, PostError::Usage(UsageError::ClockBackwards { .. })), "{backwards}");
     assert_eq!(ses.live_count(), 1);
     // Azimuth is wrapped, not refused.
     let id = ses.post(EventInput { az_deg: 370.0, ..ok() }, 5.0).unwrap();
     assert!((ses.event(id).unwrap().az_deg - 10.0).abs() < 1e-9);
     let id = ses.post(EventInput { az_deg: -180.0, ..ok() }, 5.0).unwrap();
     assert_eq!(ses.event(id).unwrap().az_deg, 180.0);
-    assert_eq!(ses.rejected().total(), 10);
+    // The nine refused inputs are counted; the wrong clock was the caller's mistake.
+    assert_eq!(ses.rejected().total(), 9);
 }
 
 /// The age rules applied to an event are kept in a 64-bit mask: a 65th rule is refused when

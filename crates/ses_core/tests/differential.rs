@@ -97,7 +97,10 @@ fn run_day(
             // The pruned focus search finds the exact argmax (ties: lowest id) of the map.
             let map = ses.salience();
             let argmax = map.iter().enumerate().fold((0, 0.0), |best, (k, &s)| if s > best.1 { (k, s) } else { best });
-            let found = ses.focus_node(t).unwrap();
+            let found = {
+                ses.advance(t).unwrap();
+                ses.focus_node()
+            };
             assert_eq!(found.map(|(node, _)| node.index()), (argmax.1 > 0.0).then_some(argmax.0), "focus at t = {t}");
             let mut live = 0;
             for e in ses.events() {
@@ -108,7 +111,10 @@ fn run_day(
             assert_eq!(live, ses.live_count());
             // Every event that reaches the focus is among its contributors: their shares add
             // up to the node's salience.
-            if let Some(focus) = ses.focus(t).unwrap() {
+            if let Some(focus) = {
+                ses.advance(t).unwrap();
+                ses.focus()
+            } {
                 let sum: f64 = focus.contributors.iter().map(|c| c.share).sum();
                 assert!((sum - 1.0).abs() < 1e-6, "shares at the focus add up to {sum} at t = {t}");
             }
@@ -130,7 +136,13 @@ fn incremental_salience_matches_recomputation_over_a_simulated_day() {
     .into_iter()
     .enumerate()
     {
-        let options = SesOptions { frequency: 8, decay, salience, one_d, ..SesOptions::default() };
+        let options = SesOptions {
+            frequency: ses_core::Frequency::try_from(8).unwrap(),
+            decay,
+            salience,
+            one_d,
+            ..SesOptions::default()
+        };
         let binding = BindingOptions {
             temporal: TemporalBinder::Gated,
             age_rules: vec![ses_core::AgeRule { when: vec!["green".into(), "ir".into()], factor: 0.5 }],
@@ -155,7 +167,8 @@ fn incremental_salience_matches_recomputation_under_dense_streams() {
 #[test]
 fn long_lived_events_and_quiet_spells_keep_salience_and_purges_exact() {
     for decay in [Decay::Linear, Decay::Exponential] {
-        let options = SesOptions { frequency: 8, decay, ..SesOptions::default() };
+        let options =
+            SesOptions { frequency: ses_core::Frequency::try_from(8).unwrap(), decay, ..SesOptions::default() };
         let (worst, checks) = run_day(31, options, BindingOptions::default(), 86_400.0, 2.0, true);
         eprintln!("{decay:?}: {checks} checks, worst relative error {worst:e}");
         assert!(checks > 100, "{checks}");

@@ -14,7 +14,7 @@ use ses_core::{AgeRule, BindingOptions, Decay, EventInput, Ses, SesOptions, Temp
 #[test]
 fn seed_257_focus_is_the_most_salient_node_before_binding_effects() {
     let mut options = SesOptions {
-        frequency: 8,
+        frequency: ses_core::Frequency::try_from(8).unwrap(),
         max_edges: 3,
         edge_factor: false,
         a_i: 255.53791851985216,
@@ -54,7 +54,10 @@ fn seed_257_focus_is_the_most_salient_node_before_binding_effects() {
             ses.post(ir.clone(), 1.7443315658622454).unwrap();
             posted[1] = true;
         }
-        let focus = ses.focus(t).unwrap();
+        let focus = {
+            ses.advance(t).unwrap();
+            ses.focus()
+        };
         let salience = ses.salience();
         let scratch = ses_core::reference::salience(&ses);
         let best = scratch.iter().copied().fold(0.0_f64, f64::max);
@@ -64,11 +67,11 @@ fn seed_257_focus_is_the_most_salient_node_before_binding_effects() {
         match focus {
             Some(f) => {
                 assert!(
-                    scratch[f.node.0 as usize] >= best * (1.0 - 1e-12),
+                    scratch[f.node.get() as usize] >= best * (1.0 - 1e-12),
                     "t = {t}: focus {:?} has {} (incremental {}), the best node has {best}",
                     f.node,
-                    scratch[f.node.0 as usize],
-                    salience[f.node.0 as usize]
+                    scratch[f.node.get() as usize],
+                    salience[f.node.get() as usize]
                 );
             }
             None => assert_eq!(best, 0.0, "t = {t}: no focus, the best node has {best}"),

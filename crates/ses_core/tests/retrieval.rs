@@ -34,7 +34,7 @@ fn filled(seed: u64, count: usize) -> Ses {
 }
 
 fn ids(events: &[&ses_core::Event]) -> Vec<u64> {
-    events.iter().map(|e| e.id.0).collect()
+    events.iter().map(|e| e.id.get()).collect()
 }
 
 #[test]
@@ -42,7 +42,7 @@ fn every_kind_of_query_equals_a_brute_force_filter() {
     let ses = filled(3, 3000);
     let all: Vec<&ses_core::Event> = ses.events().collect();
     let check = |q: Query<'_>, keep: &dyn Fn(&ses_core::Event) -> bool| {
-        let expected: Vec<u64> = all.iter().filter(|e| keep(e)).map(|e| e.id.0).collect();
+        let expected: Vec<u64> = all.iter().filter(|e| keep(e)).map(|e| e.id.get()).collect();
         assert_eq!(ids(&ses.query(&q)), expected, "{q:?}");
     };
     check(Query::default().spm("face_detection"), &|e| e.spm == "face_detection");
@@ -58,7 +58,7 @@ fn every_kind_of_query_equals_a_brute_force_filter() {
     check(Query::default().within_last(2.0), &|e| now - e.t_detect <= 2.0);
     check(Query::default().max_age(0.1), &|e| e.age(now) <= 0.1);
     for (az, el, rings) in [(0.0, 0.0, 0), (30.0, 10.0, 1), (179.0, -5.0, 2), (-90.0, 89.0, 3), (10.0, -89.0, 5)] {
-        let centre = ses.dome().nearest_az_el(az, el, Metric::Sphere);
+        let centre = ses.dome().nearest_az_el(az, el, Metric::Sphere).unwrap();
         let ring: HashSet<_> = ses.dome().ring_neighbourhood(centre, rings).iter().map(|r| r.node).collect();
         check(Query::default().near(az, el, rings), &|e| ring.contains(&e.node));
         check(Query::default().near(az, el, rings).sensor("visual"), &|e| {
@@ -181,7 +181,7 @@ fn a_long_lived_event_among_many_short_ones_stays_found_and_costs_no_memory_per_
     assert_eq!(ses.event(landmark).map(|e| e.id), Some(landmark));
     assert_eq!(ses.events().next().map(|e| e.id), Some(landmark), "id order: the landmark first");
     let found = ses.query(&Query::default().spm("landmark"));
-    assert_eq!(ids(&found), vec![landmark.0]);
+    assert_eq!(ids(&found), vec![landmark.get()]);
     // The slot index holds live events, not every id posted since the landmark.
     let bytes = ses.memory_per_event_bytes();
     assert!(bytes < 2_000.0, "{bytes:.0} bytes per live event");

@@ -49,7 +49,7 @@ fn nearest(c: &mut Criterion) {
                     .iter()
                     .map(|d| {
                         let step = (63.43 / f64::from(frequency) / 10.0).to_radians();
-                        dome.nearest(&(d + Vector3::new(step, 0.0, 0.0)), metric)
+                        dome.nearest(&(d + Vector3::new(step, 0.0, 0.0)), metric).expect("a direction")
                     })
                     .collect();
                 group.bench_function("from_nearby_hint", |b| {

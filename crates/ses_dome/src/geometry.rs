@@ -367,7 +367,7 @@ pub(crate) fn stats(dome: &Dome) -> DomeStats {
     }
     let finite_or_zero = |x: f64| if x.is_finite() { x } else { 0.0 };
     DomeStats {
-        frequency: dome.frequency,
+        frequency: dome.frequency.get(),
         nodes: dome.nodes.len(),
         edges,
         faces: dome.faces.len(),

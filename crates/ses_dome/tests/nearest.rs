@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use proptest::prelude::*;
 use rand::rngs::SmallRng;
 use rand::{RngExt, SeedableRng};
-use ses_dome::{Dome, Metric, NodeId, unit_from_az_el, wrap_az_deg};
+use ses_dome::{Dome, DomeError, Metric, NodeId, unit_from_az_el, wrap_az_deg};
 use std::sync::OnceLock;
 
 const METRICS: [Metric; 2] = [Metric::Sphere, Metric::AzEl];
@@ -19,21 +19,33 @@ const RANDOM_AT_DEFAULT: usize = 120_000;
 /// Random directions at N = 128, where one brute-force scan visits 163,842 nodes.
 const RANDOM_AT_128: usize = 500;
 
+/// A raw node id (valid on the largest dome).
+fn id(raw: u32) -> NodeId {
+    NodeId::try_from(raw).expect("a node id")
+}
+
 fn dome(frequency: u32) -> Dome {
     Dome::new(frequency).expect("valid frequency")
 }
 
 /// Fast path equals brute force for `direction` under both metrics.
 fn check_direction(dome: &Dome, direction: &Vector3<f64>) {
+    let finite = direction.iter().all(|c| c.is_finite());
+    if !finite || direction.iter().all(|&c| c == 0.0) {
+        for metric in METRICS {
+            assert!(dome.nearest(direction, metric).is_err(), "{direction:?} has no direction");
+        }
+        return;
+    }
     for metric in METRICS {
-        let fast = dome.nearest(direction, metric);
-        let slow = dome.nearest_brute_force(direction, metric);
+        let fast = dome.nearest(direction, metric).expect("a direction");
+        let slow = dome.nearest_brute_force(direction, metric).expect("a direction");
         // Searched from elsewhere: the zenith, a node next to the answer, a node far off.
         let n = dome.node_count() as u32;
-        let far = NodeId((slow.0 + n / 2 + 7) % n);
+        let far = id((slow.get() + n / 2 + 7) % n);
         let next_door = dome.neighbours(slow).first().copied().unwrap_or(slow);
-        for hint in [NodeId(0), next_door, far, NodeId(u32::MAX)] {
-            let from = dome.nearest_from(hint, direction, metric);
+        for hint in [id(0), next_door, far, id(655_361)] {
+            let from = dome.nearest_from(hint, direction, metric).expect("a direction");
             assert_eq!(from, slow, "N = {}, {metric:?}, direction {direction:?}, from {hint}", dome.frequency());
         }
         assert_eq!(
@@ -51,11 +63,8 @@ fn check_direction(dome: &Dome, direction: &Vector3<f64>) {
 /// Reference for `nearest_az_el` under the AzEl metric: every node, the documented distance
 /// (azimuth difference wrapped into [-180, 180]), compared squared, ties to the lowest id.
 fn az_el_reference(dome: &Dome, az_deg: f64, el_deg: f64) -> NodeId {
-    if !(az_deg.is_finite() && el_deg.is_finite()) {
-        return NodeId(0);
-    }
     let (az_deg, el_deg) = (wrap_az_deg(az_deg), el_deg.clamp(-90.0, 90.0));
-    let mut best = NodeId(0);
+    let mut best = id(0);
     let mut best_distance_sq = f64::INFINITY;
     for node in dome.nodes() {
         let mut daz_deg = az_deg - node.az_deg;
@@ -74,17 +83,21 @@ fn az_el_reference(dome: &Dome, az_deg: f64, el_deg: f64) -> NodeId {
     best
 }
 
-/// `nearest_az_el` equals its references under both metrics.
+/// `nearest_az_el` equals its references under both metrics (and refuses angles that are
+/// not finite).
 fn check_az_el(dome: &Dome, az_deg: f64, el_deg: f64) {
-    let fast = dome.nearest_az_el(az_deg, el_deg, Metric::AzEl);
+    if !(az_deg.is_finite() && el_deg.is_finite()) {
+        for metric in METRICS {
+            assert!(dome.nearest_az_el(az_deg, el_deg, metric).is_err(), "({az_deg}, {el_deg})");
+        }
+        return;
+    }
+    let fast = dome.nearest_az_el(az_deg, el_deg, Metric::AzEl).expect("finite angles");
     let slow = az_el_reference(dome, az_deg, el_deg);
     assert_eq!(fast, slow, "N = {}, AzEl, ({az_deg}, {el_deg})", dome.frequency());
-    let fast = dome.nearest_az_el(az_deg, el_deg, Metric::Sphere);
-    let slow = if az_deg.is_finite() && el_deg.is_finite() {
-        dome.nearest_brute_force(&unit_from_az_el(wrap_az_deg(az_deg), el_deg.clamp(-90.0, 90.0)), Metric::Sphere)
-    } else {
-        NodeId(0)
-    };
+    let fast = dome.nearest_az_el(az_deg, el_deg, Metric::Sphere).expect("finite angles");
+    let unit = unit_from_az_el(wrap_az_deg(az_deg), el_deg.clamp(-90.0, 90.0));
+    let slow = dome.nearest_brute_force(&unit, Metric::Sphere).expect("a direction");
     assert_eq!(fast, slow, "N = {}, Sphere, ({az_deg}, {el_deg})", dome.frequency());
 }
 
@@ -143,8 +156,10 @@ fn special_directions() -> Vec<Vector3<f64>> {
     directions
 }
 
+/// A vector with no direction, or an angle that is not finite, is refused with an error
+/// that says so (issue 21: it used to give the zenith).
 #[test]
-fn zero_and_non_finite_directions_give_the_zenith() {
+fn zero_and_non_finite_directions_are_refused() {
     let dome = dome(5);
     for direction in [
         Vector3::zeros(),
@@ -154,13 +169,16 @@ fn zero_and_non_finite_directions_give_the_zenith() {
         Vector3::new(0.0, 0.0, f64::NEG_INFINITY),
     ] {
         for metric in METRICS {
-            assert_eq!(dome.nearest(&direction, metric), NodeId(0));
-            assert_eq!(dome.nearest_brute_force(&direction, metric), NodeId(0));
+            let error = dome.nearest(&direction, metric).unwrap_err();
+            assert!(matches!(error, DomeError::Direction { .. }), "{error}");
+            assert!(error.to_string().contains("has no direction"), "{error}");
+            assert!(dome.nearest_brute_force(&direction, metric).is_err());
+            assert!(dome.nearest_from(id(3), &direction, metric).is_err());
         }
     }
     for (az_deg, el_deg) in [(f64::NAN, 0.0), (0.0, f64::NAN), (f64::INFINITY, 0.0), (0.0, f64::NEG_INFINITY)] {
         for metric in METRICS {
-            assert_eq!(dome.nearest_az_el(az_deg, el_deg, metric), NodeId(0));
+            assert!(dome.nearest_az_el(az_deg, el_deg, metric).is_err());
         }
     }
 }
@@ -171,11 +189,15 @@ fn every_node_direction_finds_its_node() {
         let dome = dome(frequency);
         for node in dome.nodes() {
             for metric in METRICS {
-                assert_eq!(dome.nearest(&node.unit, metric), node.id, "N = {frequency}, {metric:?}");
-                assert_eq!(dome.nearest(&(node.unit * 3.5e7), metric), node.id);
-                assert_eq!(dome.nearest_brute_force(&node.unit, metric), node.id);
+                assert_eq!(
+                    dome.nearest(&node.unit, metric).expect("a direction"),
+                    node.id,
+                    "N = {frequency}, {metric:?}"
+                );
+                assert_eq!(dome.nearest(&(node.unit * 3.5e7), metric).expect("a direction"), node.id);
+                assert_eq!(dome.nearest_brute_force(&node.unit, metric).expect("a direction"), node.id);
             }
-            assert_eq!(dome.nearest_az_el(node.az_deg, node.el_deg, Metric::AzEl), node.id);
+            assert_eq!(dome.nearest_az_el(node.az_deg, node.el_deg, Metric::AzEl).expect("a direction"), node.id);
             check_az_el(&dome, node.az_deg, node.el_deg);
         }
     }
@@ -193,7 +215,7 @@ fn near_edge_midpoints_of_fine_domes_match_brute_force() {
     for (frequency, edges) in [(14, 300), (40, 60), (128, 12)] {
         let dome = dome(frequency);
         for _ in 0..edges {
-            let node = dome.node(NodeId(rng.random_range(0..dome.node_count() as u32)));
+            let node = dome.node(id(rng.random_range(0..dome.node_count() as u32)));
             let neighbours = dome.neighbours(node.id);
             let other = dome.node(neighbours[rng.random_range(0..neighbours.len())]);
             let midpoint = node.unit + other.unit;
@@ -351,14 +373,16 @@ fn default_dome() -> &'static Dome {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2_000))]
 
-    /// Any f64 pair at all, NaN and infinities included: no panic, a valid id, the reference
-    /// answer.
+    /// Any f64 pair at all, NaN and infinities included: no panic; a valid id and the
+    /// reference answer for finite angles, an error for the others.
     #[test]
     fn any_az_el_is_answered_without_panic(az_deg in proptest::num::f64::ANY, el_deg in proptest::num::f64::ANY) {
         let dome = default_dome();
         for metric in METRICS {
-            let id = dome.nearest_az_el(az_deg, el_deg, metric);
-            prop_assert!(id.index() < dome.node_count());
+            match dome.nearest_az_el(az_deg, el_deg, metric) {
+                Ok(id) => prop_assert!(id.index() < dome.node_count()),
+                Err(_) => prop_assert!(!(az_deg.is_finite() && el_deg.is_finite())),
+            }
         }
         check_az_el(dome, az_deg, el_deg);
     }
@@ -377,7 +401,7 @@ proptest! {
     #[test]
     fn nearest_node_is_close(az_deg in -180.0..=180.0_f64, el_deg in -90.0..=90.0_f64) {
         let dome = default_dome();
-        let id = dome.nearest_az_el(az_deg, el_deg, Metric::Sphere);
+        let id = dome.nearest_az_el(az_deg, el_deg, Metric::Sphere).expect("a direction");
         let angle_deg = dome.node(id).unit.angle(&unit_from_az_el(az_deg, el_deg)).to_degrees();
         // No point on the N = 14 dome is farther than about 0.6 of the longest edge from a node.
         prop_assert!(angle_deg < 3.5, "{angle_deg}");

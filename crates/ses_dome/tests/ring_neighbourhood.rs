@@ -7,6 +7,11 @@ use rand::{RngExt, SeedableRng};
 use ses_dome::{Dome, NodeId, RingNode};
 use std::collections::VecDeque;
 
+/// A raw node id (valid on the largest dome).
+fn id(raw: u32) -> NodeId {
+    NodeId::try_from(raw).expect("a node id")
+}
+
 fn dome(frequency: u32) -> Dome {
     Dome::new(frequency).expect("valid frequency")
 }
@@ -29,7 +34,7 @@ fn reference(dome: &Dome, centre: NodeId, max_hops: u32) -> Vec<RingNode> {
         .iter()
         .enumerate()
         .filter(|&(_, &h)| h <= max_hops)
-        .map(|(id, &h)| RingNode { node: NodeId(id as u32), hops: h })
+        .map(|(k, &h)| RingNode { node: id(k as u32), hops: h })
         .collect();
     reached.sort_by_key(|r| (r.hops, r.node));
     reached
@@ -57,7 +62,7 @@ fn matches_full_bfs_for_random_centres_of_larger_domes() {
     for frequency in [14, 40] {
         let dome = dome(frequency);
         for _ in 0..200 {
-            let centre = NodeId(rng.random_range(0..dome.node_count() as u32));
+            let centre = id(rng.random_range(0..dome.node_count() as u32));
             let max_hops = rng.random_range(0..=8);
             assert_eq!(dome.ring_neighbourhood(centre, max_hops), reference(&dome, centre, max_hops));
         }
@@ -74,13 +79,13 @@ fn sizes_around_six_and_five_neighbour_nodes() {
         assert_eq!([0, 1, 2].map(|k| size(five.id, k)), [1, 6, 16], "corner {}", five.id);
     }
     // The zenith is a corner.
-    assert_eq!(size(NodeId(0), 1), 6);
+    assert_eq!(size(id(0), 1), 6);
 }
 
 #[test]
 fn centre_comes_first_then_hops_then_id() {
     let dome = dome(6);
-    let centre = NodeId(100);
+    let centre = id(100);
     let reached = dome.ring_neighbourhood(centre, 3);
     assert_eq!(reached[0], RingNode { node: centre, hops: 0 });
     assert!(reached.windows(2).all(|pair| (pair[0].hops, pair[0].node) < (pair[1].hops, pair[1].node)));
@@ -90,10 +95,10 @@ fn centre_comes_first_then_hops_then_id() {
 #[test]
 fn large_hop_counts_reach_everything_once() {
     let dome = dome(5);
-    let reached = dome.ring_neighbourhood(NodeId(0), u32::MAX);
+    let reached = dome.ring_neighbourhood(id(0), u32::MAX);
     assert_eq!(reached.len(), dome.node_count());
     // The nadir is the one node 3N hops from the zenith.
-    assert_eq!(reached.last(), Some(&RingNode { node: NodeId(dome.node_count() as u32 - 1), hops: 15 }));
+    assert_eq!(reached.last(), Some(&RingNode { node: id(dome.node_count() as u32 - 1), hops: 15 }));
     for node in dome.nodes() {
         let hops = reached.iter().find(|r| r.node == node.id).map(|r| r.hops);
         assert_eq!(hops, Some(node.ring), "ring of {} is its hop count from the zenith", node.id);
@@ -103,6 +108,6 @@ fn large_hop_counts_reach_everything_once() {
 #[test]
 fn unknown_centre_gives_nothing() {
     let dome = dome(2);
-    assert!(dome.ring_neighbourhood(NodeId(42), 2).is_empty());
-    assert!(dome.ring_neighbourhood(NodeId(u32::MAX), 0).is_empty());
+    assert!(dome.ring_neighbourhood(id(42), 2).is_empty());
+    assert!(dome.ring_neighbourhood(id(655_361), 0).is_empty());
 }

@@ -449,12 +449,12 @@ impl Recorder {
     /// [`RecordError::Log`] when rerun refuses a row.
     pub fn log_dome(&mut self, dome: &Dome) -> Result<(), RecordError> {
         self.take_pending()?;
-        if self.dome_units.is_some() && self.dome_frequency == dome.frequency() {
+        if self.dome_units.is_some() && self.dome_frequency == dome.frequency().get() {
             return Ok(());
         }
         let units: Vec<[f32; 3]> =
             dome.nodes().iter().map(|n| [n.unit.x as f32, n.unit.y as f32, n.unit.z as f32]).collect();
-        let triangles: Vec<[u32; 3]> = dome.faces().iter().map(|f| [f[0].0, f[1].0, f[2].0]).collect();
+        let triangles: Vec<[u32; 3]> = dome.faces().iter().map(|f| f.map(ses_core::NodeId::get)).collect();
         self.log_row(&EntityPath::from(paths::ROOT), &ViewCoordinates::FLU(), true)?;
         // Geometry only: vertex colours are temporal, and static colours would shadow them.
         let mesh = Mesh3D::new(units.iter().copied())
@@ -468,7 +468,7 @@ impl Recorder {
                 .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
         }
         self.dome_units = Some(units);
-        self.dome_frequency = dome.frequency();
+        self.dome_frequency = dome.frequency().get();
         self.last_colours = Default::default();
         Ok(())
     }

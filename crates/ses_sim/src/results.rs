@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use serde::Serialize;
-use ses_core::{Binding, Event, EventId, Focus, NodeId, Rejection};
+use ses_core::{Binding, Event, EventId, Focus, NodeId};
 
 /// Counts for the closing `summary` line.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -163,19 +163,20 @@ impl<W: Write> ResultsWriter<W> {
         })
     }
 
-    /// A `rejected` line.
+    /// A `rejected` line: what `spm` sent was refused, for `reason`, of kind `reason_kind`
+    /// (a [`ses_core::Rejection::kind`] or [`ses_core::UsageError::kind`]).
     ///
     /// # Errors
     /// The underlying writer's.
-    pub fn rejected(&mut self, t: f64, spm: &str, rejection: &Rejection) -> std::io::Result<()> {
+    pub fn rejected(
+        &mut self,
+        t: f64,
+        spm: &str,
+        reason_kind: &'static str,
+        reason: &dyn std::fmt::Display,
+    ) -> std::io::Result<()> {
         self.counts.rejected += 1;
-        self.line(&RejectedLine {
-            kind: "rejected",
-            t,
-            spm,
-            reason: rejection.to_string(),
-            reason_kind: rejection.kind(),
-        })
+        self.line(&RejectedLine { kind: "rejected", t, spm, reason: reason.to_string(), reason_kind })
     }
 
     /// A `task` line.
@@ -287,9 +288,16 @@ mod tests {
     #[test]
     fn a_foa_line_lists_contributors_largest_share_first() {
         let contributors = [(3, 0.2), (1, 0.5), (2, 0.2), (0, 0.1)]
-            .map(|(id, share)| Contributor { event: EventId(id), share })
+            .map(|(id, share)| Contributor { event: EventId::try_from(id).expect("an id"), share })
             .to_vec();
-        let focus = Focus { t: 1.0, node: NodeId(7), az_deg: 10.0, el_deg: 0.0, salience: 2.0, contributors };
+        let focus = Focus {
+            t: 1.0,
+            node: NodeId::try_from(7).expect("a node"),
+            az_deg: 10.0,
+            el_deg: 0.0,
+            salience: 2.0,
+            contributors,
+        };
         let mut writer = ResultsWriter::new(Vec::new());
         writer.foa(1.0, Some(&focus)).expect("written to memory");
         let line: serde_json::Value = serde_json::from_slice(&writer.out).expect("one JSON line");

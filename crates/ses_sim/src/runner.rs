@@ -259,7 +259,7 @@ pub fn run(
                                 results.task(t, &task.name, value)?;
                                 observer.task(t, &task.name, value).map_err(RunError::Observer)?;
                             }
-                            Err(e) => results.rejected(t, "task", &e)?,
+                            Err(e) => results.rejected(t, "task", e.kind(), &e)?,
                         }
                     }
                     Kind::Event => {
@@ -330,7 +330,7 @@ fn post<W: Write>(
             }
             observer.event(t, ses, id).map_err(RunError::Observer)?;
         }
-        Err(e) => results.rejected(t, &spm, &e)?,
+        Err(e) => results.rejected(t, &spm, e.kind(), &e)?,
     }
     Ok(())
 }

@@ -1139,8 +1139,10 @@ age_limit = 30.0
             "{SMALLEST}\n[[task]]\nname = \"a\"\nwords = [\"x\"]\n[[task.change]]\nat = -1.0\nvalue = 1.0\n"
         ));
         assert!(e.to_string().contains("task[0].change[0].at: is -1"), "{e}");
+        // The frequency is a validated type: refused as it is read, at its line.
         let e = err(&SMALLEST.replace("frequency = 14", "frequency = 0"));
-        assert!(e.to_string().contains("ses.frequency"), "{e}");
+        assert!(e.to_string().starts_with("s.toml:8:13:"), "{e}");
+        assert!(e.to_string().contains("frequency 0 is out of range: expected 1..=256"), "{e}");
     }
 
     #[test]

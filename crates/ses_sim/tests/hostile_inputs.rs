@@ -144,7 +144,7 @@ fn parse_and_run(text: &str, path: &Path) {
     match Scenario::parse(text, path) {
         Err(e) => assert_names_where(&e, path, text),
         Ok(s) => {
-            if s.scenario.duration <= 5.0 && s.scenario.physics_hz <= 1000.0 && s.ses.frequency <= 32 {
+            if s.scenario.duration <= 5.0 && s.scenario.physics_hz <= 1000.0 && s.ses.frequency.get() <= 32 {
                 // Runs or fails with an error; a panic fails the test.
                 let _ = runner::run(&s, 1, None, std::io::sink(), &mut NoObserver);
             } else if s.robot.is_some() {

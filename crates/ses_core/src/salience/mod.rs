@@ -97,21 +97,21 @@ impl NodeSums {
     }
 }
 
-/// Per-node salience, kept incrementally, and what the focus search reuses between scans.
+/// Per-node salience, kept incrementally, and the bounds the focus search keeps between
+/// searches.
 #[derive(Debug, Clone)]
 pub(crate) struct SalienceField {
     decay: Decay,
     /// Per-node sums of the linear decay form and of the constant part.
     pub(crate) sums: Vec<NodeSums>,
     exp_classes: Vec<ExpClass>,
-    /// Upper bound on the salience of each block of [`BLOCK`] nodes.
+    /// Upper bound on the salience of each block of [`BLOCK`] nodes: registrations raise it,
+    /// a scan's search lowers it to the block's present salience (salience only falls in
+    /// between), so that the searches after it skip the block.
     block_bound: Vec<f64>,
-    /// The focus search's approximate salience per node.
-    scratch: Vec<f64>,
-    /// Reused buffers: decay factors of the exponential classes, and the blocks a focus search
-    /// scanned with their best.
+    /// Reused buffer of the exponential classes' decay factors, for the bounds an event's
+    /// terms raise.
     factors: Vec<f64>,
-    scanned: Vec<(usize, f64)>,
 }
 
 impl SalienceField {
@@ -122,9 +122,7 @@ impl SalienceField {
             sums: vec![NodeSums::default(); nodes],
             exp_classes: Vec::new(),
             block_bound: vec![0.0; nodes.div_ceil(BLOCK)],
-            scratch: vec![0.0; nodes],
             factors: Vec::new(),
-            scanned: Vec::new(),
         }
     }
 

@@ -1,20 +1,62 @@
 //! The focus search (spec 5; seed IV.C): the most salient node, ties to the lowest id, found
 //! by skipping the blocks whose upper bound cannot beat the best found so far.
 
+use std::cell::RefCell;
+
 use super::{BLOCK, SalienceField};
 use crate::options::Decay;
 
+/// What a search writes as it goes: the approximate salience of the nodes of the blocks it
+/// scans, the exponential classes' decay factors, and the blocks scanned with their best and
+/// their new bound.
+#[derive(Debug, Default)]
+struct SearchBuffers {
+    scratch: Vec<f64>,
+    factors: Vec<f64>,
+    scanned: Vec<(usize, f64, f64)>,
+}
+
+thread_local! {
+    /// The buffers of the searches on this thread (a search only reads the field).
+    static BUFFERS: RefCell<SearchBuffers> = RefCell::new(SearchBuffers::default());
+}
+
 impl SalienceField {
+    /// The winning node at time `t` (the clock), with its salience, `None` when no node is
+    /// salient; ties go to the lowest id. The blocks scanned keep their tightened bounds, so
+    /// that the searches after it skip more. `inhibition` is the inhibition-of-return factor
+    /// per node, applied to the approximate scan only when `inhibition_on` (it is all ones
+    /// otherwise).
+    pub(crate) fn winner(&mut self, t: f64, inhibition: &[f64], inhibition_on: bool) -> Option<(usize, f64)> {
+        BUFFERS.with_borrow_mut(|buffers| {
+            let found = self.search(t, inhibition, inhibition_on, buffers);
+            for &(b, _, bound) in &buffers.scanned {
+                self.block_bound[b] = bound;
+            }
+            found
+        })
+    }
+
+    /// [`SalienceField::winner`] as a read: the bounds stay as the last scan and the
+    /// registrations since left them (valid, if looser).
+    pub(crate) fn winner_read(&self, t: f64, inhibition: &[f64], inhibition_on: bool) -> Option<(usize, f64)> {
+        BUFFERS.with_borrow_mut(|buffers| self.search(t, inhibition, inhibition_on, buffers))
+    }
+
     /// Finds the winning node. Nodes come in blocks of [`BLOCK`], each with an upper bound
     /// on its salience: its present salience when last scanned or registered into (salience
-    /// only falls in between, and every registration raises the bound). Blocks whose bound is below
-    /// the best salience found so far are skipped; the others are scanned through the `f64`
-    /// leading parts, and every node within the scan's error bound of the best is evaluated
-    /// exactly in double-double.
-    ///
-    /// `inhibition` is the inhibition-of-return factor per node, applied to the approximate
-    /// scan only when `inhibition_on` (it is all ones otherwise).
-    pub(crate) fn winner(&mut self, t: f64, inhibition: &[f64], inhibition_on: bool) -> Option<(usize, f64)> {
+    /// only falls in between, and every registration raises the bound). Blocks whose bound is
+    /// below the best salience found so far are skipped; the others are scanned through the
+    /// `f64` leading parts, and every node within the scan's error bound of the best is
+    /// evaluated exactly in double-double. The blocks scanned, with their new bounds, are
+    /// left in `buffers.scanned`.
+    fn search(
+        &self,
+        t: f64,
+        inhibition: &[f64],
+        inhibition_on: bool,
+        buffers: &mut SearchBuffers,
+    ) -> Option<(usize, f64)> {
         let n = self.sums.len();
         let blocks = self.block_bound.len();
         // Start from the block with the highest bound: its best usually prunes the rest.
@@ -24,41 +66,42 @@ impl SalienceField {
                 first = b;
             }
         }
-        let mut factors = std::mem::take(&mut self.factors);
+        let SearchBuffers { scratch, factors, scanned } = buffers;
+        if scratch.len() < n {
+            scratch.resize(n, 0.0);
+        }
         factors.clear();
         if self.decay == Decay::Exponential {
             factors.extend(self.exp_classes.iter().map(|c| (-(t - c.t_ref) / c.age_limit_secs).exp()));
         }
         let mut best = f64::NEG_INFINITY;
         let mut magnitude = 0.0_f64;
-        // Scanned blocks with their best.
-        let mut scanned = std::mem::take(&mut self.scanned);
         scanned.clear();
         for b in std::iter::once(first).chain((0..blocks).filter(|&b| b != first)) {
             if self.block_bound[b] <= 0.0 || self.block_bound[b] < best * (1.0 - 1e-9) {
                 continue;
             }
             let range = b * BLOCK..((b + 1) * BLOCK).min(n);
-            let (block_best, block_magnitude, bound) = self.scan_block(range, t, &factors, inhibition, inhibition_on);
-            self.block_bound[b] = bound;
+            let (block_best, block_magnitude, bound) =
+                self.scan_block(range, t, factors, inhibition, inhibition_on, scratch);
             best = best.max(block_best);
             magnitude = magnitude.max(block_magnitude);
-            scanned.push((b, block_best));
+            scanned.push((b, block_best, bound));
         }
         // The leading parts differ from the exact sums by at most a few ulps of the largest
         // term; every node that close to the best is a candidate and is evaluated exactly.
         let tolerance = 16.0 * f64::EPSILON * magnitude.max(best.abs());
         let threshold = best - tolerance;
         let mut winner: Option<(usize, f64)> = None;
-        scanned.sort_unstable_by_key(|&(b, _)| b);
-        for &(b, block_best) in &scanned {
+        scanned.sort_unstable_by_key(|&(b, _, _)| b);
+        for &(b, block_best, _) in scanned.iter() {
             if block_best < threshold {
                 continue;
             }
             // `k` indexes three arrays and the exact evaluation alike.
             #[allow(clippy::needless_range_loop)]
             for k in b * BLOCK..((b + 1) * BLOCK).min(n) {
-                if self.scratch[k] < threshold || self.sums[k].reach == 0 {
+                if scratch[k] < threshold || self.sums[k].reach == 0 {
                     continue;
                 }
                 let s = self.exact(k, t) * inhibition[k];
@@ -67,22 +110,21 @@ impl SalienceField {
                 }
             }
         }
-        self.factors = factors;
-        self.scanned = scanned;
         winner.filter(|&(_, s)| s > 0.0)
     }
 
     /// Approximate salience of the nodes in `range` into `scratch`; returns the block's best,
     /// a bound on the magnitude of its terms, and its new upper bound.
     fn scan_block(
-        &mut self,
+        &self,
         range: std::ops::Range<usize>,
         t: f64,
         factors: &[f64],
         inhibition: &[f64],
         inhibition_on: bool,
+        scratch: &mut [f64],
     ) -> (f64, f64, f64) {
-        let scratch = &mut self.scratch[range.clone()];
+        let scratch = &mut scratch[range.clone()];
         let sums = &self.sums[range.clone()];
         let (magnitude, bound) = match self.decay {
             Decay::Linear => {

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use ses_core::{
-    AgeRule, BindingOptions, ContextRule, Decay, EventInput, Metric, OneD, SalienceForm, SesOptions, SpmAttention,
-    TemporalBinder,
+    AgeRule, BindingOptions, ContextRule, Decay, EventInput, Frequency, Metric, OneD, SalienceForm, SesOptions,
+    SpmAttention, TemporalBinder,
 };
 
 use crate::scenario::{toml_float, toml_string, write_replay_event};
@@ -138,7 +138,7 @@ pub fn generate(seed: u64, options: &GenerateOptions) -> Generated {
 
 fn options_section(g: &mut Gen) -> (SesOptions, BindingOptions) {
     let mut ses = SesOptions {
-        frequency: *g.pick(&[1, 2, 4, 8, 14, 14, 14, 20]),
+        frequency: Frequency::try_from(*g.pick(&[1, 2, 4, 8, 14, 14, 14, 20])).unwrap_or_default(),
         metric: *g.pick(&[Metric::Sphere, Metric::AzEl]),
         max_edges: g.rng.random_range(0..=3),
         edge_factor: g.chance(0.7),

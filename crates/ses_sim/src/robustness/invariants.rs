@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, VecDeque};
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use ses_core::{EventId, EventInput, NodeId, Scan, Ses};
+use ses_core::{EventId, EventInput, Scan, Ses};
 
 use crate::runner::Observer;
 
@@ -131,7 +131,7 @@ impl InvariantChecker {
         let before = self.have_map_before_scan.then(|| std::mem::take(&mut self.map_before_scan));
         match &scan.focus {
             Some(focus) => {
-                let valid = (focus.node.0 as usize) < nodes && focus.salience.is_finite() && focus.salience > 0.0;
+                let valid = (focus.node.get() as usize) < nodes && focus.salience.is_finite() && focus.salience > 0.0;
                 self.check(t, "focus_valid", valid, || {
                     format!("focus node {:?} of {nodes} with salience {}", focus.node, focus.salience)
                 });
@@ -140,9 +140,9 @@ impl InvariantChecker {
                 // rules change it once binding has found what belongs together. See
                 // ses_core's regression test for seed 257.)
                 if valid && let Some(before) = &before {
-                    let at = before[focus.node.0 as usize];
+                    let at = before[focus.node.get() as usize];
                     let beaten = before.iter().enumerate().find(|&(k, &s)| {
-                        s > at * (1.0 + 1e-12) || (k < focus.node.0 as usize && s >= at * (1.0 + 1e-12) && s > 0.0)
+                        s > at * (1.0 + 1e-12) || (k < focus.node.get() as usize && s >= at * (1.0 + 1e-12) && s > 0.0)
                     });
                     self.check(t, "focus_most_salient", beaten.is_none(), || {
                         let (k, s) = beaten.unwrap_or((0, &0.0));
@@ -193,8 +193,8 @@ impl InvariantChecker {
             }
         }
         self.check(t, "no_live_event_past_its_age", oldest.is_none(), || {
-            let (id, age) = oldest.unwrap_or((EventId(0), 0.0));
-            format!("event {} is live with Age {age}", id.0)
+            let (id, age) = oldest.unwrap_or((EventId::default(), 0.0));
+            format!("event {id} is live with Age {age}")
         });
         // Every live event was posted within the longest age limit (an age rule may have
         // lengthened it), so live memory is bounded by the posting rate times that limit.
@@ -226,10 +226,10 @@ impl Observer for InvariantChecker {
         self.posted.push_back(t);
         if let Some(e) = ses.event(id) {
             self.longest_age_limit = self.longest_age_limit.max(e.age_limit_secs);
-            let node_ok = (e.node.0 as usize) < ses.dome().node_count();
+            let node_ok = e.node.index() < ses.dome().node_count();
             let finite = e.az_deg.is_finite() && e.el_deg.is_none_or(f64::is_finite) && e.t_detect <= t;
             self.check(t, "event_valid", node_ok && finite, || {
-                format!("event {} at node {:?} az {} el {:?} t_detect {}", id.0, e.node, e.az_deg, e.el_deg, e.t_detect)
+                format!("event {} at node {:?} az {} el {:?} t_detect {}", id, e.node, e.az_deg, e.el_deg, e.t_detect)
             });
         }
         Ok(())
@@ -237,7 +237,7 @@ impl Observer for InvariantChecker {
 
     fn before_scan(&mut self, _t: f64, ses: &Ses) {
         self.map_before_scan.clear();
-        self.map_before_scan.extend((0..ses.dome().node_count()).map(|k| ses.node_salience(NodeId(k as u32))));
+        self.map_before_scan.extend(ses.dome().node_ids().map(|node| ses.node_salience(node)));
         self.have_map_before_scan = true;
     }
 
