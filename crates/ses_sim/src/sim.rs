@@ -202,6 +202,14 @@ fn source_position(spec: &SourceSpec, t: f64) -> Vector3<f64> {
     p
 }
 
+/// How a source's object moves in the world: a solid source is a kinematic body that takes
+/// part in contacts (it pushes the robot's links in dynamic mode); the others are passive
+/// colliders that only the sensors' scene queries see, so a crowd costs no contact pairs
+/// and no solver work.
+fn source_motion(spec: &SourceSpec) -> ObjectMotion {
+    if spec.solid { ObjectMotion::Kinematic } else { ObjectMotion::Passive }
+}
+
 /// Where a source is and how it is turned at time `t`: its position, then its hinge.
 fn source_pose(spec: &SourceSpec, t: f64) -> Isometry3<f64> {
     let p = source_position(spec, t);
@@ -251,8 +259,7 @@ impl Simulation {
             let tag = i as u64;
             let present = spec.present.is_none_or(|p| p.contains(0.0));
             let object = world
-                .add_object(&shape, &pose, ObjectMotion::Kinematic, tag)
-                .and_then(|o| world.set_object_pushes_robot(o, spec.solid).map(|()| o))
+                .add_object(&shape, &pose, source_motion(spec), tag)
                 .map_err(|e| SimError::World { field: format!("source[{i}]"), message: e.to_string() })?;
             let mut state = SourceState {
                 spec: spec.clone(),
@@ -383,10 +390,7 @@ impl Simulation {
                 }
                 (true, None) => {
                     let (shape, _) = shape_of(&source.spec.shape);
-                    source.object = self.world.add_object(&shape, &pose, ObjectMotion::Kinematic, i as u64).ok();
-                    if let Some(object) = source.object {
-                        let _ = self.world.set_object_pushes_robot(object, source.spec.solid);
-                    }
+                    source.object = self.world.add_object(&shape, &pose, source_motion(&source.spec), i as u64).ok();
                 }
                 (false, Some(_)) => Self::hide(&mut self.world, source),
                 (false, None) => {}

@@ -152,13 +152,18 @@ pub enum ObjectMotion {
         /// Density (kg/m^3).
         density_kg_per_m3: f64,
     },
+    /// Moved by the caller, seen by scene queries (rays, distances), and touching nothing:
+    /// a collider without a rigid body, which no contact detection or solver step visits
+    /// (a person who walks through the robot's arm and through other people). A world of
+    /// many of them costs the queries that reach them, not a pair of contacts each.
+    Passive,
 }
 
 /// The rapier handles of a world object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ObjectHandle {
-    /// Its rigid body.
-    pub body: RigidBodyHandle,
+    /// Its rigid body (`None` for an [`ObjectMotion::Passive`] object).
+    pub body: Option<RigidBodyHandle>,
     /// Its collider.
     pub collider: ColliderHandle,
 }
@@ -305,6 +310,9 @@ pub struct PhysicsWorld {
     timestep_secs: f64,
     time_secs: f64,
     next_robot_id: u32,
+    /// `object_from_shape` of each passive object's collider (which has no body to carry it),
+    /// by the collider's index in its set.
+    passive_shape_offsets: Vec<Option<(ColliderHandle, Isometry3<f64>)>>,
 }
 
 impl std::fmt::Debug for PhysicsWorld {
@@ -330,7 +338,7 @@ impl PhysicsWorld {
         }
         let mut rapier = RapierWorld { gravity: vec_to_rapier(&options.gravity_m_per_s2), ..RapierWorld::default() };
         rapier.integration_parameters.dt = to_f32(dt);
-        Ok(Self { rapier, timestep_secs: dt, time_secs: 0.0, next_robot_id: 0 })
+        Ok(Self { rapier, timestep_secs: dt, time_secs: 0.0, next_robot_id: 0, passive_shape_offsets: Vec::new() })
     }
 
     /// The fixed step (s).
@@ -415,6 +423,21 @@ impl PhysicsWorld {
         }
         let (rapier_shape, object_from_shape) = shape.to_rapier()?;
         let (body, density) = match motion {
+            ObjectMotion::Passive => {
+                let collider = ColliderBuilder::new(rapier_shape)
+                    .position(pose_to_rapier(&(world_from_object * object_from_shape)))
+                    .user_data(ColliderTag::Object(tag).to_user_data())
+                    .active_collision_types(ActiveCollisionTypes::empty())
+                    .collision_groups(InteractionGroups::new(Group::ALL, Group::NONE, InteractionTestMode::And))
+                    .build();
+                let collider = self.rapier.insert_collider(collider, None);
+                let index = collider_index(collider);
+                if self.passive_shape_offsets.len() <= index {
+                    self.passive_shape_offsets.resize(index + 1, None);
+                }
+                self.passive_shape_offsets[index] = Some((collider, object_from_shape));
+                return Ok(ObjectHandle { body: None, collider });
+            }
             ObjectMotion::Static => (RigidBodyBuilder::fixed(), 0.0),
             ObjectMotion::Kinematic => (RigidBodyBuilder::kinematic_position_based(), 0.0),
             ObjectMotion::Dynamic { density_kg_per_m3 } => {
@@ -433,7 +456,7 @@ impl PhysicsWorld {
             .active_collision_types(ActiveCollisionTypes::all())
             .build();
         let (body, collider) = self.rapier.insert(body, collider);
-        Ok(ObjectHandle { body, collider })
+        Ok(ObjectHandle { body: Some(body), collider })
     }
 
     /// Whether an object meets the robot's links at all (default: yes). When it does not, it
@@ -462,7 +485,13 @@ impl PhysicsWorld {
         if !is_finite_iso(world_from_object) {
             return Err(WorldError::NonFinitePose { what: "object" });
         }
-        let body = self.rapier.bodies.get_mut(object.body).ok_or(WorldError::UnknownObject)?;
+        let Some(body) = object.body else {
+            let offset = self.passive_offset(object.collider).ok_or(WorldError::UnknownObject)?;
+            let collider = self.rapier.colliders.get_mut(object.collider).ok_or(WorldError::UnknownObject)?;
+            collider.set_position(pose_to_rapier(&(world_from_object * offset)));
+            return Ok(());
+        };
+        let body = self.rapier.bodies.get_mut(body).ok_or(WorldError::UnknownObject)?;
         let pose = pose_to_rapier(world_from_object);
         if body.body_type() == RigidBodyType::KinematicPositionBased {
             body.set_next_kinematic_position(pose);
@@ -475,7 +504,14 @@ impl PhysicsWorld {
     /// The current pose of an object's body, if it is in this world.
     #[must_use]
     pub fn object_pose(&self, object: ObjectHandle) -> Option<Isometry3<f64>> {
-        self.rapier.bodies.get(object.body).map(|b| iso_from_pose(b.position()))
+        match object.body {
+            Some(body) => self.rapier.bodies.get(body).map(|b| iso_from_pose(b.position())),
+            None => {
+                let offset = self.passive_offset(object.collider)?;
+                let collider = self.rapier.colliders.get(object.collider)?;
+                Some(iso_from_pose(collider.position()) * offset.inverse())
+            }
+        }
     }
 
     /// Removes an object and its collider.
@@ -483,7 +519,23 @@ impl PhysicsWorld {
     /// # Errors
     /// [`WorldError::UnknownObject`] if it is not in this world.
     pub fn remove_object(&mut self, object: ObjectHandle) -> Result<(), WorldError> {
-        self.rapier.remove_body(object.body).map(|_| ()).ok_or(WorldError::UnknownObject)
+        match object.body {
+            Some(body) => self.rapier.remove_body(body).map(|_| ()).ok_or(WorldError::UnknownObject),
+            None => {
+                if let Some(entry) = self.passive_shape_offsets.get_mut(collider_index(object.collider)) {
+                    *entry = None;
+                }
+                self.rapier.remove_collider(object.collider).map(|_| ()).ok_or(WorldError::UnknownObject)
+            }
+        }
+    }
+
+    /// The shape offset of a passive object's collider.
+    fn passive_offset(&self, collider: ColliderHandle) -> Option<Isometry3<f64>> {
+        match self.passive_shape_offsets.get(collider_index(collider)) {
+            Some(Some((handle, offset))) if *handle == collider => Some(*offset),
+            _ => None,
+        }
     }
 
     /// The tag of a collider, if it has one.
@@ -629,6 +681,11 @@ impl PhysicsWorld {
     }
 }
 
+/// A collider's index in its set (its generation aside).
+fn collider_index(collider: ColliderHandle) -> usize {
+    collider.into_raw_parts().0 as usize
+}
+
 /// The collision groups of robot links (see [`ROBOT_COLLISION_GROUP`]).
 pub(crate) fn robot_interaction_groups() -> InteractionGroups {
     InteractionGroups::new(
@@ -717,6 +774,49 @@ mod tests {
         let z = world.object_pose(ball).unwrap().translation.z;
         // 0.1 s of free fall: 1 - 0.5 * 9.81 * 0.01 = 0.951 m.
         assert!((z - 0.951).abs() < 0.01, "z = {z}");
+    }
+
+    /// A passive object (a source that is not solid) is a collider without a body: rays see
+    /// it where it was last put, with its shape's offset; it takes part in no contact, even
+    /// with a solid object it overlaps; and it is removed cleanly.
+    #[test]
+    fn passive_objects_are_seen_by_queries_and_touch_nothing() {
+        let mut world = PhysicsWorld::new(WorldOptions::default()).unwrap();
+        let upright = SimpleShape::Cylinder { radius_m: 0.1, half_length_m: 0.4 };
+        let person =
+            world.add_object(&upright, &Isometry3::translation(2.0, 0.0, 0.0), ObjectMotion::Passive, 5).unwrap();
+        assert_eq!(person.body, None);
+        let wall = world
+            .add_object(
+                &SimpleShape::Box { half_extents_m: Vector3::new(0.5, 0.5, 0.5) },
+                &Isometry3::translation(2.0, 0.0, 0.0),
+                ObjectMotion::Kinematic,
+                6,
+            )
+            .unwrap();
+        world.set_object_pose(wall, &Isometry3::translation(2.0, 0.3, 0.0)).unwrap();
+        for _ in 0..3 {
+            world.step();
+        }
+        assert!(world.contacts_with(person.collider).is_empty(), "a passive object touches nothing");
+        world.remove_object(wall).unwrap();
+        world.refresh_queries();
+        let hit = world.cast_ray(&Point3::origin(), &Vector3::x(), 10.0, &HitFilter::default()).unwrap();
+        assert_eq!(hit.tag, Some(ColliderTag::Object(5)));
+        assert!((hit.distance_m - 1.9).abs() < 1e-5, "{}", hit.distance_m);
+
+        let moved = Isometry3::translation(0.0, 3.0, 0.0);
+        world.set_object_pose(person, &moved).unwrap();
+        world.refresh_queries();
+        assert!((world.object_pose(person).unwrap().translation.vector - moved.translation.vector).norm() < 1e-6);
+        assert!(world.cast_ray(&Point3::origin(), &Vector3::x(), 10.0, &HitFilter::default()).is_none());
+        let hit = world.cast_ray(&Point3::origin(), &Vector3::y(), 10.0, &HitFilter::default()).unwrap();
+        assert!((hit.distance_m - 2.9).abs() < 1e-5, "{}", hit.distance_m);
+
+        world.remove_object(person).unwrap();
+        assert_eq!(world.remove_object(person), Err(WorldError::UnknownObject));
+        assert_eq!(world.set_object_pose(person, &moved), Err(WorldError::UnknownObject));
+        assert!(world.object_pose(person).is_none());
     }
 
     #[test]
