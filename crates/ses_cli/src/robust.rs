@@ -21,8 +21,9 @@ pub struct GenerateArgs {
     /// Write the scenario here (default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// ISAC's URDF, for scenarios with a simulated robot (default: robots/isac.urdf when it
-    /// exists; `--robot none` generates replay-only scenarios).
+    /// ISAC's URDF, for scenarios with a simulated robot (default: robots/isac.urdf in the
+    /// working directory or in the source tree `ses` was built from, with a warning when
+    /// neither exists; `--robot none` generates replay-only scenarios).
     #[arg(long)]
     robot: Option<PathBuf>,
     /// A simulated day at high event rates instead of a short run.
@@ -33,12 +34,31 @@ pub struct GenerateArgs {
     no_faults: bool,
 }
 
+/// ISAC's URDF: `robots/isac.urdf` under the working directory, else in the source tree this
+/// binary was built from (so that `ses batch --generate` run from elsewhere still simulates
+/// the robot), else none.
+fn default_robot() -> Option<PathBuf> {
+    let built_from = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/isac.urdf");
+    [PathBuf::from("robots/isac.urdf"), built_from].into_iter().find(|p| p.exists())
+}
+
 /// The generator's options from the command line.
 pub fn generate_options(robot: Option<&Path>, soak: bool, no_faults: bool) -> Result<GenerateOptions, Failure> {
     let robot = match robot {
         Some(p) if p == Path::new("none") => None,
         Some(p) => Some(p.to_owned()),
-        None => Some(PathBuf::from("robots/isac.urdf")).filter(|p| p.exists()),
+        None => {
+            let found = default_robot();
+            if found.is_none() {
+                errln!(
+                    "warning: no robot: robots/isac.urdf is neither in {} nor in the tree this `ses` was built \
+                     from; generating replay-only scenarios (give --robot PATH, or --robot none to say so)",
+                    std::env::current_dir()
+                        .map_or_else(|_| "the working directory".into(), |d| d.display().to_string())
+                );
+            }
+            found
+        }
     };
     let robot_urdf = robot
         .map(|p| p.canonicalize().with_context(|| format!("--robot {}: cannot find the URDF", p.display())))

@@ -70,7 +70,8 @@ pub struct BatchArgs {
     /// Generate a random scenario with faults for every seed (see `ses generate`) and check it.
     #[arg(long, conflicts_with = "scenario")]
     generate: bool,
-    /// With `--generate`: ISAC's URDF (default robots/isac.urdf if it exists; `none` for
+    /// With `--generate`: ISAC's URDF (default robots/isac.urdf in the working directory or
+    /// in the source tree `ses` was built from; `none` for
     /// replay-only scenarios).
     #[arg(long, requires = "generate")]
     robot: Option<PathBuf>,

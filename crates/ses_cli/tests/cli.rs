@@ -197,3 +197,21 @@ fn a_reader_that_goes_away_ends_the_command_quietly() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }
+
+/// Issue 23: `ses generate` started outside the repository root silently generated
+/// replay-only scenarios (its default robot was a path relative to the working directory).
+/// It now finds ISAC in the source tree it was built from; `--robot none` still opts out.
+#[test]
+fn generate_outside_the_repository_still_simulates_the_robot() {
+    let dir = temp_dir("generate-elsewhere");
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_ses")).args(args).current_dir(&dir).output().unwrap();
+    let out = run(&["generate", "--seed", "5"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("\n[robot]\n"), "a simulated robot: {}", &text[..text.len().min(400)]);
+    assert!(text.contains("isac.urdf"));
+    let out = run(&["generate", "--seed", "5", "--robot", "none"]);
+    assert!(out.status.success());
+    assert!(!String::from_utf8(out.stdout).unwrap().contains("\n[robot]\n"));
+    std::fs::remove_dir_all(&dir).ok();
+}
