@@ -125,13 +125,35 @@ pub struct WallShares {
     pub output_secs: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Kind {
-    Task,
-    Event,
+/// Something scheduled by the scenario besides physics and scans.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Action {
+    /// Task `task` of the scenario takes `value`.
+    Task {
+        /// Index into the scenario's tasks.
+        task: usize,
+        /// The value it takes.
+        value: f64,
+    },
+    /// Replayed event `index` of the scenario.
+    Event {
+        /// Index into the scenario's events.
+        index: usize,
+    },
 }
 
-/// Runs `scenario` with `seed`, writing the results stream into `out`.
+/// An action at its time, with the key that orders actions at equal times: task changes
+/// before replayed events, tasks in file order, a task's changes in file order and its
+/// initial value after them, events in file order.
+#[derive(Debug, Clone, Copy)]
+struct Scheduled {
+    t: f64,
+    order: (u8, usize, usize),
+    action: Action,
+}
+
+/// Runs `scenario` with `seed`, writing the results stream into `out`: [`Run::new`], then
+/// [`Run::finish`].
 ///
 /// # Errors
 /// [`RunError`] when the options are refused, the stream cannot be written, or an observer
@@ -143,149 +165,318 @@ pub fn run(
     out: impl Write,
     observer: &mut dyn Observer,
 ) -> Result<RunSummary, RunError> {
-    let wall = Instant::now();
-    let mut ses = match dome {
-        Some(dome) if dome.frequency() == scenario.ses.frequency => {
-            Ses::with_dome(dome, scenario.ses.clone(), scenario.binding.clone())?
-        }
-        _ => Ses::new(scenario.ses.clone(), scenario.binding.clone())?,
-    };
-    let mut results = ResultsWriter::new(std::io::BufWriter::new(out));
-    let duration = scenario.scenario.duration;
-    observer.start(&ses).map_err(RunError::Observer)?;
+    Run::new(scenario, seed, dome, out, observer)?.finish(observer).map(|(summary, _)| summary)
+}
 
-    // Everything that happens at a given time, in a fixed order: task changes, then events in
-    // file order, then the scan.
-    let mut actions: Vec<(f64, Kind, usize, usize)> = Vec::new();
-    for (i, task) in scenario.tasks.iter().enumerate() {
-        let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
-        ses.define_task(&task.name, &words);
-        if task.value > 0.0 {
-            actions.push((0.0, Kind::Task, i, usize::MAX));
-        }
-        for (j, change) in task.change.iter().enumerate() {
-            actions.push((change.at, Kind::Task, i, j));
-        }
-    }
-    for (i, event) in scenario.events.iter().enumerate() {
-        actions.push((event.t, Kind::Event, i, 0));
-    }
-    actions.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)).then(a.3.cmp(&b.3)));
+/// A run that can be stepped: the simulation, the SES and the results stream advance to a
+/// time of the caller's choosing ([`Run::step_until`]), and in between the caller can read
+/// them and act (post its own events, change a task) through the same paths the scenario's
+/// inputs take. Stepping to the end in any number of steps writes the same stream as
+/// [`run`], bit for bit, when the caller only reads.
+///
+/// # Example
+/// ```
+/// use std::path::Path;
+/// use ses_sim::runner::{NoObserver, Run};
+/// use ses_sim::scenario::Scenario;
+///
+/// let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/two-events.toml");
+/// let scenario = Scenario::load(&path)?;
+/// let mut run = Run::new(&scenario, 1, None, Vec::new(), &mut NoObserver)?;
+/// run.step_until(1.5, &mut NoObserver)?;
+/// assert_eq!(run.ses().live_count(), 2);
+/// let (summary, stream) = run.finish(&mut NoObserver)?;
+/// assert_eq!(summary.counts.events, 2);
+/// assert!(String::from_utf8(stream)?.ends_with("}\n"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct Run<W: Write> {
+    scenario: Scenario,
+    seed: u64,
+    ses: Ses,
+    results: ResultsWriter<std::io::BufWriter<W>>,
+    actions: Vec<Scheduled>,
+    next_action: usize,
+    sim: Option<Simulation>,
+    step_secs: f64,
+    step_index: u64,
+    scan_index: u64,
+    last_focus: Option<NodeId>,
+    last_binding: Option<Binding>,
+    last_progress: f64,
+    /// The time stepped to.
+    now: f64,
+    shares: WallShares,
+    started: Instant,
+}
 
-    let scan_hz = scenario.ses.scan_hz;
-    let mut scan_index: u64 = 0;
-    let mut last_focus: Option<NodeId> = None;
-    let mut last_binding: Option<Binding> = None;
-    let mut next = actions.iter().peekable();
-    let mut last_progress = 0.0;
-    let mut sim = if scenario.robot.is_some() || !scenario.sources.is_empty() {
-        Some(Simulation::new(scenario, seed).map_err(|e| RunError::Setup(e.to_string()))?)
-    } else {
-        None
-    };
-    for warning in sim.as_ref().map_or(&[][..], Simulation::warnings) {
-        results.warning(0.0, warning)?;
-        observer.warning(warning);
+impl<W: Write> std::fmt::Debug for Run<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Run")
+            .field("scenario", &self.scenario.scenario.name)
+            .field("seed", &self.seed)
+            .field("now", &self.now)
+            .finish_non_exhaustive()
     }
-    let step_secs = sim.as_ref().map_or(f64::INFINITY, Simulation::timestep_secs);
-    let mut step_index: u64 = 0;
-    let mut shares = WallShares::default();
-    loop {
-        // The next thing to happen, with ties in a fixed order: a physics step, an SPM's
-        // input whose latency has passed, a task change, a replayed event, the scan.
-        // Dividing indices (rather than adding periods) keeps times exact: 12 / 10 = 1.2.
-        let scan_t = scan_index as f64 / scan_hz;
-        let step_t = if sim.is_some() { (step_index + 1) as f64 * step_secs } else { f64::INFINITY };
-        let release_t = sim.as_ref().and_then(Simulation::next_release).unwrap_or(f64::INFINITY);
-        let action_t = next.peek().map_or(f64::INFINITY, |a| a.0);
-        let candidates =
-            [(step_t, Next::Step), (release_t, Next::Release), (action_t, Next::Action), (scan_t, Next::Scan)];
-        let Some(&(t, what)) =
-            candidates.iter().filter(|(t, _)| *t <= duration).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
-        else {
-            break;
+}
+
+impl<W: Write> Run<W> {
+    /// Sets the run up at t = 0: the SES (on `dome` when it has the scenario's frequency),
+    /// the tasks, the simulated world if the scenario has one (its repair warnings written
+    /// to the stream), and the schedule.
+    ///
+    /// # Errors
+    /// Options the SES refuses, a world that cannot be built, a stream that cannot be
+    /// written, an observer that refuses to start.
+    pub fn new(
+        scenario: &Scenario,
+        seed: u64,
+        dome: Option<Arc<Dome>>,
+        out: W,
+        observer: &mut dyn Observer,
+    ) -> Result<Self, RunError> {
+        let started = Instant::now();
+        let mut ses = match dome {
+            Some(dome) if dome.frequency() == scenario.ses.frequency => {
+                Ses::with_dome(dome, scenario.ses.clone(), scenario.binding.clone())?
+            }
+            _ => Ses::new(scenario.ses.clone(), scenario.binding.clone())?,
         };
-        match what {
-            Next::Step => {
-                let started = Instant::now();
-                if let Some(sim) = &mut sim {
-                    sim.step(t);
-                }
-                shares.physics_secs += started.elapsed().as_secs_f64();
-                step_index += 1;
+        let mut results = ResultsWriter::new(std::io::BufWriter::new(out));
+        observer.start(&ses).map_err(RunError::Observer)?;
+        let mut actions = Vec::new();
+        for (i, task) in scenario.tasks.iter().enumerate() {
+            let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
+            ses.define_task(&task.name, &words);
+            if task.value > 0.0 {
+                let action = Action::Task { task: i, value: task.value };
+                actions.push(Scheduled { t: 0.0, order: (0, i, usize::MAX), action });
             }
-            Next::Release => {
-                let Some((t, input)) = sim.as_mut().and_then(|s| s.pop_release(t)) else { continue };
-                post(&mut ses, &mut results, observer, t, input, &mut shares)?;
+            for (j, change) in task.change.iter().enumerate() {
+                let action = Action::Task { task: i, value: change.value };
+                actions.push(Scheduled { t: change.at, order: (0, i, j), action });
             }
-            Next::Scan => {
-                let started = Instant::now();
-                ses.advance(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
-                observer.before_scan(t, &ses);
-                let scan = ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
-                shares.ses_secs += started.elapsed().as_secs_f64();
-                results.scanned();
-                emit_purges(&mut ses, &mut results, observer, t)?;
-                let node = scan.focus.as_ref().map(|f| f.node);
-                if node != last_focus || (scan_index == 0 && node.is_none()) {
-                    results.foa(t, scan.focus.as_ref())?;
-                    last_focus = node;
+        }
+        for (i, event) in scenario.events.iter().enumerate() {
+            actions.push(Scheduled { t: event.t, order: (1, i, 0), action: Action::Event { index: i } });
+        }
+        actions.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.order.cmp(&b.order)));
+        let sim = if scenario.robot.is_some() || !scenario.sources.is_empty() {
+            Some(Simulation::new(scenario, seed).map_err(|e| RunError::Setup(e.to_string()))?)
+        } else {
+            None
+        };
+        for warning in sim.as_ref().map_or(&[][..], Simulation::warnings) {
+            results.warning(0.0, warning)?;
+            observer.warning(warning);
+        }
+        let step_secs = sim.as_ref().map_or(f64::INFINITY, Simulation::timestep_secs);
+        Ok(Self {
+            scenario: scenario.clone(),
+            seed,
+            ses,
+            results,
+            actions,
+            next_action: 0,
+            sim,
+            step_secs,
+            step_index: 0,
+            scan_index: 0,
+            last_focus: None,
+            last_binding: None,
+            last_progress: 0.0,
+            now: 0.0,
+            shares: WallShares::default(),
+            started,
+        })
+    }
+
+    /// The time the run has been stepped to, seconds.
+    #[must_use]
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// The scenario's duration, seconds.
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.scenario.scenario.duration
+    }
+
+    /// The SES, as the run has left it.
+    #[must_use]
+    pub fn ses(&self) -> &Ses {
+        &self.ses
+    }
+
+    /// The simulated world, when the scenario has one.
+    #[must_use]
+    pub fn simulation(&self) -> Option<&Simulation> {
+        self.sim.as_ref()
+    }
+
+    /// The results stream written so far (flushed first).
+    ///
+    /// # Errors
+    /// The writer's.
+    pub fn output(&mut self) -> std::io::Result<&W> {
+        self.results.flush()?;
+        Ok(self.results.get_ref().get_ref())
+    }
+
+    /// Runs everything that happens up to `t` (and no further than the duration), in time
+    /// order: physics steps, SPM inputs whose latency has passed, task changes, replayed
+    /// events, attention scans. A `t` at or before [`Run::now`] does nothing.
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn step_until(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let limit = t.min(self.duration());
+        loop {
+            // The next thing to happen, with ties in a fixed order: a physics step, an SPM's
+            // input whose latency has passed, a task change, a replayed event, the scan.
+            // Dividing indices (rather than adding periods) keeps times exact: 12 / 10 = 1.2.
+            let scan_t = self.scan_index as f64 / self.scenario.ses.scan_hz;
+            let step_t = if self.sim.is_some() { (self.step_index + 1) as f64 * self.step_secs } else { f64::INFINITY };
+            let release_t = self.sim.as_ref().and_then(Simulation::next_release).unwrap_or(f64::INFINITY);
+            let action_t = self.actions.get(self.next_action).map_or(f64::INFINITY, |a| a.t);
+            let candidates =
+                [(step_t, Next::Step), (release_t, Next::Release), (action_t, Next::Action), (scan_t, Next::Scan)];
+            let Some(&(t, what)) =
+                candidates.iter().filter(|(t, _)| *t <= limit).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            else {
+                break;
+            };
+            self.now = self.now.max(t);
+            match what {
+                Next::Step => {
+                    let started = Instant::now();
+                    if let Some(sim) = &mut self.sim {
+                        sim.step(t);
+                    }
+                    self.shares.physics_secs += started.elapsed().as_secs_f64();
+                    self.step_index += 1;
                 }
-                let binding = scan.binding.clone();
-                if binding.as_ref().map(|b| (&b.events, b.node)) != last_binding.as_ref().map(|b| (&b.events, b.node)) {
-                    results.binding(t, binding.as_ref())?;
-                    last_binding = binding;
+                Next::Release => {
+                    let Some((t, input)) = self.sim.as_mut().and_then(|s| s.pop_release(t)) else { continue };
+                    post(&mut self.ses, &mut self.results, observer, t, input, &mut self.shares)?;
                 }
-                observer.scan(t, &ses, &scan).map_err(RunError::Observer)?;
-                if let Some(sim) = &mut sim {
-                    sim.on_focus_at(scan.focus.as_ref(), scan.focus.as_ref().and_then(|f| focus_range(&ses, f)));
-                    observer.world(t, sim).map_err(RunError::Observer)?;
-                }
-                if t - last_progress >= 1.0 {
-                    observer.progress(t, duration);
-                    last_progress = t;
-                }
-                scan_index += 1;
-            }
-            Next::Action => {
-                let Some(&(t, kind, i, j)) = next.next() else { continue };
-                match kind {
-                    Kind::Task => {
-                        let task = &scenario.tasks[i];
-                        let value = if j == usize::MAX { task.value } else { task.change[j].value };
-                        match ses.set_task_value(&task.name, value, t) {
-                            Ok(()) => {
-                                emit_purges(&mut ses, &mut results, observer, t)?;
-                                results.task(t, &task.name, value)?;
-                                observer.task(t, &task.name, value).map_err(RunError::Observer)?;
-                            }
-                            Err(e) => results.rejected(t, "task", e.kind(), &e)?,
+                Next::Scan => self.scan(t, observer)?,
+                Next::Action => {
+                    let Some(scheduled) = self.actions.get(self.next_action).copied() else { continue };
+                    self.next_action += 1;
+                    match scheduled.action {
+                        Action::Task { task, value } => {
+                            let name = self.scenario.tasks[task].name.clone();
+                            self.task_value(&name, value, t, observer)?;
+                        }
+                        Action::Event { index } => {
+                            let input = self.scenario.events[index].to_input();
+                            post(&mut self.ses, &mut self.results, observer, t, input, &mut self.shares)?;
                         }
                     }
-                    Kind::Event => {
-                        post(&mut ses, &mut results, observer, t, scenario.events[i].to_input(), &mut shares)?;
-                    }
                 }
             }
         }
+        self.now = self.now.max(limit);
+        Ok(())
     }
-    observer.progress(duration, duration);
-    results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
-    let wall_clock_secs = wall.elapsed().as_secs_f64();
-    shares.spm_secs = sim.as_ref().map_or(0.0, Simulation::sensing_secs);
-    shares.physics_secs = (shares.physics_secs - shares.spm_secs).max(0.0);
-    shares.output_secs = (wall_clock_secs - shares.physics_secs - shares.spm_secs - shares.ses_secs).max(0.0);
-    let counts = results.counts();
-    let mut out = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
-    out.flush()?;
-    Ok(RunSummary {
-        scenario: scenario.scenario.name.clone(),
-        seed,
-        sim_secs: duration,
-        wall_clock_secs,
-        wall: shares,
-        counts,
-    })
+
+    /// One attention scan at `t`: the `foa` and `binding` lines when they change, purges,
+    /// the head following the focus.
+    fn scan(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let started = Instant::now();
+        self.ses.advance(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+        observer.before_scan(t, &self.ses);
+        let scan = self.ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+        self.shares.ses_secs += started.elapsed().as_secs_f64();
+        self.results.scanned();
+        emit_purges(&mut self.ses, &mut self.results, observer, t)?;
+        let node = scan.focus.as_ref().map(|f| f.node);
+        if node != self.last_focus || (self.scan_index == 0 && node.is_none()) {
+            self.results.foa(t, scan.focus.as_ref())?;
+            self.last_focus = node;
+        }
+        let binding = scan.binding.clone();
+        if binding.as_ref().map(|b| (&b.events, b.node)) != self.last_binding.as_ref().map(|b| (&b.events, b.node)) {
+            self.results.binding(t, binding.as_ref())?;
+            self.last_binding = binding;
+        }
+        observer.scan(t, &self.ses, &scan).map_err(RunError::Observer)?;
+        if let Some(sim) = &mut self.sim {
+            sim.on_focus_at(scan.focus.as_ref(), scan.focus.as_ref().and_then(|f| focus_range(&self.ses, f)));
+            observer.world(t, sim).map_err(RunError::Observer)?;
+        }
+        if t - self.last_progress >= 1.0 {
+            observer.progress(t, self.duration());
+            self.last_progress = t;
+        }
+        self.scan_index += 1;
+        Ok(())
+    }
+
+    /// A task's value changes at `t`: a `task` line, or a `rejected` line naming the task.
+    fn task_value(&mut self, name: &str, value: f64, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        match self.ses.set_task_value(name, value, t) {
+            Ok(()) => {
+                emit_purges(&mut self.ses, &mut self.results, observer, t)?;
+                self.results.task(t, name, value)?;
+                observer.task(t, name, value).map_err(RunError::Observer)?;
+            }
+            Err(e) => self.results.rejected(t, "task", e.kind(), &e)?,
+        }
+        Ok(())
+    }
+
+    /// Posts an input of the caller's at [`Run::now`], through the same path as the SPMs'
+    /// and the replay's: an `event` or a `rejected` line.
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn post(&mut self, input: EventInput, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let t = self.now;
+        post(&mut self.ses, &mut self.results, observer, t, input, &mut self.shares)
+    }
+
+    /// Changes a task's value at [`Run::now`] (a `task` line, or a `rejected` line for an
+    /// unknown task or a bad value).
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn set_task_value(&mut self, name: &str, value: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let t = self.now;
+        self.task_value(name, value, t, observer)
+    }
+
+    /// Runs to the end of the scenario, writes the summary line and flushes the stream;
+    /// returns the summary and the writer.
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn finish(mut self, observer: &mut dyn Observer) -> Result<(RunSummary, W), RunError> {
+        let duration = self.duration();
+        self.step_until(duration, observer)?;
+        observer.progress(duration, duration);
+        let Self { scenario, seed, results, sim, mut shares, started, .. } = self;
+        let mut results = results;
+        results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
+        let wall_clock_secs = started.elapsed().as_secs_f64();
+        shares.spm_secs = sim.as_ref().map_or(0.0, Simulation::sensing_secs);
+        shares.physics_secs = (shares.physics_secs - shares.spm_secs).max(0.0);
+        shares.output_secs = (wall_clock_secs - shares.physics_secs - shares.spm_secs - shares.ses_secs).max(0.0);
+        let counts = results.counts();
+        let buffered = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
+        let out = buffered.into_inner().map_err(std::io::IntoInnerError::into_error)?;
+        let summary = RunSummary {
+            scenario: scenario.scenario.name.clone(),
+            seed,
+            sim_secs: duration,
+            wall_clock_secs,
+            wall: shares,
+            counts,
+        };
+        Ok((summary, out))
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
