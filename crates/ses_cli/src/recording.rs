@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use ses_core::{EventId, Scan, Ses};
-use ses_rerun::{LinkShape, Recorder};
-use ses_sim::runner::Observer;
+use ses_rerun::{LinkShape, RecordError, Recorder};
+use ses_sim::runner::{Observer, ObserverError};
 use ses_sim::sim::{ShapeKind, Simulation};
 
 /// A drawn robot shape: its name, its link's index in the model, link_from_drawn, and the
@@ -34,14 +34,14 @@ fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
     })
 }
 
-fn err(e: impl std::fmt::Display) -> String {
-    format!("recording: {e}")
+fn err(e: RecordError) -> ObserverError {
+    ObserverError::new(e)
 }
 
 impl Recording {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
-    pub fn create(path: &Path) -> Result<Self, String> {
-        let recorder = Recorder::create(path, "ses_testbed").map_err(err)?;
+    pub fn create(path: &Path) -> Result<Self, RecordError> {
+        let recorder = Recorder::create(path, "ses_testbed")?;
         Ok(Self {
             recorder,
             per_modality: BTreeMap::new(),
@@ -52,17 +52,17 @@ impl Recording {
     }
 
     /// Closes the recording and moves it into place.
-    pub fn finish(self) -> Result<PathBuf, String> {
-        self.recorder.finish().map_err(err)
+    pub fn finish(self) -> Result<PathBuf, RecordError> {
+        self.recorder.finish()
     }
 
     /// Logs the dome once, before the first step.
-    pub fn start(&mut self, ses: &Ses) -> Result<(), String> {
+    pub fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
         self.recorder.log_dome(ses.dome()).map_err(err)
     }
 
     /// Logs a registered event.
-    pub fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+    pub fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         let Some(event) = ses.event(id) else { return Ok(()) };
         self.recorder.set_time(t);
         *self.per_modality.entry(event.sensor.clone()).or_insert(0) += 1;
@@ -70,19 +70,19 @@ impl Recording {
     }
 
     /// Logs purged events.
-    pub fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+    pub fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
         self.recorder.set_time(t);
         self.recorder.log_purge(ids).map_err(err)
     }
 
     /// Logs a task change.
-    pub fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+    pub fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
         self.recorder.set_time(t);
         self.recorder.log_text("INFO", &format!("task `{name}` value {value}")).map_err(err)
     }
 
     /// Logs a scan: salience colours, focus, binding, plots.
-    pub fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+    pub fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
         self.recorder.set_time(t);
         self.recorder.log_scan(ses, scan).map_err(err)?;
         let counts: Vec<(String, u64)> = self.per_modality.iter().map(|(k, v)| (k.clone(), *v)).collect();
@@ -90,7 +90,7 @@ impl Recording {
     }
 
     /// Logs what moved in the world: robot links, sensors, sources.
-    pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+    pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
         self.recorder.set_time(t);
         if !self.shapes_logged {
             let names = sim.link_names();
@@ -141,22 +141,22 @@ impl Recording {
 }
 
 impl Observer for Recording {
-    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
         Recording::start(self, ses)
     }
-    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         Recording::event(self, t, ses, id)
     }
-    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
         Recording::purge(self, t, ids)
     }
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
         Recording::task(self, t, name, value)
     }
-    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
         Recording::scan(self, t, ses, scan)
     }
-    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
         Recording::world(self, t, sim)
     }
 }

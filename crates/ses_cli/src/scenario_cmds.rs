@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, anyhow};
 use ses_core::{Dome, EventId, EventInput, Scan, Ses};
-use ses_sim::runner::{self, NoObserver, Observer, RunSummary};
+use ses_sim::runner::{self, NoObserver, Observer, ObserverError, RunSummary};
 use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
@@ -131,7 +131,7 @@ struct CliObserver {
 }
 
 impl Observer for CliObserver {
-    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.start(ses))
     }
     fn warning(&mut self, message: &str) {
@@ -144,19 +144,19 @@ impl Observer for CliObserver {
             recorded.push((t, input.clone()));
         }
     }
-    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.event(t, ses, id))
     }
-    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), String> {
+    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.purge(t, ids))
     }
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.task(t, name, value))
     }
-    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.scan(t, ses, scan))
     }
-    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), String> {
+    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
         self.recording.as_mut().map_or(Ok(()), |r| r.world(t, sim))
     }
     fn progress(&mut self, t: f64, duration: f64) {

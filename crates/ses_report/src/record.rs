@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use ses_core::{Dome, Event, EventId, NodeId, Scan, Ses};
-use ses_sim::runner::{self, Observer};
+use ses_sim::runner::{self, Observer, ObserverError};
 use ses_sim::scenario::{ReplayEvent, Scenario, ScenarioSection, TaskSpec};
 
 use crate::ReportError;
@@ -124,7 +124,7 @@ struct Recorder {
 }
 
 impl Observer for Recorder {
-    fn event(&mut self, _t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+    fn event(&mut self, _t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         if let Some(e) = ses.event(id) {
             let r = &mut self.recording;
             r.index.insert(id, r.events.len());
@@ -133,12 +133,12 @@ impl Observer for Recorder {
         Ok(())
     }
 
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), String> {
+    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
         self.recording.tasks.push((t, name.to_owned(), value));
         Ok(())
     }
 
-    fn scan(&mut self, t: f64, _ses: &Ses, scan: &Scan) -> Result<(), String> {
+    fn scan(&mut self, t: f64, _ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
         let focus = scan.focus.as_ref().map(|f| {
             let mut by_share = f.clone();
             by_share.sort_by_share();

@@ -12,10 +12,12 @@ use ses_core::{Binding, Dome, EventId, EventInput, NodeId, Scan, Ses};
 
 use crate::results::{Counts, ResultsWriter};
 use crate::scenario::Scenario;
-use crate::sim::Simulation;
+use crate::sim::{SimError, Simulation};
 
-/// Why a run failed (exit status 1 at the command line).
+/// Why a run failed (exit status 1 at the command line). Each variant keeps its cause as
+/// its `source`.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RunError {
     /// The scenario's options were refused by the SES.
     #[error("invalid options: {0}")]
@@ -25,10 +27,43 @@ pub enum RunError {
     Write(#[from] std::io::Error),
     /// The simulated world could not be set up (a robot, a sensor mount, a source).
     #[error("{0}")]
-    Setup(String),
+    Setup(#[from] SimError),
+    /// The SES refused a scan (a time out of order: a defect of the run loop).
+    #[error("scan at {t} s: {source}")]
+    Scan {
+        /// The scan's time, seconds.
+        t: f64,
+        /// What the SES said.
+        #[source]
+        source: ses_core::UsageError,
+    },
     /// An observer (a recorder, say) failed.
     #[error("{0}")]
-    Observer(String),
+    Observer(#[from] ObserverError),
+}
+
+/// Why an [`Observer`] stopped a run: a message, or the error it came from.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ObserverError(Box<dyn std::error::Error + Send + Sync>);
+
+impl ObserverError {
+    /// An observer error caused by `error`.
+    pub fn new(error: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self(Box::new(error))
+    }
+}
+
+impl From<String> for ObserverError {
+    fn from(message: String) -> Self {
+        Self(message.into())
+    }
+}
+
+impl From<&str> for ObserverError {
+    fn from(message: &str) -> Self {
+        Self(message.into())
+    }
 }
 
 /// Hooks for what watches a run besides the results stream: progress bars, recorders, the
@@ -38,7 +73,7 @@ pub trait Observer {
     ///
     /// # Errors
     /// A message that stops the run.
-    fn start(&mut self, _ses: &Ses) -> Result<(), String> {
+    fn start(&mut self, _ses: &Ses) -> Result<(), ObserverError> {
         Ok(())
     }
     /// Something the loaders repaired or ignored while setting up the world (also written to
@@ -50,21 +85,21 @@ pub trait Observer {
     ///
     /// # Errors
     /// A message that stops the run.
-    fn event(&mut self, _t: f64, _ses: &Ses, _id: EventId) -> Result<(), String> {
+    fn event(&mut self, _t: f64, _ses: &Ses, _id: EventId) -> Result<(), ObserverError> {
         Ok(())
     }
     /// Events were purged.
     ///
     /// # Errors
     /// A message that stops the run.
-    fn purge(&mut self, _t: f64, _ids: &[EventId]) -> Result<(), String> {
+    fn purge(&mut self, _t: f64, _ids: &[EventId]) -> Result<(), ObserverError> {
         Ok(())
     }
     /// A task changed value.
     ///
     /// # Errors
     /// A message that stops the run.
-    fn task(&mut self, _t: f64, _name: &str, _value: f64) -> Result<(), String> {
+    fn task(&mut self, _t: f64, _name: &str, _value: f64) -> Result<(), ObserverError> {
         Ok(())
     }
     /// The SES just before an attention scan at `t`, with the clock already at `t`: the map
@@ -74,14 +109,14 @@ pub trait Observer {
     ///
     /// # Errors
     /// A message that stops the run.
-    fn scan(&mut self, _t: f64, _ses: &Ses, _scan: &Scan) -> Result<(), String> {
+    fn scan(&mut self, _t: f64, _ses: &Ses, _scan: &Scan) -> Result<(), ObserverError> {
         Ok(())
     }
     /// The simulated world after a scan (robot poses, sensors, sources), when there is one.
     ///
     /// # Errors
     /// A message that stops the run.
-    fn world(&mut self, _t: f64, _sim: &Simulation) -> Result<(), String> {
+    fn world(&mut self, _t: f64, _sim: &Simulation) -> Result<(), ObserverError> {
         Ok(())
     }
     /// Simulated time reached `t` of `duration`.
@@ -262,7 +297,7 @@ impl<W: Write> Run<W> {
         }
         actions.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.order.cmp(&b.order)));
         let sim = if scenario.robot.is_some() || !scenario.sources.is_empty() {
-            Some(Simulation::new(scenario, seed).map_err(|e| RunError::Setup(e.to_string()))?)
+            Some(Simulation::new(scenario, seed)?)
         } else {
             None
         };
@@ -386,9 +421,9 @@ impl<W: Write> Run<W> {
     /// the head following the focus.
     fn scan(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
         let started = Instant::now();
-        self.ses.advance(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+        self.ses.advance(t).map_err(|source| RunError::Scan { t, source })?;
         observer.before_scan(t, &self.ses);
-        let scan = self.ses.scan(t).map_err(|e| RunError::Observer(format!("scan at {t}: {e}")))?;
+        let scan = self.ses.scan(t).map_err(|source| RunError::Scan { t, source })?;
         self.shares.ses_secs += started.elapsed().as_secs_f64();
         self.results.scanned();
         emit_purges(&mut self.ses, &mut self.results, observer, t)?;

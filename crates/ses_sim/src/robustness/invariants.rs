@@ -9,7 +9,7 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use ses_core::{EventId, EventInput, Scan, Ses};
 
-use crate::runner::Observer;
+use crate::runner::{Observer, ObserverError};
 
 /// Relative error allowed between incremental and from-scratch salience.
 pub const SALIENCE_TOLERANCE: f64 = 1e-9;
@@ -212,7 +212,7 @@ impl InvariantChecker {
 }
 
 impl Observer for InvariantChecker {
-    fn start(&mut self, ses: &Ses) -> Result<(), String> {
+    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
         self.age_factor = ses.binding_options().age_rules.iter().map(|r| r.factor.max(1.0)).product();
         Ok(())
     }
@@ -221,7 +221,7 @@ impl Observer for InvariantChecker {
         self.inputs += 1;
     }
 
-    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), String> {
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         self.accepted += 1;
         self.posted.push_back(t);
         if let Some(e) = ses.event(id) {
@@ -241,7 +241,7 @@ impl Observer for InvariantChecker {
         self.have_map_before_scan = true;
     }
 
-    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), String> {
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
         self.check_salience(t, ses, scan);
         self.have_map_before_scan = false;
         self.check_memory(t, ses);
