@@ -57,12 +57,21 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     options.jobs = args.jobs.unwrap_or(0);
     let start = Instant::now();
     let report = ses_report::run(&options).map_err(|e| Failure::Run(e.into()))?;
-    let staged = staging(out, "partial")?;
-    let _ = std::fs::remove_dir_all(&staged);
-    if let Err(e) = ses_report::write(&report, &staged) {
-        let _ = std::fs::remove_dir_all(&staged);
-        return Err(Failure::Run(e.into()));
-    }
+    // Written into a temporary folder beside the target (removed if anything fails before
+    // it is moved into place).
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = out.file_name().map_or_else(|| "report".into(), |n| n.to_string_lossy().into_owned());
+    let staging_dir = crate::scenario_cmds::plain(&mut tempfile::Builder::new(), true)
+        .prefix(&format!(".{name}.partial"))
+        .tempdir_in(parent)
+        .map_err(|e| {
+            Failure::Run(anyhow!("{}: cannot create a folder to write the report in: {e}", parent.display()))
+        })?;
+    ses_report::write(&report, staging_dir.path()).map_err(|e| Failure::Run(e.into()))?;
+    let staged = staging_dir.keep();
     // Swap the finished folder into place; an old report is moved aside first and removed
     // only once the new one is there.
     let old = staging(out, "old")?;

@@ -85,41 +85,59 @@ fn load(path: &Path) -> Result<Scenario, Failure> {
 }
 
 /// A file written beside its final name and renamed into place only on success, so a
-/// failed run leaves nothing half-written under the requested name.
+/// failed run leaves nothing half-written under the requested name (the temporary file is
+/// removed when this is dropped uncommitted).
 pub struct AtomicFile {
-    temp: PathBuf,
+    temp: tempfile::TempPath,
     target: PathBuf,
 }
 
 impl AtomicFile {
-    /// Creates the temporary file.
+    /// Creates the temporary file in the target's folder.
     pub fn create(target: &Path) -> Result<(Self, File), Failure> {
         let name =
             target.file_name().ok_or_else(|| Failure::BadInput(anyhow!("{}: not a file name", target.display())))?;
-        let mut temp_name = std::ffi::OsString::from(".");
-        temp_name.push(name);
-        temp_name.push(format!(".{}.partial", std::process::id()));
-        let temp = target.with_file_name(temp_name);
-        let file = File::create(&temp)
+        let folder = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let (file, temp) = plain(&mut tempfile::Builder::new(), false)
+            .prefix(&format!(".{}.", name.to_string_lossy()))
+            .suffix(".partial")
+            .tempfile_in(folder)
             .with_context(|| format!("{}: cannot create the output", target.display()))
-            .map_err(Failure::BadInput)?;
+            .map_err(Failure::BadInput)?
+            .into_parts();
         Ok((Self { temp, target: target.to_owned() }, file))
     }
 
     /// Renames the finished file into place.
     pub fn commit(self) -> Result<(), Failure> {
-        std::fs::rename(&self.temp, &self.target)
-            .with_context(|| format!("{}: cannot move the output into place", self.target.display()))
+        let target = self.target;
+        self.temp
+            .persist(&target)
+            .map_err(|e| e.error)
+            .with_context(|| format!("{}: cannot move the output into place", target.display()))
             .map_err(Failure::Run)?;
-        std::mem::forget(self);
         Ok(())
     }
 }
 
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.temp);
+/// A temporary file (or, with `folder`, a folder) with the permissions of one made the
+/// ordinary way (0o666, or 0o777 for a folder, less the umask), not tempfile's owner-only
+/// default: it becomes the user's output.
+pub fn plain<'b, 'p, 's>(
+    builder: &'b mut tempfile::Builder<'p, 's>,
+    folder: bool,
+) -> &'b mut tempfile::Builder<'p, 's> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(if folder { 0o777 } else { 0o666 }));
     }
+    #[cfg(not(unix))]
+    let _ = folder;
+    builder
 }
 
 /// Progress on a terminal, the inputs for `--record-events`, the `--rrd` recording.

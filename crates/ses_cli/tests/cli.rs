@@ -215,3 +215,21 @@ fn generate_outside_the_repository_still_simulates_the_robot() {
     assert!(!String::from_utf8(out.stdout).unwrap().contains("\n[robot]\n"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Outputs are written to a temporary file and renamed into place; they end with the
+/// permissions of a file made the ordinary way in the same folder (not the temporary file's
+/// owner-only ones).
+#[cfg(unix)]
+#[test]
+fn outputs_have_the_permissions_of_an_ordinary_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = temp_dir("permissions");
+    let probe = dir.join("probe");
+    std::fs::File::create(&probe).unwrap();
+    let ordinary = std::fs::metadata(&probe).unwrap().permissions().mode() & 0o777;
+    let out = dir.join("out.jsonl");
+    let status = ses(&["run", &scenario("two-events.toml"), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert_eq!(std::fs::metadata(&out).unwrap().permissions().mode() & 0o777, ordinary);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -37,7 +37,6 @@ mod shapes;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::Isometry3;
 use rerun::{
@@ -204,9 +203,6 @@ impl Layer {
     }
 }
 
-/// Distinguishes the temporary files of several recorders in one process.
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
 /// The incidence, task-relevance and habituation layers are recoloured every this many
 /// scans (salience every scan): at the default 10 Hz scan rate, once a second.
 pub const LAYER_EVERY: u64 = 10;
@@ -256,8 +252,10 @@ pub struct Recorder {
     /// The recording's application, which its blueprint shares.
     application_id: rerun::ApplicationId,
     target: PathBuf,
-    temp: PathBuf,
-    committed: bool,
+    /// The file being written, removed when the recorder is dropped unfinished.
+    temp: Option<tempfile::TempPath>,
+    /// Its path (kept for errors and [`Recorder::temp_path`] once `temp` is persisted).
+    temp_file: PathBuf,
     /// An error from `set_time`'s flush, returned by the next fallible call.
     pending_error: Option<RecordError>,
     /// Node directions of the logged dome.
@@ -286,7 +284,7 @@ impl std::fmt::Debug for Recorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recorder")
             .field("target", &self.target)
-            .field("temp", &self.temp)
+            .field("temp", &self.temp_file)
             .field("live_events", &self.live.len())
             .field("stats", &self.stats)
             .finish_non_exhaustive()
@@ -315,21 +313,36 @@ impl Recorder {
         if !folder.is_dir() {
             return Err(RecordError::MissingFolder { path: path.to_owned(), folder });
         }
-        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-        let temp_name = format!(".{}.{}-{n}.part", file_name.to_string_lossy(), std::process::id());
-        let temp = folder.join(temp_name);
+        let mut builder = tempfile::Builder::new();
+        // The permissions of a file made the ordinary way (0o666 less the umask), not
+        // tempfile's owner-only default: the recording is the user's output.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let temp = builder
+            .prefix(&format!(".{}.", file_name.to_string_lossy()))
+            .suffix(".part")
+            .tempfile_in(&folder)
+            .map_err(|source| RecordError::Io {
+                action: "create the temporary recording in",
+                path: folder.clone(),
+                source,
+            })?
+            .into_temp_path();
         // `enabled(true)`: the caller asked for a file, whatever RERUN=off says.
         let app = rerun::ApplicationId::try_new(application_id).map_err(|_| RecordError::ApplicationId)?;
         let stream = rerun::RecordingStreamBuilder::new(app.clone())
             .enabled(true)
-            .save(&temp)
-            .map_err(|source| RecordError::Create { path: temp.clone(), source })?;
+            .save(&*temp)
+            .map_err(|source| RecordError::Create { path: temp.to_path_buf(), source })?;
         Ok(Self {
             stream: Some(stream),
             application_id: app,
             target: path.to_owned(),
-            temp,
-            committed: false,
+            temp_file: temp.to_path_buf(),
+            temp: Some(temp),
             pending_error: None,
             dome_units: None,
             dome_frequency: 0,
@@ -361,7 +374,7 @@ impl Recorder {
     /// The temporary file being written.
     #[must_use]
     pub fn temp_path(&self) -> &Path {
-        &self.temp
+        &self.temp_file
     }
 
     /// What has been logged so far.
@@ -812,32 +825,31 @@ impl Recorder {
         self.take_pending()?;
         self.flush_events()?;
         if let Some(stream) = self.stream.take() {
-            stream.flush_blocking().map_err(|source| RecordError::Flush { path: self.temp.clone(), source })?;
+            stream.flush_blocking().map_err(|source| RecordError::Flush { path: self.temp_file.clone(), source })?;
             drop(stream);
         }
-        std::fs::metadata(&self.temp).map_err(|source| RecordError::Io {
+        std::fs::metadata(&self.temp_file).map_err(|source| RecordError::Io {
             action: "find the recording written to",
-            path: self.temp.clone(),
+            path: self.temp_file.clone(),
             source,
         })?;
-        std::fs::rename(&self.temp, &self.target).map_err(|source| RecordError::Io {
-            action: "rename the finished recording to",
-            path: self.target.clone(),
-            source,
-        })?;
-        self.committed = true;
+        if let Some(temp) = self.temp.take() {
+            // On failure the temporary file comes back and is removed with it.
+            temp.persist(&self.target).map_err(|e| RecordError::Io {
+                action: "rename the finished recording to",
+                path: self.target.clone(),
+                source: e.error,
+            })?;
+        }
         Ok(self.target.clone())
     }
 }
 
 impl Drop for Recorder {
-    /// Without a successful `finish`: closes the stream, then deletes the temporary file.
+    /// Without a successful `finish`: closes the stream first, so that the temporary file,
+    /// removed as `temp` drops after this, is not written to again.
     fn drop(&mut self) {
         drop(self.stream.take());
-        if !self.committed {
-            // Nothing to report to: the file may also never have been written.
-            let _ = std::fs::remove_file(&self.temp);
-        }
     }
 }
 
