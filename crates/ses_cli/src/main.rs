@@ -1,11 +1,11 @@
-//! The `ses` command line: run, check and batch scenarios, and describe domes.
+//! The `ses` command line: run, check and batch scenarios, generate robustness scenarios, reproduce the seed's experiments, describe domes, complete shell commands.
 //!
 //! `main` parses, calls [`run`], prints the error chain and returns the exit status of
 //! `shared/spec/INTERFACES.md`: 0 success, 1 the run failed, 2 bad input.
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// `print!` for the command's output on stdout. A reader that has gone away
 /// (`ses ... | head`) ends the command quietly with success, as it does for other Unix tools,
@@ -36,9 +36,12 @@ mod report;
 mod robust;
 mod scenario_cmds;
 
+/// `ses --version`: the crate's version and the git revision it was built from.
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SES_GIT_REVISION"), ")");
+
 /// The Sensory Ego-Sphere testbed.
 #[derive(Debug, Parser)]
-#[command(name = "ses", version, about, propagate_version = true)]
+#[command(name = "ses", version = VERSION, about, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -58,6 +61,11 @@ enum Command {
     Generate(robust::GenerateArgs),
     /// Run the seed's experiments and write a report: tables beside the seed's numbers, and plots.
     Report(report::ReportArgs),
+    /// Print a completion script for a shell, e.g. `ses completions bash > ~/.local/share/bash-completion/completions/ses`.
+    Completions {
+        /// The shell: bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// How a command failed, which decides the exit status.
@@ -77,6 +85,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Dome(args) => dome::run(&args),
         Command::Generate(args) => robust::generate(&args),
         Command::Report(args) => report::run(&args),
+        Command::Completions { shell } => {
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "ses", &mut script);
+            out!("{}", String::from_utf8_lossy(&script));
+            Ok(())
+        }
     }
 }
 

@@ -233,3 +233,28 @@ fn outputs_have_the_permissions_of_an_ordinary_file() {
     assert_eq!(std::fs::metadata(&out).unwrap().permissions().mode() & 0o777, ordinary);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `ses --version` names the crate version and the git revision it was built from; `ses
+/// completions SHELL` prints a script that knows the subcommands (issue 24).
+#[test]
+fn version_names_the_revision_and_completions_know_the_subcommands() {
+    let out = ses(&["--version"]);
+    assert!(out.status.success());
+    let version = String::from_utf8(out.stdout).unwrap();
+    let expected_start = format!("ses {} (git ", env!("CARGO_PKG_VERSION"));
+    assert!(version.starts_with(&expected_start), "{version}");
+    let revision = version.trim().trim_start_matches(&expected_start).trim_end_matches(')');
+    let commit = revision.trim_end_matches("-dirty");
+    assert!(commit == "unknown" || (commit.len() == 12 && commit.chars().all(|c| c.is_ascii_hexdigit())), "{version}");
+    for shell in ["bash", "zsh", "fish"] {
+        let out = ses(&["completions", shell]);
+        assert!(out.status.success(), "{shell}");
+        let script = String::from_utf8(out.stdout).unwrap();
+        for subcommand in ["run", "check", "batch", "report", "generate", "dome", "completions"] {
+            assert!(script.contains(subcommand), "{shell}: {subcommand} missing");
+        }
+    }
+    let out = ses(&["completions", "tcsh"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("possible values"));
+}
