@@ -103,6 +103,7 @@ fn check_seeds(
     jobs: usize,
     scenario_for: &(dyn Fn(u64) -> Seeded + Sync),
     options: CheckOptions,
+    bar: Option<&indicatif::ProgressBar>,
 ) -> Vec<(u64, Result<SeedResult, String>)> {
     ses_sim::par::par_map(seeds.len(), jobs, |k| {
         let seed = seeds[k];
@@ -113,6 +114,9 @@ fn check_seeds(
                 outcome: robustness::check_scenario(&scenario, seed, None, options),
                 faults,
             });
+        if let Some(bar) = bar {
+            bar.inc(1);
+        }
         (seed, result)
     })
 }
@@ -124,6 +128,7 @@ pub fn batch(
     seeds: &[u64],
     jobs: usize,
     robot_arg: &str,
+    bar: Option<&indicatif::ProgressBar>,
 ) -> Result<(), Failure> {
     let options = CheckOptions {
         from_scratch_probability: if generate.as_ref().is_some_and(GenerateOptions::is_soak) { 0.001 } else { 0.05 },
@@ -141,7 +146,7 @@ pub fn batch(
             (None, None) => Err("no scenario".into()),
         }
     };
-    let results = check_seeds(seeds, jobs, &scenario_for, options);
+    let results = check_seeds(seeds, jobs, &scenario_for, options, bar);
     let mut faults: BTreeMap<&'static str, u64> = BTreeMap::new();
     let mut checks: BTreeMap<&'static str, u64> = BTreeMap::new();
     let (mut failed, mut events, mut rejected, mut inputs) = (Vec::new(), 0u64, 0u64, 0u64);

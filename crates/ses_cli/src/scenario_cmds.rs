@@ -78,6 +78,25 @@ pub struct BatchArgs {
     /// With `--generate`: a simulated day at high event rates per seed (the long soak).
     #[arg(long, requires = "generate")]
     soak: bool,
+    /// No progress bar (there is none when stderr is not a terminal either).
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// A progress bar over `total` seeds on stderr, when it is a terminal and not `quiet`:
+/// how many are done, elapsed and remaining time. `None` otherwise, so that logs stay clean.
+pub fn seeds_bar(total: usize, label: &str, quiet: bool) -> Option<indicatif::ProgressBar> {
+    (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(total as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:40}] {pos}/{len} seeds, {elapsed} elapsed, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_message(label.to_owned());
+        bar
+    })
 }
 
 fn load(path: &Path) -> Result<Scenario, Failure> {
@@ -357,7 +376,12 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
             return Err(Failure::BadInput(anyhow!("--soak needs a robot: give --robot robots/isac.urdf")));
         }
         let robot_arg = args.robot.as_ref().map_or(String::new(), |r| format!(" --robot {}", r.display()));
-        return crate::robust::batch(args.scenario.as_deref(), generate, &seeds, jobs, &robot_arg);
+        let bar = seeds_bar(seeds.len(), if args.generate { "robustness" } else { "checking" }, args.quiet);
+        let outcome = crate::robust::batch(args.scenario.as_deref(), generate, &seeds, jobs, &robot_arg, bar.as_ref());
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        return outcome;
     }
     let scenario_path = args.scenario.as_deref().ok_or_else(|| Failure::BadInput(anyhow!("no scenario given")))?;
     let scenario = load(scenario_path)?;
@@ -368,10 +392,18 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
     }
     let dome =
         Arc::new(Dome::new(scenario.ses.frequency).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}")))?);
+    let bar = seeds_bar(seeds.len(), &scenario.scenario.name, args.quiet);
     let results = ses_sim::par::par_map(seeds.len(), jobs, |k| {
         let seed = seeds[k];
-        (seed, run_one(&scenario, seed, &dome, args.out.as_deref()))
+        let outcome = run_one(&scenario, seed, &dome, args.out.as_deref());
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+        (seed, outcome)
     });
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
     let mut failed = Vec::new();
     let mut summaries = Vec::new();
     for (seed, outcome) in results {

@@ -258,3 +258,16 @@ fn version_names_the_revision_and_completions_know_the_subcommands() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("possible values"));
 }
+
+/// `ses batch` shows a progress bar over the seeds only when stderr is a terminal: piped, as
+/// in CI logs, stderr carries no bar (issue 24).
+#[test]
+fn batch_draws_no_progress_bar_into_a_pipe() {
+    let out = ses(&["batch", &scenario("two-events.toml"), "--seeds", "0..6", "--jobs", "2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("elapsed") && !stderr.contains('\r'), "{stderr}");
+    let out = ses(&["batch", "--generate", "--robot", "none", "--seeds", "0..4", "--jobs", "2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("elapsed"));
+}
