@@ -1,5 +1,6 @@
 //! `ses report`: runs the seed's experiments and writes the report folder.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -22,6 +23,9 @@ pub struct ReportArgs {
     /// Worker threads (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// No progress bar (there is none when stderr is not a terminal either).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// A sibling of `out` for the report being written, so that a failure leaves `out` as it was.
@@ -56,7 +60,26 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     options.seed = args.seed;
     options.jobs = args.jobs.unwrap_or(0);
     let start = Instant::now();
-    let report = ses_report::run(&options).map_err(|e| Failure::Run(e.into()))?;
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(ses_report::EXPERIMENTS as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg:24} [{bar:40}] {pos}/{len} experiments, {elapsed} elapsed, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let report = ses_report::run_with_progress(&options, &mut |done, _, next| {
+        if let Some(bar) = &bar {
+            bar.set_position(done as u64);
+            bar.set_message(next.to_owned());
+        }
+    })
+    .map_err(|e| Failure::Run(e.into()))?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
     // Written into a temporary folder beside the target (removed if anything fails before
     // it is moved into place).
     let parent = match out.parent() {

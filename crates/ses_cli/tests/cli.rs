@@ -270,4 +270,11 @@ fn batch_draws_no_progress_bar_into_a_pipe() {
     let out = ses(&["batch", "--generate", "--robot", "none", "--seeds", "0..4", "--jobs", "2"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!String::from_utf8_lossy(&out.stderr).contains("elapsed"));
+    let dir = temp_dir("report-pipe");
+    let report = dir.join("report");
+    let out = ses(&["report", "--out", report.to_str().unwrap(), "--trials", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("elapsed"));
+    assert!(report.join("report.md").exists());
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -27,7 +27,7 @@ pub mod record;
 pub mod score;
 pub mod stats;
 
-pub use experiments::Report;
+pub use experiments::{EXPERIMENTS, Report};
 
 /// Why the report could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -120,7 +120,19 @@ impl ReportOptions {
 /// # Errors
 /// [`ReportError`] when a scenario file is invalid or a trial's run fails.
 pub fn run(options: &ReportOptions) -> Result<Report, ReportError> {
-    experiments::run_all(options)
+    experiments::run_all(options, &mut |_, _, _| {})
+}
+
+/// [`run`], calling `progress(done, total, next)` before each experiment (its name) and once
+/// at the end (`done == total`), so that a caller can show how far the report is.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_progress(
+    options: &ReportOptions,
+    progress: &mut dyn FnMut(usize, usize, &str),
+) -> Result<Report, ReportError> {
+    experiments::run_all(options, progress)
 }
 
 /// Writes `report.md`, `report.json` and the plots into `dir` (created if missing).

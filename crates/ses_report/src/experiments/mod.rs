@@ -50,30 +50,36 @@ pub struct Report {
 
 fn timed<T>(
     timings: &mut Vec<(String, f64)>,
+    progress: &mut dyn FnMut(usize, usize, &str),
     name: &str,
     f: impl FnOnce() -> Result<T, ReportError>,
 ) -> Result<T, ReportError> {
+    progress(timings.len(), EXPERIMENTS, name);
     let start = Instant::now();
     let out = f()?;
     timings.push((name.to_owned(), start.elapsed().as_secs_f64()));
     Ok(out)
 }
 
-/// Runs all eight.
+/// How many experiments [`run_all`] runs (what its progress counts to).
+pub const EXPERIMENTS: usize = 8;
+
+/// Runs all eight, calling `progress(done, total, next)` before each (and once at the end).
 ///
 /// # Errors
 /// The first failure.
-pub fn run_all(options: &ReportOptions) -> Result<Report, ReportError> {
+pub fn run_all(options: &ReportOptions, progress: &mut dyn FnMut(usize, usize, &str)) -> Result<Report, ReportError> {
     let dome = crate::dome(14)?;
     let mut t = Vec::new();
-    let spatial = timed(&mut t, "spatial binding", || spatial::run(options, &dome))?;
-    let temporal = timed(&mut t, "temporal binding", || temporal::run(options, &dome))?;
-    let task_relevance = timed(&mut t, "task relevance", || task_relevance::run(options, &dome))?;
-    let habituation = timed(&mut t, "habituation", || habituation::run(options, &dome))?;
-    let attention = timed(&mut t, "attention vs database", || attention::run(options, &dome))?;
-    let lang = timed(&mut t, "Lang et al.", || lang::run(options, &dome))?;
-    let deniz = timed(&mut t, "Deniz et al.", || deniz::run(options, &dome))?;
-    let robonaut = timed(&mut t, "Robonaut", || robonaut::run(options, &dome))?;
+    let spatial = timed(&mut t, progress, "spatial binding", || spatial::run(options, &dome))?;
+    let temporal = timed(&mut t, progress, "temporal binding", || temporal::run(options, &dome))?;
+    let task_relevance = timed(&mut t, progress, "task relevance", || task_relevance::run(options, &dome))?;
+    let habituation = timed(&mut t, progress, "habituation", || habituation::run(options, &dome))?;
+    let attention = timed(&mut t, progress, "attention vs database", || attention::run(options, &dome))?;
+    let lang = timed(&mut t, progress, "Lang et al.", || lang::run(options, &dome))?;
+    let deniz = timed(&mut t, progress, "Deniz et al.", || deniz::run(options, &dome))?;
+    let robonaut = timed(&mut t, progress, "Robonaut", || robonaut::run(options, &dome))?;
+    progress(EXPERIMENTS, EXPERIMENTS, "done");
     Ok(Report {
         options: options.clone(),
         timings_secs: t,
