@@ -683,6 +683,23 @@ pub struct Scenario {
     pub events: Vec<ReplayEvent>,
 }
 
+/// serde's message for a misspelt key (``unknown field `x`, expected one of `a`, `b` ``) with
+/// the nearest valid name added when one is close (`frequncy` -> "did you mean `frequency`?").
+fn with_suggestion(message: &str) -> String {
+    let Some(rest) = message.strip_prefix("unknown field `") else { return message.to_owned() };
+    let Some((unknown, expected)) = rest.split_once('`') else { return message.to_owned() };
+    let nearest = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|name| (strsim::jaro_winkler(unknown, name), name))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        Some((score, name)) if score >= 0.8 => format!("{message}; did you mean `{name}`?"),
+        _ => message.to_owned(),
+    }
+}
+
 /// One step of a dotted field path.
 #[derive(Debug, Clone, Copy)]
 enum Part<'a> {
@@ -713,7 +730,7 @@ impl Scenario {
                 line,
                 column,
                 field: String::new(),
-                message: e.message().trim_end().to_owned(),
+                message: with_suggestion(e.message().trim_end()),
             }
         })?;
         let scenario = Self {
@@ -1143,6 +1160,15 @@ age_limit = 30.0
         let e = err(&SMALLEST.replace("frequency = 14", "frequency = 0"));
         assert!(e.to_string().starts_with("s.toml:8:13:"), "{e}");
         assert!(e.to_string().contains("frequency 0 is out of range: expected 1..=256"), "{e}");
+    }
+
+    #[test]
+    fn a_misspelt_field_suggests_the_nearest_valid_name() {
+        let e = err(&SMALLEST.replace("frequency = 14", "frequncy = 14"));
+        assert!(e.to_string().starts_with("s.toml:8:1: unknown field `frequncy`"), "{e}");
+        assert!(e.to_string().ends_with("did you mean `frequency`?"), "{e}");
+        let e = err(&SMALLEST.replace("frequency = 14", "zzz = 14"));
+        assert!(!e.to_string().contains("did you mean"), "nothing is near `zzz`: {e}");
     }
 
     #[test]
