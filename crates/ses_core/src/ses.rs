@@ -532,7 +532,12 @@ impl Ses {
     #[must_use]
     pub fn focus_node(&self) -> Option<(NodeId, f64)> {
         let winner = self.field.winner_read(self.now, self.inhibition.factors(), self.inhibition.on());
-        winner.and_then(|(k, salience)| Some((self.dome.node_id(k as u32).ok()?, salience)))
+        self.winner_node(winner)
+    }
+
+    /// The search's winner (a node index and its salience) as a node of the dome.
+    fn winner_node(&self, winner: Option<(usize, f64)>) -> Option<(NodeId, f64)> {
+        winner.and_then(|(k, salience)| Some((self.dome.node_id(u32::try_from(k).ok()?).ok()?, salience)))
     }
 
     /// The focus at `node`, found with `salience`, and its contributors.
@@ -554,9 +559,7 @@ impl Ses {
         self.check_clock(t)?;
         self.advance_unchecked(t);
         let winner = self.field.winner(self.now, self.inhibition.factors(), self.inhibition.on());
-        let focus = winner
-            .and_then(|(k, salience)| Some((self.dome.node_id(k as u32).ok()?, salience)))
-            .map(|(node, salience)| self.focus_at(node, salience));
+        let focus = self.winner_node(winner).map(|(node, salience)| self.focus_at(node, salience));
         self.inhibition.track(focus.as_ref(), t, &self.dome);
         let Some(focus) = focus else { return Ok(Scan::default()) };
         let binding = binder::bind(&self.store, &focus, &self.binding_options);

@@ -116,11 +116,6 @@ impl Spreads {
         }
     }
 
-    fn kernel_weight(&self, hops: u32, dist2_deg2: f64, a_i: f64) -> f64 {
-        let g = if hops == 0 || !self.edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
-        g * (-dist2_deg2 / a_i).exp()
-    }
-
     /// Index of the kernel table for `a_i`, computed on first use.
     fn kernel_table(&mut self, a_i: f64) -> Option<u16> {
         let edge_factor = self.edge_factor;
@@ -134,10 +129,7 @@ impl Spreads {
             .hops
             .iter()
             .zip(&hood.dist2_deg2)
-            .map(|(&hops, &d2)| {
-                let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
-                g * (-d2 / a_i).exp()
-            })
+            .map(|(&hops, &d2)| kernel_weight(u32::from(hops), d2, a_i, edge_factor))
             .collect();
         hood.kernels.push((bits, weights));
         Some(i)
@@ -152,7 +144,7 @@ impl Spreads {
             .iter()
             .map(|r| {
                 let d = self.dome.distance_deg(node, r.node, self.metric);
-                (r.node.get(), self.kernel_weight(r.hops, d * d, a_i))
+                (r.node.get(), kernel_weight(r.hops, d * d, a_i, self.edge_factor))
             })
             .collect();
         out.sort_unstable_by_key(|e| e.0);
@@ -265,6 +257,13 @@ impl Spreads {
             f(r.node.index());
         }
     }
+}
+
+/// The spatial kernel `g(E) exp(-D^2 / a_I)` (eq 4.1, 4.2) at `hops` edges and squared
+/// distance `dist2_deg2`; `g(E) = 1 / E` with the edge factor, 1 at the centre or without it.
+fn kernel_weight(hops: u32, dist2_deg2: f64, a_i: f64, edge_factor: bool) -> f64 {
+    let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
+    g * (-dist2_deg2 / a_i).exp()
 }
 
 /// The band's elevation step at a frequency: an eighth of the node spacing, degrees.
