@@ -22,11 +22,16 @@ fn digest(path: &str) -> (String, usize) {
     let mut hasher = Sha256::new();
     let mut lines = 0;
     for line in text.lines() {
-        let mut value: serde_json::Value = serde_json::from_str(line).unwrap();
-        if value["kind"] == "summary" {
+        // The lines as written, bit for bit; only the summary is re-encoded, without its
+        // wall-clock figure (a parse and re-encoding of the other lines would hash what the
+        // JSON parser rounds, not what the testbed wrote).
+        if line.starts_with(r#"{"kind":"summary""#) {
+            let mut value: serde_json::Value = serde_json::from_str(line).unwrap();
             value.as_object_mut().unwrap().remove("wall_clock_secs");
+            hasher.update(serde_json::to_string(&value).unwrap().as_bytes());
+        } else {
+            hasher.update(line.as_bytes());
         }
-        hasher.update(serde_json::to_string(&value).unwrap().as_bytes());
         hasher.update(b"\n");
         lines += 1;
     }
@@ -45,10 +50,10 @@ fn check(path: &str, expected: &str) {
 
 #[test]
 fn the_demo_scenarios_stream_is_unchanged() {
-    check("scenarios/demo.toml", "667bd072f4b62475a0e8d10c9ff61b57f1ef46cd95e37cfc88e1c202c3874973");
+    check("scenarios/demo.toml", "eed359cd448bd79c8b4c91c4ff4554349e601cf599fe483e8237596eb774fb58");
 }
 
 #[test]
 fn a_replay_of_the_demos_events_is_unchanged() {
-    check("tests/golden/demo-events.toml", "c0f8a475dc4e0cdd28bac874205707c5a005f04ee0ac29a1960dada641e7da4a");
+    check("tests/golden/demo-events.toml", "81f99297d7afed9c8540ff4e79060497b1aad22445b05f9baf7d559ead1f1343");
 }

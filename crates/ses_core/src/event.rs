@@ -168,7 +168,7 @@ impl EventInput {
 }
 
 /// A registered event (a row of the SES table).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
     /// The event's id.
     pub id: EventId,
@@ -380,7 +380,7 @@ impl PostError {
 }
 
 /// Refused inputs counted by kind (see [`Rejection::kind`] for the names).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[non_exhaustive]
 pub struct RejectionCounts {
     /// [`Rejection::EmptyField`].

@@ -8,6 +8,9 @@ use ses_dome::{Dome, NodeId};
 use crate::focus::Focus;
 use crate::options::InhibitionOptions;
 
+/// Inhibited regions as (until when, node indexes).
+pub(crate) type Regions = Vec<(f64, Vec<u32>)>;
+
 /// Nodes inhibited until a time.
 #[derive(Debug, Clone)]
 struct InhibitedRegion {
@@ -42,6 +45,29 @@ impl Inhibition {
     #[inline]
     pub(crate) fn factors(&self) -> &[f64] {
         &self.factor
+    }
+
+    /// The inhibited regions (until when, which nodes) and the dwell being timed.
+    pub(crate) fn state(&self) -> (Regions, Option<(NodeId, f64)>) {
+        (self.regions.iter().map(|r| (r.until, r.nodes.clone())).collect(), self.dwell)
+    }
+
+    /// Restores regions and dwell as [`Inhibition::state`] gave them; node indexes outside
+    /// the dome are skipped.
+    pub(crate) fn restore(&mut self, regions: Regions, dwell: Option<(NodeId, f64)>) {
+        let n = self.factor.len();
+        self.regions = regions
+            .into_iter()
+            .map(|(until, nodes)| InhibitedRegion { until, nodes: nodes.into_iter().filter(|&k| (k as usize) < n).collect() })
+            .collect();
+        self.dwell = dwell;
+        self.factor.iter_mut().for_each(|f| *f = 1.0);
+        let factor = 1.0 - self.options.strength;
+        for region in &self.regions {
+            for &k in &region.nodes {
+                self.factor[k as usize] = factor;
+            }
+        }
     }
 
     /// Releases the regions whose time is up at `t`.

@@ -57,6 +57,7 @@ pub mod reference;
 mod salience;
 mod ses;
 mod slots;
+mod snapshot;
 mod spread;
 mod store;
 mod tasks;
@@ -71,4 +72,5 @@ pub use options::{
 pub use query::{Cone, Near, Query};
 pub use ses::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
 pub use ses_dome::{Dome, Frequency, NodeId};
+pub use snapshot::{DecayClass, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot};
 pub use tasks::Task;

@@ -13,12 +13,12 @@ use crate::tasks::TaskTable;
 /// An SPM's entry in the History table: its last event, as the next one is compared with it.
 #[derive(Debug, Clone)]
 pub(crate) struct History {
-    node: NodeId,
-    identifier: Option<String>,
-    band: i64,
-    t_detect: f64,
-    t_posted: f64,
-    count: u32,
+    pub(crate) node: NodeId,
+    pub(crate) identifier: Option<String>,
+    pub(crate) band: i64,
+    pub(crate) t_detect: f64,
+    pub(crate) t_posted: f64,
+    pub(crate) count: u32,
 }
 
 /// The pre-filter: the habituation count `S` for this event, given the SPM's last event in

@@ -645,5 +645,7 @@ impl Ses {
     }
 }
 
+mod restore;
+
 #[cfg(test)]
 mod tests;

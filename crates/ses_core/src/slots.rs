@@ -58,6 +58,33 @@ impl SlotIndex {
         }
     }
 
+    /// Makes `id` the next id to come, skipping the ids between (events that are gone: a
+    /// restore, whose live events have gaps between their ids). Ids never go back.
+    pub(crate) fn skip_to(&mut self, id: u64) {
+        if self.window.is_empty() {
+            self.first = self.first.max(id);
+            return;
+        }
+        let expected = self.first + self.window.len() as u64;
+        let Some(gap) = id.checked_sub(expected).filter(|&g| g > 0) else { return };
+        if gap <= (2 * self.live_in_window + WINDOW_SLACK) as u64 {
+            for _ in 0..gap {
+                self.window.push_back(GONE);
+            }
+        } else {
+            // A gap wider than the window may hold: every live entry passes the front.
+            while let Some(slot) = self.window.pop_front() {
+                if slot != GONE {
+                    self.passed.insert(self.first, slot);
+                    self.passed_order.push(self.first);
+                }
+                self.first += 1;
+            }
+            self.live_in_window = 0;
+            self.first = id;
+        }
+    }
+
     /// The slot of a live event.
     pub(crate) fn get(&self, id: EventId) -> Option<u32> {
         match id.get().checked_sub(self.first) {
@@ -130,6 +157,26 @@ mod tests {
         index.remove(EventId::new(0));
         assert_eq!(index.get(EventId::new(0)), None);
         assert!(index.passed.is_empty());
+    }
+
+    #[test]
+    fn ids_skipped_by_a_restore_are_gone_and_the_rest_are_found() {
+        let mut index = SlotIndex::default();
+        let ids = [3_u64, 4, 9, 5_000, 5_001, 2_000_000];
+        for (slot, &id) in ids.iter().enumerate() {
+            index.skip_to(id);
+            index.push(EventId::new(id), slot as u32);
+        }
+        index.skip_to(2_000_010);
+        index.push(EventId::new(2_000_010), 99);
+        for (slot, &id) in ids.iter().enumerate() {
+            assert_eq!(index.get(EventId::new(id)), Some(slot as u32), "id {id}");
+        }
+        assert_eq!(index.get(EventId::new(5)), None);
+        assert_eq!(index.get(EventId::new(2_000_005)), None);
+        let order: Vec<u32> = index.iter().collect();
+        assert_eq!(order, [0, 1, 2, 3, 4, 5, 99], "id order");
+        assert!(index.heap_bytes() < 64 * 1024, "{} bytes", index.heap_bytes());
     }
 
     #[test]

@@ -117,6 +117,14 @@ pub(crate) struct Placed {
     pub(crate) jitter_secs: f64,
 }
 
+/// What a restored record keeps besides its event.
+pub(crate) struct Restored {
+    pub(crate) spread: Spread,
+    pub(crate) alpha: f64,
+    pub(crate) jitter_secs: f64,
+    pub(crate) applied_age_rules: u64,
+}
+
 /// What the pre-filter and the task weight of a new event read.
 pub(crate) struct Insert<'a> {
     pub(crate) tasks: &'a TaskTable,
@@ -218,8 +226,18 @@ impl Store {
         record.event.habituation_count = count;
         record.event.habituation = habituation;
         record.alpha = habituation;
-        let (event, spread) = (&record.event, &record.spread);
+        self.index(slot);
+        slot
+    }
 
+    /// Lists the record in `slot` in every index but its SPM's (by node, by modality,
+    /// identifier and tag, the explicit spreads' nodes) and makes its hot copy.
+    #[inline]
+    fn index(&mut self, slot: u32) {
+        let Some(record) = self.records[slot as usize].as_ref() else { return };
+        let live = &self.slots;
+        let (event, spread) = (&record.event, &record.spread);
+        let (id, node) = (event.id, event.node);
         self.by_node[node.index()].push_back((id, slot));
         if let Spread::Explicit(entries) = spread {
             if self.explicit_at.is_empty() {
@@ -246,7 +264,7 @@ impl Store {
             id,
             t_detect: event.t_detect,
             age_limit_secs: event.age_limit_secs,
-            alpha: habituation,
+            alpha: record.alpha,
             beta: 0.0,
             node: node.get(),
             table: match *spread {
@@ -254,7 +272,53 @@ impl Store {
                 Spread::Explicit(_) => None,
             },
         };
+    }
+
+    /// Stores an event restored from a snapshot as it was: its own habituation (no
+    /// pre-filter: the History table is restored apart), incidence multiplier `alpha`, task
+    /// weight from `tasks`, and every index. Returns the slot; the caller links its terms.
+    /// Events must be restored in id order.
+    pub(crate) fn restore(&mut self, event: Event, restored: Restored, tasks: &TaskTable) -> u32 {
+        let id = event.id;
+        let slot = self.free_slots.pop().unwrap_or_else(|| {
+            self.records.push(None);
+            self.hot.push(Hot::default());
+            (self.records.len() - 1) as u32
+        });
+        let record = self.records[slot as usize].insert(Record {
+            event,
+            spread: restored.spread,
+            alpha: restored.alpha,
+            a_tr: 0.0,
+            jitter_secs: restored.jitter_secs,
+            applied_age_rules: restored.applied_age_rules,
+        });
+        self.slots.skip_to(id.get());
+        self.slots.push(id, slot);
+        record.a_tr = tasks.weight(&record.event);
+        let live = &self.slots;
+        with_entry(&mut self.by_spm, &record.event.spm, |spm| spm.ids.push(id, live));
+        self.index(slot);
         slot
+    }
+
+    /// The History table: each SPM's last registered event as the pre-filter keeps it, by
+    /// SPM name.
+    pub(crate) fn history(&self) -> Vec<(&str, &History)> {
+        let mut rows: Vec<(&str, &History)> =
+            self.by_spm.iter().filter_map(|(spm, state)| Some((spm.as_str(), state.last.as_ref()?))).collect();
+        rows.sort_unstable_by(|a, b| a.0.cmp(b.0));
+        rows
+    }
+
+    /// Makes `id` the next id the store will see (the end of a restore).
+    pub(crate) fn skip_to(&mut self, id: u64) {
+        self.slots.skip_to(id);
+    }
+
+    /// Sets an SPM's History entry (a restore).
+    pub(crate) fn set_history(&mut self, spm: &str, history: History) {
+        with_entry(&mut self.by_spm, spm, |state| state.last = Some(history));
     }
 
     /// Drops the record in `slot` and its event from the node index, freeing the slot, and

@@ -14,7 +14,8 @@ pub struct Task {
     pub words: Vec<String>,
     /// Task-relevance weight `a_TR`; 0 means the task is not current.
     pub value: f64,
-    /// When the value last changed, seconds (`-inf` before any change).
+    /// When the value last changed, seconds (`-inf` before any change; `null` in JSON).
+    #[serde(with = "crate::snapshot::never_as_null")]
     pub changed_at: f64,
 }
 
@@ -43,6 +44,13 @@ impl TaskTable {
         self.tasks.push(Task { name: name.to_owned(), words, value: 0.0, changed_at: f64::NEG_INFINITY });
         self.by_name.insert(name.to_owned(), i);
         i
+    }
+
+    /// Puts back a task as a snapshot recorded it (value and time of its last change
+    /// included), replacing one of the same name.
+    pub(crate) fn restore(&mut self, task: Task) {
+        let i = self.define(&task.name, task.words.clone());
+        self.tasks[i] = task;
     }
 
     pub(crate) fn set_value(&mut self, i: usize, value: f64, t: f64) {

@@ -69,11 +69,11 @@ impl SalienceField {
         };
         // Borrowed field by field, so that the loop keeps every array at hand instead of
         // reloading it through `self` after each store.
-        let Self { sums, exp_classes, block_bound, factors, .. } = self;
+        let Self { sums, exp_classes, block_bound, factors, keep_epochs, .. } = self;
         // The exponential classes' decay factors now, for the new bounds.
         factors.clear();
         factors.extend(exp_classes.iter().map(|c| (-(now - c.t_ref) / c.age_limit_secs).exp()));
-        let mut accumulators = Accumulators { sums, block_bound, exp_classes, factors, now, class, terms };
+        let mut accumulators = Accumulators { sums, block_bound, exp_classes, factors, now, class, terms, keep_epochs: *keep_epochs };
         // On a dome whose sums outgrow the cache, a first pass loads every node's line, so
         // that their misses overlap instead of each waiting behind the arithmetic of the
         // nodes before it; on small domes the lines are in the cache and the pass would only
@@ -105,6 +105,8 @@ struct Accumulators<'a> {
     /// The exponential class of the record, if the decay is exponential.
     class: Option<usize>,
     terms: Terms,
+    /// A restore: the nodes' linear-decay epochs are the snapshot's and must not move.
+    keep_epochs: bool,
 }
 
 impl Accumulators<'_> {
@@ -148,7 +150,7 @@ impl Accumulators<'_> {
             _ => {
                 // (A node nothing reaches has zero sums, which the move keeps exactly; one never
                 // reached has epoch 0, which may lie ahead of a clock that started negative.)
-                if (self.now - node.epoch).abs() > EPOCH_SECS {
+                if (self.now - node.epoch).abs() > EPOCH_SECS && !self.keep_epochs {
                     node.move_epoch(self.now);
                 }
                 let v = terms.v(node.epoch);

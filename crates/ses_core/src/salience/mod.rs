@@ -112,6 +112,8 @@ pub(crate) struct SalienceField {
     /// Reused buffer of the exponential classes' decay factors, for the bounds an event's
     /// terms raise.
     factors: Vec<f64>,
+    /// Set while a restore links its events: the linear-decay epochs it set stay put.
+    keep_epochs: bool,
 }
 
 impl SalienceField {
@@ -123,6 +125,7 @@ impl SalienceField {
             exp_classes: Vec::new(),
             block_bound: vec![0.0; nodes.div_ceil(BLOCK)],
             factors: Vec::new(),
+            keep_epochs: false,
         }
     }
 
@@ -164,6 +167,56 @@ impl SalienceField {
         };
         self.exp_classes[c].live += 1;
         self.maybe_rebase(c, t_detect.max(now));
+    }
+
+    /// Under exponential decay, each class's age limit and reference time, in the order the
+    /// field keeps them (what a snapshot records).
+    pub(crate) fn classes(&self) -> Vec<(f64, f64)> {
+        self.exp_classes.iter().map(|c| (c.age_limit_secs, c.t_ref)).collect()
+    }
+
+    /// Makes the exponential classes `(age limit, reference time)` in this order, empty, on a
+    /// field with no class yet (a restore, before its events are linked).
+    pub(crate) fn restore_classes(&mut self, classes: &[(f64, f64)]) {
+        if self.decay != Decay::Exponential {
+            return;
+        }
+        let n = self.sums.len();
+        for &(age_limit_secs, t_ref) in classes {
+            self.exp_classes.push(ExpClass {
+                age_limit_bits: age_limit_secs.to_bits(),
+                age_limit_secs,
+                t_ref,
+                hi: vec![0.0; n],
+                lo: vec![0.0; n],
+                live: 0,
+            });
+        }
+    }
+
+    /// Under linear decay, the epoch of every node something reaches (what a snapshot
+    /// records: a term's rounding depends on it).
+    pub(crate) fn epochs(&self) -> Vec<(u32, f64)> {
+        if self.decay != Decay::Linear {
+            return Vec::new();
+        }
+        (0..self.sums.len()).filter(|&k| self.sums[k].reach > 0).map(|k| (k as u32, self.sums[k].epoch)).collect()
+    }
+
+    /// Sets nodes' linear-decay epochs and holds them while a restore links its events
+    /// (`false` ends the hold).
+    pub(crate) fn hold_epochs(&mut self, epochs: &[(u32, f64)], hold: bool) {
+        for &(k, epoch) in epochs {
+            if let Some(node) = self.sums.get_mut(k as usize) {
+                node.epoch = epoch;
+            }
+        }
+        self.keep_epochs = hold;
+    }
+
+    /// Drops the classes no event entered (a restore, after its events are linked).
+    pub(crate) fn drop_empty_classes(&mut self) {
+        self.exp_classes.retain(|c| c.live > 0);
     }
 
     /// Under exponential decay, takes an event of age limit `age_limit_secs` out of its class
