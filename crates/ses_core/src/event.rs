@@ -381,6 +381,7 @@ impl PostError {
 
 /// Refused inputs counted by kind (see [`Rejection::kind`] for the names).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
 #[non_exhaustive]
 pub struct RejectionCounts {
     /// [`Rejection::EmptyField`].

@@ -111,6 +111,26 @@ pub struct DecayClass {
     pub t_ref: f64,
 }
 
+/// The nodes an event's spread reaches and the kernel weight at each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventSpread {
+    /// Equal for two events whose spreads are the same row of a kernel table (same node and
+    /// kernel), `None` for a spread of the event's own (a band, or a dome too large for
+    /// tables): what lets a database store each row once.
+    pub shared: Option<u64>,
+    /// (node, weight), by node for explicit spreads, ring by ring for table rows.
+    pub weights: Vec<(NodeId, f64)>,
+}
+
+/// An event's multipliers in the attention network (see [`crate::Ses::activation_factors`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActivationFactors {
+    /// Multiplier of incidence: `H`, or `1 / H` once boosted.
+    pub incidence: f64,
+    /// Task relevance per unit of kernel weight.
+    pub task_relevance: f64,
+}
+
 /// Why a snapshot cannot be restored: what is wrong, and where.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

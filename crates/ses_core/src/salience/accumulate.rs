@@ -148,10 +148,16 @@ impl Accumulators<'_> {
                 (s + node.c.hi, s.abs() + node.c.hi.abs())
             }
             _ => {
-                // (A node nothing reaches has zero sums, which the move keeps exactly; one never
-                // reached has epoch 0, which may lie ahead of a clock that started negative.)
-                if (self.now - node.epoch).abs() > EPOCH_SECS && !self.keep_epochs {
-                    node.move_epoch(self.now);
+                // A node nothing reaches has zero sums: its epoch is set, not moved, to the
+                // present's place on a grid of `EPOCH_SECS`, so that epochs change rarely
+                // (a database journals them) and a restore can set them back. A reached one
+                // moves only once it is more than `EPOCH_SECS` away.
+                if !self.keep_epochs {
+                    if node.reach == 0 {
+                        node.epoch = epoch_at(self.now);
+                    } else if (self.now - node.epoch).abs() > EPOCH_SECS {
+                        node.move_epoch(epoch_at(self.now));
+                    }
                 }
                 let v = terms.v(node.epoch);
                 crate::dd::accumulate2(&mut node.pq_hi, &mut node.pq_lo, [weight * v, weight * terms.u]);
@@ -193,8 +199,8 @@ impl Accumulators<'_> {
         }
         node.reach -= 1;
         if node.reach == 0 {
-            // The epoch stays recent, so that the next event here need not move it.
-            *node = NodeSums { epoch: self.now, ..NodeSums::default() };
+            // The epoch stays: the next event here sets it (see `add`).
+            *node = NodeSums { epoch: node.epoch, ..NodeSums::default() };
             if EXP {
                 for class in self.exp_classes.iter_mut() {
                     class.hi[k] = 0.0;
@@ -203,6 +209,13 @@ impl Accumulators<'_> {
             }
         }
     }
+}
+
+/// The linear-decay epoch for a node first reached at `now`: `now` rounded down to a
+/// multiple of [`EPOCH_SECS`].
+#[inline]
+fn epoch_at(now: f64) -> f64 {
+    (now / EPOCH_SECS).floor() * EPOCH_SECS
 }
 
 /// Adds `x` to the compensated sum `hi[k] + lo[k]` with an error-free two-sum.

@@ -65,15 +65,19 @@ pub(crate) struct NodeSums {
     pub(crate) c: Dd,
     /// Live events whose spread reaches the node.
     pub(crate) reach: u32,
-    /// The linear decay's epoch at this node: moved to the present (rewriting `P` as
-    /// `P - (t - epoch) Q`) when an event is added and it is more than [`EPOCH_SECS`] away, and
-    /// set to the present when the node is left with nothing reaching it. An event live at `t`
-    /// was added at most `EPOCH_SECS` after the epoch and detected at most `L` before `t`, so
-    /// `t - epoch <= L + EPOCH_SECS`, and its terms in `P` and `(t - epoch) Q` are at most
-    /// `1 + (L + EPOCH_SECS) / L` times its incidence instead of growing with the clock. A term
-    /// removed after its node's epoch moved is subtracted as recomputed at the new epoch, not
-    /// with the bits added, so it leaves up to an ulp of its size until the node empties and
-    /// is reset. Per node, so that no step of the clock rewrites every node of the dome.
+    /// The linear decay's epoch at this node, always a multiple of [`EPOCH_SECS`]: set to the
+    /// present's multiple when an event reaches the node while nothing else does (the sums
+    /// are zero, so nothing is rewritten), and moved there (rewriting `P` as
+    /// `P - (t - epoch) Q`) when an event is added and it is more than `EPOCH_SECS` away. An
+    /// event live at `t` was added at most `2 EPOCH_SECS` after the epoch and detected at most
+    /// `L` before `t`, so `t - epoch <= L + 2 EPOCH_SECS`, and its terms in `P` and
+    /// `(t - epoch) Q` are at most `1 + (L + 2 EPOCH_SECS) / L` times its incidence instead of
+    /// growing with the clock. A term removed after its node's epoch moved is subtracted as
+    /// recomputed at the new epoch, not with the bits added, so it leaves up to an ulp of its
+    /// size until the node empties and is reset (and a restore, which adds the terms at the
+    /// new epoch, agrees with the original to that ulp until then). Epochs change at most once
+    /// per `EPOCH_SECS` per node: before the first multiple every epoch is 0. Per node, so
+    /// that no step of the clock rewrites every node of the dome.
     pub(crate) epoch: f64,
 }
 

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use ses_dome::Dome;
+use ses_dome::{Dome, NodeId};
 
 use super::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
 use crate::event::{self, EventInput};
@@ -11,6 +11,9 @@ use crate::prefilter::History;
 use crate::snapshot::{
     DecayClass, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot,
 };
+use crate::event::EventId;
+use crate::snapshot::{ActivationFactors, EventSpread};
+use crate::spread::{Spread, reach};
 use crate::store::Restored;
 
 impl Ses {
@@ -82,6 +85,55 @@ impl Ses {
                 .collect(),
             dwell,
         }
+    }
+
+    /// Under linear decay, the epoch of each node something reaches whose epoch is not 0 (the
+    /// part of [`Snapshot::decay_epochs`] a journal must keep: epochs are multiples of
+    /// 1,024 s and all 0 before the first).
+    #[must_use]
+    pub fn decay_epochs(&self) -> Vec<(NodeId, f64)> {
+        self.field
+            .epochs()
+            .into_iter()
+            .filter(|&(_, e)| e != 0.0)
+            .filter_map(|(k, e)| Some((self.dome.node_id(k).ok()?, e)))
+            .collect()
+    }
+
+    /// A live event's spread: the nodes its incidence and task relevance reach and the
+    /// kernel weight at each (the seed's Activation table, per unit of incidence).
+    #[must_use]
+    pub fn spread(&self, id: EventId) -> Option<EventSpread> {
+        let slot = self.store.slot(id)?;
+        let record = self.store.records[slot as usize].as_ref()?;
+        let hot = &self.store.hot[slot as usize];
+        let shared = match &record.spread {
+            Spread::Table(table) => Some((u64::from(*table) << 32) | u64::from(hot.node)),
+            Spread::Explicit(_) => None,
+        };
+        let weights = reach(self.spreads.hood.as_ref(), &record.spread, hot.node)
+            .filter_map(|(k, w)| Some((self.dome.node_id(u32::try_from(k).ok()?).ok()?, w)))
+            .collect();
+        Some(EventSpread { shared, weights })
+    }
+
+    /// A live event's multipliers as the attention network applies them now: of incidence
+    /// (`H`, or `1 / H` once boosted) and of task relevance (`a_TR`, times `H` in the paper's
+    /// form). A node's salience is the sum over the events reaching it of
+    /// `weight * (incidence * decay + task_relevance)`.
+    #[must_use]
+    pub fn activation_factors(&self, id: EventId) -> Option<ActivationFactors> {
+        let record = self.store.record(id)?;
+        Some(ActivationFactors {
+            incidence: record.alpha,
+            task_relevance: record.task_term(self.options.salience),
+        })
+    }
+
+    /// Which age rules have changed a live event's age limit (bit `i` for rule `i`).
+    #[must_use]
+    pub fn applied_age_rules(&self, id: EventId) -> Option<u64> {
+        self.store.record(id).map(|r| r.applied_age_rules)
     }
 
     /// An SES rebuilt from `snapshot`, with its own dome: continuing it with the same inputs

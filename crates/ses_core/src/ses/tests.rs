@@ -84,14 +84,14 @@ fn a_clock_step_rewrites_no_node_and_a_late_post_moves_only_its_nodes_epochs() {
     ses.advance(5_000.0).unwrap();
     assert_eq!(sums_bits(&ses), before);
     // A post beside the landmark, long after the epochs of the landmark's nodes: the nodes
-    // it reaches, the landmark's among them, move their epochs to now; the others are
-    // left alone.
+    // it reaches, the landmark's among them, move their epochs to now's multiple of
+    // 1024 s (4096 s); the others are left alone.
     ses.post(EventInput::new("ir_motion", "ir", 32.0, Some(10.0)).with_age_limit(1e6), 5_000.0).unwrap();
     let mut overlap = 0;
     for (b, a) in before.iter().zip(&sums_bits(&ses)) {
         let reach = |bits: &[u64; 8]| f64::from_bits(bits[6]);
         if reach(a) > reach(b) {
-            assert_eq!(f64::from_bits(a[7]), 5_000.0);
+            assert_eq!(f64::from_bits(a[7]), 4_096.0);
             overlap += usize::from(reach(b) > 0.0);
         } else {
             assert_eq!(a, b);
