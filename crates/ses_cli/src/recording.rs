@@ -150,7 +150,7 @@ impl Observer for Recording {
     fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
         Recording::purge(self, t, ids)
     }
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
+    fn task(&mut self, t: f64, _ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
         Recording::task(self, t, name, value)
     }
     fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {

@@ -133,7 +133,7 @@ impl Observer for Recorder {
         Ok(())
     }
 
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
+    fn task(&mut self, t: f64, _ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
         self.recording.tasks.push((t, name.to_owned(), value));
         Ok(())
     }

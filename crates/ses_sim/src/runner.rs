@@ -81,6 +81,9 @@ pub trait Observer {
     fn warning(&mut self, _message: &str) {}
     /// An input an SPM (or the replay) posted, accepted or not.
     fn input(&mut self, _t: f64, _input: &EventInput) {}
+    /// An input was refused: what `spm` (or `"task"`, for a task change) sent, the kind of
+    /// refusal and why (also written to the stream as a `rejected` line).
+    fn rejected(&mut self, _t: f64, _spm: &str, _kind: &'static str, _reason: &str) {}
     /// An event was registered.
     ///
     /// # Errors
@@ -95,11 +98,11 @@ pub trait Observer {
     fn purge(&mut self, _t: f64, _ids: &[EventId]) -> Result<(), ObserverError> {
         Ok(())
     }
-    /// A task changed value.
+    /// A task changed value (`ses` as the change left it).
     ///
     /// # Errors
     /// A message that stops the run.
-    fn task(&mut self, _t: f64, _name: &str, _value: f64) -> Result<(), ObserverError> {
+    fn task(&mut self, _t: f64, _ses: &Ses, _name: &str, _value: f64) -> Result<(), ObserverError> {
         Ok(())
     }
     /// The SES just before an attention scan at `t`, with the clock already at `t`: the map
@@ -110,6 +113,22 @@ pub trait Observer {
     /// # Errors
     /// A message that stops the run.
     fn scan(&mut self, _t: f64, _ses: &Ses, _scan: &Scan) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    /// The winning node changed (the stream's `foa` line): the new focus, `None` when nothing
+    /// is salient.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn focus_changed(&mut self, _t: f64, _focus: Option<&ses_core::Focus>) -> Result<(), ObserverError> {
+        Ok(())
+    }
+    /// The bound group at the focus changed (the stream's `binding` line): the new group,
+    /// `None` when nothing is bound any more.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn binding_changed(&mut self, _t: f64, _binding: Option<&Binding>) -> Result<(), ObserverError> {
         Ok(())
     }
     /// The simulated world after a scan (robot poses, sensors, sources), when there is one.
@@ -278,7 +297,6 @@ impl<W: Write> Run<W> {
             _ => Ses::new(scenario.ses.clone(), scenario.binding.clone())?,
         };
         let mut results = ResultsWriter::new(std::io::BufWriter::new(out));
-        observer.start(&ses).map_err(RunError::Observer)?;
         let mut actions = Vec::new();
         for (i, task) in scenario.tasks.iter().enumerate() {
             let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
@@ -296,6 +314,8 @@ impl<W: Write> Run<W> {
             actions.push(Scheduled { t: event.t, order: (1, i, 0), action: Action::Event { index: i } });
         }
         actions.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.order.cmp(&b.order)));
+        // Started with the tasks defined (not yet current: their values come as actions).
+        observer.start(&ses).map_err(RunError::Observer)?;
         let sim = if scenario.robot.is_some() || !scenario.sources.is_empty() {
             Some(Simulation::new(scenario, seed)?)
         } else {
@@ -348,6 +368,22 @@ impl<W: Write> Run<W> {
     #[must_use]
     pub fn simulation(&self) -> Option<&Simulation> {
         self.sim.as_ref()
+    }
+
+    /// Puts `ses` in the place of the run's SES and returns the one it replaces: an SES
+    /// restored from a snapshot of this run at [`Run::now`] continues the run exactly as the
+    /// original would.
+    ///
+    /// # Errors
+    /// [`RunError::Scan`] when `ses`'s clock is past the run's (the run cannot go back).
+    pub fn swap_ses(&mut self, ses: Ses) -> Result<Ses, RunError> {
+        if ses.now() > self.now {
+            return Err(RunError::Scan {
+                t: self.now,
+                source: ses_core::UsageError::ClockBackwards { t: self.now, now: ses.now() },
+            });
+        }
+        Ok(std::mem::replace(&mut self.ses, ses))
     }
 
     /// The results stream written so far (flushed first).
@@ -430,11 +466,13 @@ impl<W: Write> Run<W> {
         let node = scan.focus.as_ref().map(|f| f.node);
         if node != self.last_focus || (self.scan_index == 0 && node.is_none()) {
             self.results.foa(t, scan.focus.as_ref())?;
+            observer.focus_changed(t, scan.focus.as_ref()).map_err(RunError::Observer)?;
             self.last_focus = node;
         }
         let binding = scan.binding.clone();
         if binding.as_ref().map(|b| (&b.events, b.node)) != self.last_binding.as_ref().map(|b| (&b.events, b.node)) {
             self.results.binding(t, binding.as_ref())?;
+            observer.binding_changed(t, binding.as_ref()).map_err(RunError::Observer)?;
             self.last_binding = binding;
         }
         observer.scan(t, &self.ses, &scan).map_err(RunError::Observer)?;
@@ -456,9 +494,12 @@ impl<W: Write> Run<W> {
             Ok(()) => {
                 emit_purges(&mut self.ses, &mut self.results, observer, t)?;
                 self.results.task(t, name, value)?;
-                observer.task(t, name, value).map_err(RunError::Observer)?;
+                observer.task(t, &self.ses, name, value).map_err(RunError::Observer)?;
             }
-            Err(e) => self.results.rejected(t, "task", e.kind(), &e)?,
+            Err(e) => {
+                observer.rejected(t, "task", e.kind(), &e.to_string());
+                self.results.rejected(t, "task", e.kind(), &e)?;
+            }
         }
         Ok(())
     }
@@ -556,7 +597,10 @@ fn post<W: Write>(
             }
             observer.event(t, ses, id).map_err(RunError::Observer)?;
         }
-        Err(e) => results.rejected(t, &spm, e.kind(), &e)?,
+        Err(e) => {
+            observer.rejected(t, &spm, e.kind(), &e.to_string());
+            results.rejected(t, &spm, e.kind(), &e)?;
+        }
     }
     Ok(())
 }

@@ -860,6 +860,14 @@ impl Simulation {
         }
     }
 
+    /// Every joint's current position (radians, or metres for a prismatic joint), by name in
+    /// the URDF's order; empty without a robot.
+    #[must_use]
+    pub fn joint_positions(&self) -> Vec<(&str, f64)> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        robot.model().joints().iter().map(|j| j.name.as_str()).zip(robot.joint_positions().iter().copied()).collect()
+    }
+
     /// Current positions of the joints, by name (for tests and logging).
     #[must_use]
     pub fn joint_position_deg(&self, joint: &str) -> Option<f64> {
