@@ -31,6 +31,7 @@ macro_rules! errln {
     };
 }
 
+mod db;
 mod dome;
 mod report;
 mod robust;
@@ -57,6 +58,9 @@ enum Command {
     Batch(scenario_cmds::BatchArgs),
     /// Node, edge and spacing statistics of a dome.
     Dome(dome::DomeArgs),
+    /// Read an SES database written by `ses run --db`.
+    #[command(subcommand)]
+    Db(db::DbCommand),
     /// Write a random scenario with faults (the robustness generator) for a seed.
     Generate(robust::GenerateArgs),
     /// Run the seed's experiments and write a report: tables beside the seed's numbers, and plots.
@@ -83,6 +87,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Check(args) => scenario_cmds::check(&args),
         Command::Batch(args) => scenario_cmds::batch(&args),
         Command::Dome(args) => dome::run(&args),
+        Command::Db(command) => db::run(&command),
         Command::Generate(args) => robust::generate(&args),
         Command::Report(args) => report::run(&args),
         Command::Completions { shell } => {

@@ -29,6 +29,13 @@ pub struct RunArgs {
     /// Write a Rerun recording of the run here (open it with `rerun FILE`).
     #[arg(long)]
     rrd: Option<PathBuf>,
+    /// Write the SES database (the seed's tables in SQLite) here, as the run goes: one
+    /// transaction per scan, so a run that is killed leaves every scan committed before.
+    #[arg(long)]
+    db: Option<PathBuf>,
+    /// Replace the file given to `--db` if it exists (only an SES database is replaced).
+    #[arg(long, requires = "db")]
+    db_overwrite: bool,
     /// Write every event the SPMs posted as `[[event]]` entries here, for replay.
     #[arg(long)]
     record_events: Option<PathBuf>,
@@ -37,7 +44,7 @@ pub struct RunArgs {
     quiet: bool,
     /// Run under the invariant checker (twice, to compare the streams) and report what broke,
     /// instead of writing outputs.
-    #[arg(long, conflicts_with_all = ["out", "rrd", "record_events"])]
+    #[arg(long, conflicts_with_all = ["out", "rrd", "record_events", "db"])]
     check: bool,
 }
 
@@ -164,14 +171,30 @@ struct CliObserver {
     bar: Option<indicatif::ProgressBar>,
     recorded: Option<Vec<(f64, EventInput)>>,
     recording: Option<Recording>,
+    db: Option<ses_db::DbWriter>,
     quiet: bool,
+}
+
+impl CliObserver {
+    /// Each of the database writer and the recording, in turn, stopping at the first error.
+    fn both(
+        &mut self,
+        mut db: impl FnMut(&mut ses_db::DbWriter) -> Result<(), ObserverError>,
+        mut recording: impl FnMut(&mut Recording) -> Result<(), ObserverError>,
+    ) -> Result<(), ObserverError> {
+        self.db.as_mut().map_or(Ok(()), &mut db)?;
+        self.recording.as_mut().map_or(Ok(()), &mut recording)
+    }
 }
 
 impl Observer for CliObserver {
     fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.start(ses))
+        self.both(|d| d.start(ses), |r| r.start(ses))
     }
     fn warning(&mut self, message: &str) {
+        if let Some(db) = &mut self.db {
+            db.warning(message);
+        }
         if !self.quiet {
             errln!("warning: {message}");
         }
@@ -181,20 +204,31 @@ impl Observer for CliObserver {
             recorded.push((t, input.clone()));
         }
     }
+    fn rejected(&mut self, t: f64, spm: &str, kind: &'static str, reason: &str) {
+        if let Some(db) = &mut self.db {
+            db.rejected(t, spm, kind, reason);
+        }
+    }
     fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.event(t, ses, id))
+        self.both(|d| d.event(t, ses, id), |r| r.event(t, ses, id))
     }
     fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.purge(t, ids))
+        self.both(|d| d.purge(t, ids), |r| r.purge(t, ids))
     }
-    fn task(&mut self, t: f64, name: &str, value: f64) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.task(t, name, value))
+    fn task(&mut self, t: f64, ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
+        self.both(|d| d.task(t, ses, name, value), |r| r.task(t, name, value))
     }
     fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.scan(t, ses, scan))
+        self.both(|d| d.scan(t, ses, scan), |r| r.scan(t, ses, scan))
+    }
+    fn focus_changed(&mut self, t: f64, focus: Option<&ses_core::Focus>) -> Result<(), ObserverError> {
+        self.db.as_mut().map_or(Ok(()), |d| d.focus_changed(t, focus))
+    }
+    fn binding_changed(&mut self, t: f64, binding: Option<&ses_core::Binding>) -> Result<(), ObserverError> {
+        self.db.as_mut().map_or(Ok(()), |d| d.binding_changed(t, binding))
     }
     fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
-        self.recording.as_mut().map_or(Ok(()), |r| r.world(t, sim))
+        self.both(|d| d.world(t, sim), |r| r.world(t, sim))
     }
     fn progress(&mut self, t: f64, duration: f64) {
         if let Some(bar) = &self.bar {
@@ -222,18 +256,41 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Some(path) => Some(Recording::create(path).map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?),
         None => None,
     };
-    let mut observer =
-        CliObserver { bar, recorded: args.record_events.as_ref().map(|_| Vec::new()), recording, quiet: args.quiet };
-    let summary = match &args.out {
-        Some(path) => {
-            let (file, handle) = AtomicFile::create(path)?;
-            let summary = runner::run(&scenario, seed, None, handle, &mut observer)
-                .map_err(|e| run_failure(&args.scenario, e))?;
+    let db = match &args.db {
+        Some(path) => Some(
+            // A database that cannot be made is a bad output name, as for `--out`.
+            ses_db::DbWriter::create(path, args.db_overwrite, ses_db::RunInfo::of(&scenario, seed))
+                .map_err(|e| Failure::BadInput(anyhow!(e)))?,
+        ),
+        None => None,
+    };
+    let recorded = args.record_events.as_ref().map(|_| Vec::new());
+    let mut observer = CliObserver { bar, recorded, recording, db, quiet: args.quiet };
+    let ran = match &args.out {
+        Some(path) => AtomicFile::create(path).and_then(|(file, handle)| {
+            let summary =
+                runner::run(&scenario, seed, None, handle, &mut observer).map_err(|e| run_failure(&args.scenario, e))?;
             file.commit()?;
+            Ok(summary)
+        }),
+        None => runner::run(&scenario, seed, None, std::io::sink(), &mut observer)
+            .map_err(|e| run_failure(&args.scenario, e)),
+    };
+    // The database is the run's journal: kept whether the run succeeded or not, and marked.
+    let summary = match (ran, observer.db.take()) {
+        (Ok(summary), Some(db)) => {
+            db.finish(&summary).map_err(db_failure)?;
             summary
         }
-        None => runner::run(&scenario, seed, None, std::io::sink(), &mut observer)
-            .map_err(|e| run_failure(&args.scenario, e))?,
+        (Ok(summary), None) => summary,
+        (Err(e), Some(db)) => {
+            let reason = match &e {
+                Failure::BadInput(e) | Failure::Run(e) => format!("{e:#}"),
+            };
+            db.fail(&reason).map_err(db_failure)?;
+            return Err(e);
+        }
+        (Err(e), None) => return Err(e),
     };
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
@@ -251,6 +308,12 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         print_summary(&summary);
     }
     Ok(())
+}
+
+/// A database error as the command line reports it: a file that is in the way or not ours is
+/// bad input (exit 2); a failure to write is a failed run.
+pub(crate) fn db_failure(e: ses_db::DbError) -> Failure {
+    if e.is_bad_input() { Failure::BadInput(anyhow!(e)) } else { Failure::Run(anyhow!(e)) }
 }
 
 /// A run's error as the command line reports it: a world that cannot be set up (a missing
