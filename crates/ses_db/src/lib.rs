@@ -2,9 +2,10 @@
 //! Task-Relevance, Attention, and Robonaut's robot position and attributes tables) in one
 //! SQLite file, readable by any SQLite client, pandas, DuckDB or DB Browser.
 //!
-//! A run writes it as it goes ([`DbWriter`], an [`ses_sim::runner::Observer`]), one
-//! transaction per attention scan in WAL mode, so a run killed at any point leaves a file that
-//! opens and holds every scan committed before the kill. Events are never deleted: an expired
+//! A run writes it as it goes ([`DbWriter`], an [`ses_sim::runner::Observer`]), in
+//! transactions that end at attention scans, in WAL mode, so a run killed at any point leaves a file that
+//! opens and holds every scan committed before the kill. A run commits at a scan at most
+//! every [`DEFAULT_COMMIT_EVERY`] of wall clock (or every scan: [`DbWriter::commit_every`]). Events are never deleted: an expired
 //! one keeps its row with `purged_at` set, so the `ses` table is the whole history of the run.
 //! [`Database::restore`] rebuilds an SES at any time of the run from the tables, and continuing
 //! it gives what the uninterrupted run gave.
@@ -35,6 +36,7 @@
 //! ```
 
 mod error;
+mod journal;
 mod read;
 mod schema;
 mod writer;
@@ -42,6 +44,6 @@ mod writer;
 pub use error::DbError;
 pub use read::{Database, Info};
 pub use schema::{APPLICATION_ID, SCHEMA_VERSION};
-pub use writer::{DbWriter, RunInfo};
+pub use writer::{DEFAULT_COMMIT_EVERY, DbWriter, RunInfo};
 #[doc(hidden)]
 pub use schema::create_at_version;

@@ -101,6 +101,7 @@ pub(crate) fn open_for_writing(path: &Path) -> Result<Connection, DbError> {
     let mut conn = Connection::open(path).at(path)?;
     setup(&conn, path)?;
     migrate(&mut conn, path, found.version, SCHEMA_VERSION)?;
+    make_indexes(&conn, path)?;
     Ok(conn)
 }
 
@@ -134,6 +135,17 @@ fn migrate(conn: &mut Connection, path: &Path, from: i64, to: i64) -> Result<(),
     tx.pragma_update(None, "application_id", APPLICATION_ID).at(path)?;
     tx.pragma_update(None, "user_version", to).at(path)?;
     tx.commit().at(path)
+}
+
+/// The indexes of the `ses` table (by node, by SPM, by time), made when a run ends rather
+/// than kept up at every registration (three B-trees an event would cost more than the run).
+pub(crate) fn make_indexes(conn: &Connection, path: &Path) -> Result<(), DbError> {
+    conn.execute_batch(
+        "CREATE INDEX IF NOT EXISTS ses_by_node ON ses(node);
+         CREATE INDEX IF NOT EXISTS ses_by_spm ON ses(spm, id);
+         CREATE INDEX IF NOT EXISTS ses_by_time ON ses(t_registered);",
+    )
+    .at(path)
 }
 
 /// Whether `table` (or view) exists: a file of an older version lacks the newer ones.

@@ -2,7 +2,13 @@
 //! [`Observer`]) and commits one transaction per attention scan.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
+use rusqlite::types::Value;
 use rusqlite::{Connection, params};
 use rustc_hash::{FxHashMap, FxHashSet};
 use ses_core::{Binding, BindingOptions, EventId, Focus, Scan, Ses, SesOptions};
@@ -11,6 +17,7 @@ use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
 use crate::error::{AtPath, DbError};
+use crate::journal::{self, BATCH, Msg, QUEUE};
 use crate::schema::{self, SCHEMA_VERSION};
 
 /// What the `meta` table records about a run.
@@ -42,6 +49,12 @@ impl RunInfo {
     }
 }
 
+/// How often a run commits by default: at the first scan 50 ms (wall clock) after the last
+/// commit. Committing every scan cost a run of the demo 160 us a scan in WAL page writes,
+/// more than the scan itself; a run faster than real time loses at most this much work to a
+/// kill.
+pub const DEFAULT_COMMIT_EVERY: Duration = Duration::from_millis(50);
+
 /// The `restore_state` kinds.
 const INHIBITION: &str = "inhibition";
 const DECAY_CLASSES: &str = "decay_classes";
@@ -53,16 +66,20 @@ const FIRST_EPOCH_SECS: f64 = 1024.0;
 
 /// Writes a run into an SES database: an [`Observer`] to hand to [`ses_sim::runner::run`]
 /// or [`ses_sim::runner::Run`] (beside others, through a small forwarding observer), then
-/// [`DbWriter::finish`]. Everything up to each scan is committed with it.
+/// [`DbWriter::finish`]. Transactions end at scans: every scan committed is complete.
 ///
-/// An error while writing (a full disk, a file made read-only) stops the run with an error
-/// naming the file; what was committed before stays readable.
+/// The rows are built on the run's thread and written by a thread of the writer's own, so
+/// that SQLite's work overlaps with the run's. An error while writing (a full disk, a file
+/// made read-only) stops the run at its next registration or scan with an error naming the
+/// file; what was committed before stays readable.
 pub struct DbWriter {
-    conn: Connection,
     path: PathBuf,
     info: RunInfo,
-    /// The first error of a hook that cannot return one, reported by the next that can.
-    deferred: Option<DbError>,
+    tx: Option<SyncSender<Vec<Msg>>>,
+    /// Messages not sent yet.
+    batch: Vec<Msg>,
+    thread: Option<JoinHandle<Result<(), DbError>>>,
+    failed: Arc<AtomicBool>,
     /// Per live event, its multipliers as last written (bits of incidence, task relevance).
     factors: FxHashMap<EventId, (u64, u64)>,
     /// Per live event changed by binding, what was last written (age limit bits, boosted,
@@ -76,14 +93,39 @@ pub struct DbWriter {
     pose: Vec<f64>,
     /// The `restore_state` values last written, by kind.
     state: FxHashMap<&'static str, String>,
-    /// The confidence band's width, for the History table's bands.
-    confidence_band: f64,
+    /// Commit at the first scan this long after the last commit.
+    commit_every: Duration,
+    last_commit: Instant,
 }
 
 impl std::fmt::Debug for DbWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("DbWriter").field("path", &self.path).finish_non_exhaustive()
     }
+}
+
+fn real(x: f64) -> Value {
+    Value::Real(x)
+}
+
+fn opt_real(x: Option<f64>) -> Value {
+    x.map_or(Value::Null, Value::Real)
+}
+
+fn text(s: &str) -> Value {
+    Value::Text(s.to_owned())
+}
+
+fn opt_text(s: Option<&str>) -> Value {
+    s.map_or(Value::Null, text)
+}
+
+fn int(i: i64) -> Value {
+    Value::Integer(i)
+}
+
+fn id_value(id: EventId) -> Value {
+    int(id.get() as i64)
 }
 
 impl DbWriter {
@@ -96,22 +138,43 @@ impl DbWriter {
     pub fn create(path: &Path, overwrite: bool, info: RunInfo) -> Result<Self, DbError> {
         let conn = schema::create(path, overwrite)?;
         conn.set_prepared_statement_cache_capacity(64);
-        let confidence_band = info.ses.habituation.confidence_band;
-        let mut writer = Self {
-            conn,
+        write_meta(&conn, path, &info)?;
+        let (tx, rx) = sync_channel(QUEUE);
+        let band = info.ses.habituation.confidence_band;
+        let failed = Arc::new(AtomicBool::new(false));
+        let thread = {
+            let (owned, failed) = (path.to_owned(), Arc::clone(&failed));
+            std::thread::Builder::new()
+                .name("ses-db-writer".into())
+                .spawn(move || journal::serve(conn, owned, rx, failed, band))
+                .map_err(|source| DbError::Io { path: path.to_owned(), source })?
+        };
+        Ok(Self {
             path: path.to_owned(),
             info,
-            deferred: None,
+            tx: Some(tx),
+            batch: Vec::with_capacity(BATCH),
+            thread: Some(thread),
+            failed,
             factors: FxHashMap::default(),
             changes: FxHashMap::default(),
             kernels: FxHashSet::default(),
             attention: Vec::new(),
             pose: Vec::new(),
             state: FxHashMap::default(),
-            confidence_band,
-        };
-        writer.write_meta()?;
-        Ok(writer)
+            commit_every: DEFAULT_COMMIT_EVERY,
+            last_commit: Instant::now(),
+        })
+    }
+
+    /// Commits at the first scan at least `every` (wall clock) after the last commit, instead
+    /// of [`DEFAULT_COMMIT_EVERY`]; `Duration::ZERO` commits at every scan (a service that
+    /// publishes only what is committed). A run killed loses what it did since its last
+    /// commit and keeps every scan before.
+    #[must_use]
+    pub fn commit_every(mut self, every: Duration) -> Self {
+        self.commit_every = every;
+        self
     }
 
     /// The file.
@@ -120,232 +183,202 @@ impl DbWriter {
         &self.path
     }
 
-    fn write_meta(&mut self) -> Result<(), DbError> {
-        let path = self.path.clone();
-        let json = |v: &dyn erased::Json| v.to_json().map_err(|e| DbError::Data { path: path.clone(), what: e });
-        let rows = [
-            ("schema_version", SCHEMA_VERSION.to_string()),
-            ("created_by", format!("ses {}", env!("CARGO_PKG_VERSION"))),
-            ("scenario", self.info.scenario.clone()),
-            ("scenario_text", self.info.scenario_text.clone().unwrap_or_default()),
-            ("seed", self.info.seed.to_string()),
-            ("ses_options", json(&self.info.ses)?),
-            ("binding_options", json(&self.info.binding)?),
-            ("status", "running".into()),
-        ];
-        let tx = self.conn.transaction().at(&self.path)?;
-        for (key, value) in rows {
-            tx.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)", params![key, value]).at(&self.path)?;
-        }
-        tx.commit().at(&self.path)
+    /// The run that is being written.
+    #[must_use]
+    pub fn info(&self) -> &RunInfo {
+        &self.info
     }
 
-    /// Ends the run: its counts and `status = 'complete'` in `meta`, and the last commit.
+    /// Ends the run: its counts and `status = 'complete'` in `meta`, the last commit, the
+    /// indexes; waits for the writer.
     ///
     /// # Errors
-    /// SQLite's, naming the file.
-    pub fn finish(mut self, summary: &RunSummary) -> Result<PathBuf, DbError> {
-        if let Some(e) = self.deferred.take() {
-            return Err(e);
-        }
+    /// The first error the writer met, naming the file.
+    pub fn finish(self, summary: &RunSummary) -> Result<PathBuf, DbError> {
         let counts = serde_json::to_string(&summary.counts).unwrap_or_default();
-        self.set_meta(&[("status", "complete"), ("counts", &counts), ("duration", &summary.sim_secs.to_string())])?;
-        Ok(self.path)
+        self.end(vec![
+            ("status".into(), "complete".into()),
+            ("counts".into(), counts),
+            ("duration".into(), summary.sim_secs.to_string()),
+        ])
     }
 
     /// Ends a run that failed: `status = 'failed'` and the reason in `meta`, beside every scan
     /// committed before.
     ///
     /// # Errors
-    /// SQLite's, naming the file.
-    pub fn fail(mut self, reason: &str) -> Result<PathBuf, DbError> {
-        self.set_meta(&[("status", "failed"), ("failure", reason)])?;
+    /// The first error the writer met, naming the file.
+    pub fn fail(self, reason: &str) -> Result<PathBuf, DbError> {
+        self.end(vec![("status".into(), "failed".into()), ("failure".into(), reason.to_owned())])
+    }
+
+    fn end(mut self, meta: Vec<(String, String)>) -> Result<PathBuf, DbError> {
+        self.batch.push(Msg::End(meta));
+        let batch = std::mem::take(&mut self.batch);
+        if let Some(tx) = self.tx.take() {
+            // A writer that already stopped has its error waiting at the join.
+            tx.send(batch).ok();
+        }
+        self.join()?;
         Ok(self.path)
     }
 
-    fn set_meta(&mut self, rows: &[(&str, &str)]) -> Result<(), DbError> {
-        let path = self.path.clone();
-        if !self.conn.is_autocommit() {
-            self.conn.execute_batch("COMMIT").at(&path)?;
+    /// Waits for the writer thread; its error, if it met one.
+    fn join(&mut self) -> Result<(), DbError> {
+        self.tx = None;
+        match self.thread.take() {
+            Some(thread) => thread.join().unwrap_or_else(|_| {
+                Err(DbError::Data { path: self.path.clone(), what: "the database writer thread panicked".into() })
+            }),
+            None => Err(DbError::Data { path: self.path.clone(), what: "the database writer has stopped".into() }),
         }
-        let tx = self.conn.transaction().at(&path)?;
-        for (key, value) in rows {
-            tx.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)", params![key, value]).at(&path)?;
-        }
-        tx.commit().at(&path)?;
-        self.conn.execute_batch("PRAGMA wal_checkpoint(PASSIVE)").at(&path)
     }
 
-    /// Opens the transaction the next scan commits, if none is open.
-    fn begin(&mut self) -> Result<(), DbError> {
-        if self.conn.is_autocommit() {
-            self.conn.execute_batch("BEGIN").at(&self.path)?;
+    /// Queues a message for the writer, sending the batch at a commit or once it is full; a
+    /// writer that stopped on an error is joined for it.
+    fn send(&mut self, msg: Msg) -> Result<(), DbError> {
+        let commit = matches!(msg, Msg::Commit);
+        self.batch.push(msg);
+        if !commit && self.batch.len() < BATCH {
+            return Ok(());
         }
-        Ok(())
+        if self.failed.load(Ordering::Acquire) {
+            return self.join();
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let sent = self.tx.as_ref().map(|tx| tx.send(batch));
+        match sent {
+            Some(Ok(())) => Ok(()),
+            // Hung up: it stopped on an error.
+            _ => self.join(),
+        }
     }
 
-    fn commit(&mut self) -> Result<(), DbError> {
-        if !self.conn.is_autocommit() {
-            self.conn.execute_batch("COMMIT").at(&self.path)?;
-        }
-        Ok(())
+    fn row(&mut self, sql: &'static str, params: Vec<Value>) -> Result<(), DbError> {
+        self.send(Msg::Row(sql, params))
     }
 
-    /// Runs `f`, keeping its error for the caller or, from a hook that cannot return one, for
-    /// the next hook that can.
+    /// Runs `f`; its error stops the run.
     fn guard(&mut self, f: impl FnOnce(&mut Self) -> Result<(), DbError>) -> Result<(), ObserverError> {
-        if let Some(e) = self.deferred.take() {
-            return Err(ObserverError::new(e));
-        }
         f(self).map_err(ObserverError::new)
     }
 
+    /// Runs `f` from a hook that cannot fail: the error is seen at the next one that can.
     fn defer(&mut self, f: impl FnOnce(&mut Self) -> Result<(), DbError>) {
-        if self.deferred.is_none()
-            && let Err(e) = f(self)
-        {
-            self.deferred = Some(e);
-        }
+        f(self).ok();
     }
 
     fn write_nodes(&mut self, ses: &Ses) -> Result<(), DbError> {
-        let dome = ses.dome();
-        let mut insert = self
-            .conn
-            .prepare_cached("INSERT OR REPLACE INTO nodes (id, i, j, az, el, neighbours) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
-            .at(&self.path)?;
+        let dome = ses.dome_arc();
         for id in dome.node_ids() {
             let node = dome.node(id);
             let neighbours: Vec<u32> = dome.neighbours(id).iter().map(|n| n.get()).collect();
             let neighbours = serde_json::to_string(&neighbours).unwrap_or_default();
-            insert.execute(params![id.get(), node.ring, node.rank, node.az_deg, node.el_deg, neighbours]).at(&self.path)?;
+            self.row(
+                "INSERT OR REPLACE INTO nodes (id, i, j, az, el, neighbours) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                vec![
+                    int(id.get().into()),
+                    int(node.ring.into()),
+                    int(node.rank.into()),
+                    real(node.az_deg),
+                    real(node.el_deg),
+                    Value::Text(neighbours),
+                ],
+            )?;
         }
         Ok(())
     }
 
     fn write_tasks(&mut self, ses: &Ses) -> Result<(), DbError> {
-        let mut insert = self
-            .conn
-            .prepare_cached("INSERT INTO task_relevance (t, name, words, value, change) VALUES (NULL, ?1, ?2, ?3, 'define')")
-            .at(&self.path)?;
         for task in ses.tasks() {
             let words = serde_json::to_string(&task.words).unwrap_or_default();
-            insert.execute(params![task.name, words, task.value]).at(&self.path)?;
+            self.row(
+                "INSERT INTO task_relevance (t, name, words, value, change) VALUES (NULL, ?1, ?2, ?3, 'define')",
+                vec![text(&task.name), Value::Text(words), real(task.value)],
+            )?;
         }
         Ok(())
     }
 
     fn write_event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), DbError> {
-        let Some(e) = ses.event(id) else { return Ok(()) };
-        let Some(spread) = ses.spread(id) else { return Ok(()) };
+        let (Some(e), Some(spread), Some(f)) = (ses.event(id), ses.spread(id), ses.activation_factors(id)) else {
+            return Ok(());
+        };
         // A shared spread's key; an event's own spread is keyed by its id, negated (ids of
         // shared rows are kernel << 32 | node, never negative).
         let key = spread.shared.map_or(-(id.get() as i64) - 1, |k| k as i64);
-        let path = self.path.clone();
         if spread.shared.is_none() || self.kernels.insert(key as u64) {
-            let mut insert = self
-                .conn
-                .prepare_cached("INSERT OR IGNORE INTO kernels (spread, node, weight) VALUES (?1, ?2, ?3)")
-                .at(&path)?;
             for (node, w) in &spread.weights {
-                insert.execute(params![key, node.get(), w]).at(&path)?;
+                self.row(
+                    "INSERT OR IGNORE INTO kernels (spread, node, weight) VALUES (?1, ?2, ?3)",
+                    vec![int(key), int(node.get().into()), real(*w)],
+                )?;
             }
         }
         let tags = serde_json::to_string(&e.tags).unwrap_or_default();
-        self.conn
-            .prepare_cached(
-                "INSERT INTO ses (id, spm, sensor, identifier, tags, az, el, range, verge, node, t_detect, \
-                 t_registered, latency, age_limit, confidence, habituation_count, habituation, source, spread) \
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)",
-            )
-            .at(&path)?
-            .execute(params![
-                id.get() as i64,
-                e.spm,
-                e.sensor,
-                e.identifier,
-                tags,
-                e.az_deg,
-                e.el_deg,
-                e.range_m,
-                e.verge_deg,
-                e.node.get(),
-                e.t_detect,
-                e.t_posted,
-                e.t_posted - e.t_detect,
-                e.age_limit_secs,
-                e.confidence,
-                e.habituation_count,
-                e.habituation,
-                e.source,
-                key,
-            ])
-            .at(&path)?;
-        if !e.attributes.is_empty() {
-            let mut insert =
-                self.conn.prepare_cached("INSERT INTO attributes (event, key, value) VALUES (?1, ?2, ?3)").at(&path)?;
-            for (k, v) in &e.attributes {
-                insert.execute(params![id.get() as i64, k, v]).at(&path)?;
-            }
+        let row = vec![
+            id_value(id),
+            text(&e.spm),
+            text(&e.sensor),
+            opt_text(e.identifier.as_deref()),
+            Value::Text(tags),
+            real(e.az_deg),
+            opt_real(e.el_deg),
+            opt_real(e.range_m),
+            opt_real(e.verge_deg),
+            int(e.node.get().into()),
+            real(e.t_detect),
+            real(e.t_posted),
+            real(e.t_posted - e.t_detect),
+            real(e.age_limit_secs),
+            real(e.confidence),
+            int(e.habituation_count.into()),
+            real(e.habituation),
+            opt_text(e.source.as_deref()),
+            int(key),
+            real(f.incidence),
+            real(f.task_relevance),
+        ];
+        self.factors.insert(id, (f.incidence.to_bits(), f.task_relevance.to_bits()));
+        let attributes: Vec<Vec<Value>> =
+            e.attributes.iter().map(|(k, v)| vec![id_value(id), text(k), text(v)]).collect();
+        self.send(Msg::Event(row))?;
+        for row in attributes {
+            self.row("INSERT OR REPLACE INTO attributes (event, key, value) VALUES (?1, ?2, ?3)", row)?;
         }
-        let band = (e.confidence / self.confidence_band).floor();
-        self.conn
-            .prepare_cached(
-                "INSERT OR REPLACE INTO history (spm, event, node, identifier, band, t_detect, t_posted, count) \
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-            )
-            .at(&path)?
-            .execute(params![
-                e.spm,
-                id.get() as i64,
-                e.node.get(),
-                e.identifier,
-                band as i64,
-                e.t_detect,
-                e.t_posted,
-                e.habituation_count
-            ])
-            .at(&path)?;
-        self.write_factors(t, ses, id)?;
         self.write_state(t, ses)
     }
 
-    /// An `event_factors` row when the event's multipliers differ from those last written.
+    /// A `factor_changes` row when the event's multipliers differ from those last written.
     fn write_factors(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), DbError> {
-        let (Some(f), Some(e)) = (ses.activation_factors(id), ses.event(id)) else { return Ok(()) };
+        let Some(f) = ses.activation_factors(id) else { return Ok(()) };
         let bits = (f.incidence.to_bits(), f.task_relevance.to_bits());
         if self.factors.insert(id, bits) == Some(bits) {
             return Ok(());
         }
-        self.conn
-            .prepare_cached(
-                "INSERT OR REPLACE INTO event_factors (event, t, incidence, task_relevance, habituation) \
-                 VALUES (?1, ?2, ?3, ?4, ?5)",
-            )
-            .at(&self.path)?
-            .execute(params![id.get() as i64, t, f.incidence, f.task_relevance, e.habituation])
-            .at(&self.path)?;
-        Ok(())
+        self.row(
+            "INSERT OR REPLACE INTO factor_changes (event, t, incidence, task_relevance) VALUES (?1, ?2, ?3, ?4)",
+            vec![id_value(id), real(t), real(f.incidence), real(f.task_relevance)],
+        )
     }
 
     /// An `event_changes` row when binding changed the event's age limit, boost or rules.
     fn write_changes(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), DbError> {
         let (Some(e), Some(rules)) = (ses.event(id), ses.applied_age_rules(id)) else { return Ok(()) };
         let now = (e.age_limit_secs.to_bits(), e.boosted, rules);
-        let before = self.changes.get(&id).copied().unwrap_or((now.0, false, 0));
-        if before == now && self.changes.contains_key(&id) || (!self.changes.contains_key(&id) && !e.boosted && rules == 0) {
+        let changed = match self.changes.get(&id) {
+            Some(&before) => before != now,
+            None => e.boosted || rules != 0,
+        };
+        if !changed {
             return Ok(());
         }
         self.changes.insert(id, now);
-        self.conn
-            .prepare_cached(
-                "INSERT OR REPLACE INTO event_changes (event, t, age_limit, boosted, applied_age_rules) \
-                 VALUES (?1, ?2, ?3, ?4, ?5)",
-            )
-            .at(&self.path)?
-            .execute(params![id.get() as i64, t, e.age_limit_secs, e.boosted, rules as i64])
-            .at(&self.path)?;
-        Ok(())
+        self.row(
+            "INSERT OR REPLACE INTO event_changes (event, t, age_limit, boosted, applied_age_rules) \
+             VALUES (?1, ?2, ?3, ?4, ?5)",
+            vec![id_value(id), real(t), real(e.age_limit_secs), int(i64::from(e.boosted)), int(rules as i64)],
+        )
     }
 
     /// `restore_state` rows for the parts of the SES's state that changed since last written.
@@ -363,12 +396,11 @@ impl DbWriter {
             if self.state.get(kind) == Some(&value) {
                 continue;
             }
-            self.conn
-                .prepare_cached("INSERT INTO restore_state (t, kind, value) VALUES (?1, ?2, ?3)")
-                .at(&self.path)?
-                .execute(params![t, kind, value])
-                .at(&self.path)?;
-            self.state.insert(kind, value);
+            self.state.insert(kind, value.clone());
+            self.row(
+                "INSERT INTO restore_state (t, kind, value) VALUES (?1, ?2, ?3)",
+                vec![real(t), text(kind), Value::Text(value)],
+            )?;
         }
         Ok(())
     }
@@ -378,17 +410,26 @@ impl DbWriter {
         if self.attention.len() != salience.len() {
             self.attention = vec![0.0; salience.len()];
         }
-        {
-            let mut insert = self
-                .conn
-                .prepare_cached("INSERT OR REPLACE INTO attention (t, node, salience) VALUES (?1, ?2, ?3)")
-                .at(&self.path)?;
-            for (k, (&now, last)) in salience.iter().zip(self.attention.iter_mut()).enumerate() {
-                if now.to_bits() != last.to_bits() {
-                    insert.execute(params![t, k as i64, now]).at(&self.path)?;
-                    *last = now;
+        // One JSON object a scan: node id -> salience, of the nodes that changed.
+        let mut json = String::from("{");
+        for (k, (&now, last)) in salience.iter().zip(self.attention.iter_mut()).enumerate() {
+            if now.to_bits() != last.to_bits() && now.is_finite() {
+                if json.len() > 1 {
+                    json.push(',');
                 }
+                json.push('"');
+                json.push_str(&k.to_string());
+                json.push_str("\":");
+                json.push_str(&serde_json::to_string(&now).unwrap_or_else(|_| "0".into()));
+                *last = now;
             }
+        }
+        if json.len() > 1 {
+            json.push('}');
+            self.row(
+                "INSERT OR REPLACE INTO attention_scans (t, saliences) VALUES (?1, ?2)",
+                vec![real(t), Value::Text(json)],
+            )?;
         }
         if let Some(binding) = &scan.binding {
             for &id in &binding.events {
@@ -397,59 +438,51 @@ impl DbWriter {
             }
         }
         self.write_state(t, ses)?;
-        self.conn
-            .prepare_cached("INSERT OR REPLACE INTO scans (t) VALUES (?1)")
-            .at(&self.path)?
-            .execute(params![t])
-            .at(&self.path)?;
-        self.commit()?;
-        self.begin()
+        self.row("INSERT OR REPLACE INTO scans (t) VALUES (?1)", vec![real(t)])?;
+        if self.last_commit.elapsed() >= self.commit_every {
+            self.last_commit = Instant::now();
+            self.send(Msg::Commit)?;
+        }
+        Ok(())
     }
 
     fn write_focus(&mut self, t: f64, focus: Option<&Focus>) -> Result<(), DbError> {
-        let path = self.path.clone();
-        let (node, az, el, salience) = match focus {
-            Some(f) => (Some(f.node.get()), Some(f.az_deg), Some(f.el_deg), f.salience),
-            None => (None, None, None, 0.0),
-        };
-        self.conn
-            .prepare_cached("INSERT INTO focus (t, node, az, el, salience) VALUES (?1, ?2, ?3, ?4, ?5)")
-            .at(&path)?
-            .execute(params![t, node, az, el, salience])
-            .at(&path)?;
-        let focus_id = self.conn.last_insert_rowid();
-        if let Some(f) = focus {
-            let mut insert = self
-                .conn
-                .prepare_cached("INSERT INTO focus_contributors (focus, event, share) VALUES (?1, ?2, ?3)")
-                .at(&path)?;
-            for c in &f.contributors {
-                insert.execute(params![focus_id, c.event.get() as i64, c.share]).at(&path)?;
+        let row = match focus {
+            Some(f) => {
+                // Largest share first, as the stream lists them.
+                let mut by_share = f.clone();
+                by_share.sort_by_share();
+                let pairs: Vec<(u64, f64)> = by_share.contributors.iter().map(|c| (c.event.get(), c.share)).collect();
+                let contributors = serde_json::to_string(&pairs).unwrap_or_default();
+                vec![
+                    real(t),
+                    int(f.node.get().into()),
+                    real(f.az_deg),
+                    real(f.el_deg),
+                    real(f.salience),
+                    Value::Text(contributors),
+                ]
             }
-        }
-        Ok(())
+            None => vec![real(t), Value::Null, Value::Null, Value::Null, real(0.0), text("[]")],
+        };
+        self.row("INSERT INTO focus (t, node, az, el, salience, contributors) VALUES (?1, ?2, ?3, ?4, ?5, ?6)", row)
     }
 
     fn write_binding(&mut self, t: f64, binding: Option<&Binding>) -> Result<(), DbError> {
-        let path = self.path.clone();
-        let (node, first, last) = match binding {
-            Some(b) => (Some(b.node.get()), Some(b.t_first), Some(b.t_last)),
-            None => (None, None, None),
-        };
-        self.conn
-            .prepare_cached("INSERT INTO bindings (t, node, t_first, t_last) VALUES (?1, ?2, ?3, ?4)")
-            .at(&path)?
-            .execute(params![t, node, first, last])
-            .at(&path)?;
-        let binding_id = self.conn.last_insert_rowid();
-        if let Some(b) = binding {
-            let mut insert =
-                self.conn.prepare_cached("INSERT OR IGNORE INTO binding_events (binding, event) VALUES (?1, ?2)").at(&path)?;
-            for id in &b.events {
-                insert.execute(params![binding_id, id.get() as i64]).at(&path)?;
+        let row = match binding {
+            Some(b) => {
+                let ids: Vec<u64> = b.events.iter().map(|id| id.get()).collect();
+                vec![
+                    real(t),
+                    int(b.node.get().into()),
+                    real(b.t_first),
+                    real(b.t_last),
+                    Value::Text(serde_json::to_string(&ids).unwrap_or_default()),
+                ]
             }
-        }
-        Ok(())
+            None => vec![real(t), Value::Null, Value::Null, Value::Null, text("[]")],
+        };
+        self.row("INSERT INTO bindings (t, node, t_first, t_last, events) VALUES (?1, ?2, ?3, ?4, ?5)", row)
     }
 
     fn write_pose(&mut self, t: f64, sim: &Simulation) -> Result<(), DbError> {
@@ -457,70 +490,72 @@ impl DbWriter {
         if self.pose.len() != joints.len() {
             self.pose = vec![f64::NAN; joints.len()];
         }
-        let mut insert = self
-            .conn
-            .prepare_cached("INSERT OR REPLACE INTO robot_pose (t, joint, position) VALUES (?1, ?2, ?3)")
-            .at(&self.path)?;
+        let mut rows = Vec::new();
         for ((name, position), last) in joints.iter().zip(self.pose.iter_mut()) {
             if position.to_bits() != last.to_bits() {
-                insert.execute(params![t, name, position]).at(&self.path)?;
+                rows.push(vec![real(t), text(name), real(*position)]);
                 *last = *position;
             }
+        }
+        for row in rows {
+            self.row("INSERT OR REPLACE INTO robot_pose (t, joint, position) VALUES (?1, ?2, ?3)", row)?;
         }
         Ok(())
     }
 }
 
+/// The `meta` rows of a new database, written before the run starts.
+fn write_meta(conn: &Connection, path: &Path, info: &RunInfo) -> Result<(), DbError> {
+    let json = |v: &dyn erased::Json| v.to_json().map_err(|e| DbError::Data { path: path.to_owned(), what: e });
+    let rows = [
+        ("schema_version", SCHEMA_VERSION.to_string()),
+        ("created_by", format!("ses {}", env!("CARGO_PKG_VERSION"))),
+        ("scenario", info.scenario.clone()),
+        ("scenario_text", info.scenario_text.clone().unwrap_or_default()),
+        ("seed", info.seed.to_string()),
+        ("ses_options", json(&info.ses)?),
+        ("binding_options", json(&info.binding)?),
+        ("status", "running".into()),
+    ];
+    conn.execute_batch("BEGIN").at(path)?;
+    for (key, value) in rows {
+        conn.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)", params![key, value]).at(path)?;
+    }
+    conn.execute_batch("COMMIT").at(path)
+}
+
 impl Observer for DbWriter {
     fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
         self.guard(|w| {
-            w.begin()?;
             w.write_nodes(ses)?;
             w.write_tasks(ses)?;
-            w.commit()?;
-            w.begin()
+            w.send(Msg::Commit)
         })
     }
 
     fn warning(&mut self, message: &str) {
-        self.defer(|w| {
-            w.begin()?;
-            w.conn
-                .prepare_cached("INSERT INTO warnings (t, message) VALUES (0, ?1)")
-                .at(&w.path)?
-                .execute([message])
-                .at(&w.path)?;
-            Ok(())
-        });
+        self.defer(|w| w.row("INSERT INTO warnings (t, message) VALUES (0, ?1)", vec![text(message)]));
     }
 
     fn rejected(&mut self, t: f64, spm: &str, kind: &'static str, reason: &str) {
         self.defer(|w| {
-            w.begin()?;
-            w.conn
-                .prepare_cached("INSERT INTO rejected (t, spm, reason_kind, reason) VALUES (?1, ?2, ?3, ?4)")
-                .at(&w.path)?
-                .execute(params![t, spm, kind, reason])
-                .at(&w.path)?;
-            Ok(())
+            w.row(
+                "INSERT INTO rejected (t, spm, reason_kind, reason) VALUES (?1, ?2, ?3, ?4)",
+                vec![real(t), text(spm), text(kind), text(reason)],
+            )
         });
     }
 
     fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
-        self.guard(|w| {
-            w.begin()?;
-            w.write_event(t, ses, id)
-        })
+        self.guard(|w| w.write_event(t, ses, id))
     }
 
     fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
         self.guard(|w| {
-            w.begin()?;
-            let mut update = w.conn.prepare_cached("UPDATE ses SET purged_at = ?1 WHERE id = ?2").at(&w.path)?;
-            for id in ids {
-                update.execute(params![t, id.get() as i64]).at(&w.path)?;
-                w.factors.remove(id);
-                w.changes.remove(id);
+            for &id in ids {
+                w.send(Msg::Purge(id.get() as i64, t))?;
+                w.factors.remove(&id);
+                w.changes.remove(&id);
             }
             Ok(())
         })
@@ -528,12 +563,10 @@ impl Observer for DbWriter {
 
     fn task(&mut self, t: f64, ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
         self.guard(|w| {
-            w.begin()?;
-            w.conn
-                .prepare_cached("INSERT INTO task_relevance (t, name, value, change) VALUES (?1, ?2, ?3, 'value')")
-                .at(&w.path)?
-                .execute(params![t, name, value])
-                .at(&w.path)?;
+            w.row(
+                "INSERT INTO task_relevance (t, name, value, change) VALUES (?1, ?2, ?3, 'value')",
+                vec![real(t), text(name), real(value)],
+            )?;
             // The change moved the task relevance of every live event it concerns.
             let ids: Vec<EventId> = ses.events().map(|e| e.id).collect();
             for id in ids {
@@ -556,10 +589,7 @@ impl Observer for DbWriter {
     }
 
     fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
-        self.guard(|w| {
-            w.begin()?;
-            w.write_pose(t, sim)
-        })
+        self.guard(|w| w.write_pose(t, sim))
     }
 }
 

@@ -100,6 +100,41 @@ fn the_tables_hold_what_the_stream_says() {
         assert_eq!(row.1, line["node"].as_i64());
         assert_eq!(row.2, line["salience"].as_f64().unwrap());
     }
+    // Contributors and bound groups, row by row through the views, are the lines' lists.
+    let focus_ids: Vec<i64> =
+        conn.prepare("SELECT id FROM focus ORDER BY id").unwrap().query_map([], |r| r.get(0)).unwrap().map(Result::unwrap).collect();
+    for (id, line) in focus_ids.iter().zip(&foa) {
+        let rows: Vec<(i64, f64)> = conn
+            .prepare("SELECT event, share FROM focus_contributors WHERE focus = ?1")
+            .unwrap()
+            .query_map([id], |r| Ok((r.get(0)?, r.get(1)?)))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        let listed: Vec<(i64, f64)> = line["contributors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| (c["event"].as_i64().unwrap(), c["share"].as_f64().unwrap()))
+            .collect();
+        assert_eq!(rows, listed, "focus {id}");
+    }
+    let bindings = of_kind(&stream, "binding");
+    let binding_rows: Vec<(i64, Option<i64>)> =
+        conn.prepare("SELECT id, node FROM bindings ORDER BY id").unwrap().query_map([], |r| Ok((r.get(0)?, r.get(1)?))).unwrap().map(Result::unwrap).collect();
+    assert_eq!(binding_rows.len(), bindings.len());
+    for ((id, node), line) in binding_rows.iter().zip(&bindings) {
+        assert_eq!(*node, line["node"].as_i64());
+        let events: Vec<i64> = conn
+            .prepare("SELECT event FROM binding_events WHERE binding = ?1")
+            .unwrap()
+            .query_map([id], |r| r.get(0))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        let listed: Vec<i64> = line["events"].as_array().unwrap().iter().map(|e| e.as_i64().unwrap()).collect();
+        assert_eq!(events, listed, "binding {id}");
+    }
     // The robot's joints were recorded, and the head moved.
     let head_rows: i64 =
         conn.query_row("SELECT COUNT(*) FROM robot_pose WHERE joint = 'l_pan'", [], |r| r.get(0)).unwrap();
