@@ -268,8 +268,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let mut observer = CliObserver { bar, recorded, recording, db, quiet: args.quiet };
     let ran = match &args.out {
         Some(path) => AtomicFile::create(path).and_then(|(file, handle)| {
-            let summary =
-                runner::run(&scenario, seed, None, handle, &mut observer).map_err(|e| run_failure(&args.scenario, e))?;
+            let summary = runner::run(&scenario, seed, None, handle, &mut observer)
+                .map_err(|e| run_failure(&args.scenario, e))?;
             file.commit()?;
             Ok(summary)
         }),

@@ -76,7 +76,11 @@ fn long_replay(dir: &Path) -> PathBuf {
     for i in 0..4320 {
         let t = f64::from(i) * 20.0 + 0.5;
         let az = f64::from(i % 36) * 10.0 - 175.0;
-        writeln!(toml, "[[event]]\nt = {t}\nspm = \"ir_motion\"\nsensor = \"ir\"\naz = {az}\nel = 0.0\nage_limit = 30.0\n").unwrap();
+        writeln!(
+            toml,
+            "[[event]]\nt = {t}\nspm = \"ir_motion\"\nsensor = \"ir\"\naz = {az}\nel = 0.0\nage_limit = 30.0\n"
+        )
+        .unwrap();
     }
     let path = dir.join("long.toml");
     std::fs::write(&path, toml).unwrap();

@@ -58,7 +58,10 @@ impl Inhibition {
         let n = self.factor.len();
         self.regions = regions
             .into_iter()
-            .map(|(until, nodes)| InhibitedRegion { until, nodes: nodes.into_iter().filter(|&k| (k as usize) < n).collect() })
+            .map(|(until, nodes)| InhibitedRegion {
+                until,
+                nodes: nodes.into_iter().filter(|&k| (k as usize) < n).collect(),
+            })
             .collect();
         self.dwell = dwell;
         self.factor.iter_mut().for_each(|f| *f = 1.0);

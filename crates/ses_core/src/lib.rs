@@ -72,5 +72,8 @@ pub use options::{
 pub use query::{Cone, Near, Query};
 pub use ses::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
 pub use ses_dome::{Dome, Frequency, NodeId};
-pub use snapshot::{ActivationFactors, DecayClass, EventSpread, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot};
+pub use snapshot::{
+    ActivationFactors, DecayClass, EventSpread, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent,
+    RestoreError, Snapshot,
+};
 pub use tasks::Task;

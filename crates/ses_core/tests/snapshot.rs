@@ -55,7 +55,11 @@ fn ops(seed: u64, seconds: f64) -> Vec<Op> {
             next_scan += 0.1;
         }
         if rng.random_bool(0.04) {
-            ops.push(Op::Task(["look at person", "look at green"][rng.random_range(0..2)], [0.0, 1.5, 3.0][rng.random_range(0..3)], t));
+            ops.push(Op::Task(
+                ["look at person", "look at green"][rng.random_range(0..2)],
+                [0.0, 1.5, 3.0][rng.random_range(0..3)],
+                t,
+            ));
         } else {
             ops.push(Op::Post(random_event(&mut rng), t));
         }

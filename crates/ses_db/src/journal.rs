@@ -91,12 +91,7 @@ pub(crate) fn serve(
 }
 
 /// Applies one message; `false` once the writer should stop.
-fn apply(
-    conn: &mut Connection,
-    path: &std::path::Path,
-    msg: Msg,
-    pending: &mut Pending,
-) -> Result<bool, DbError> {
+fn apply(conn: &mut Connection, path: &std::path::Path, msg: Msg, pending: &mut Pending) -> Result<bool, DbError> {
     if conn.is_autocommit() && !matches!(msg, Msg::End(_)) {
         conn.execute_batch("BEGIN").at(path)?;
     }

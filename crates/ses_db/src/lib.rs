@@ -43,7 +43,7 @@ mod writer;
 
 pub use error::DbError;
 pub use read::{Database, Info};
-pub use schema::{APPLICATION_ID, SCHEMA_VERSION};
-pub use writer::{DEFAULT_COMMIT_EVERY, DbWriter, RunInfo};
 #[doc(hidden)]
 pub use schema::create_at_version;
+pub use schema::{APPLICATION_ID, SCHEMA_VERSION};
+pub use writer::{DEFAULT_COMMIT_EVERY, DbWriter, RunInfo};

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use rusqlite::{Connection, OptionalExtension, params};
 use ses_core::{
-    BindingOptions, DecayClass, Event, EventId, HistoryEntry, InhibitionState, LiveEvent, NodeId, RejectionCounts,
-    Ses, SesOptions, Snapshot, Task,
+    BindingOptions, DecayClass, Event, EventId, HistoryEntry, InhibitionState, LiveEvent, NodeId, RejectionCounts, Ses,
+    SesOptions, Snapshot, Task,
 };
 
 use crate::error::{AtPath, DbError};
@@ -156,8 +156,8 @@ impl Database {
         let read = |key: &str| -> Result<String, DbError> {
             self.meta(key)?.ok_or_else(|| self.data(format!("meta has no `{key}`")))
         };
-        let ses = serde_json::from_str(&read("ses_options")?)
-            .map_err(|e| self.data(format!("meta.ses_options: {e}")))?;
+        let ses =
+            serde_json::from_str(&read("ses_options")?).map_err(|e| self.data(format!("meta.ses_options: {e}")))?;
         let binding = serde_json::from_str(&read("binding_options")?)
             .map_err(|e| self.data(format!("meta.binding_options: {e}")))?;
         Ok((ses, binding))
@@ -174,7 +174,11 @@ impl Database {
     pub fn restore(&self, t: f64) -> Result<Ses, DbError> {
         let (options, binding) = self.options()?;
         let snapshot = self.snapshot_at(t, &options)?;
-        Ses::restore(options, binding, snapshot).map_err(|source| DbError::Restore { path: self.path.clone(), t, source })
+        Ses::restore(options, binding, snapshot).map_err(|source| DbError::Restore {
+            path: self.path.clone(),
+            t,
+            source,
+        })
     }
 
     /// The snapshot [`Database::restore`] restores, read from the tables.
@@ -186,10 +190,8 @@ impl Database {
             return Err(self.data(format!("restore time {t}: expected a finite time")));
         }
         let path = &self.path;
-        let next_id: Option<i64> = self
-            .conn
-            .query_row("SELECT MAX(id) FROM ses WHERE t_registered <= ?1", [t], |r| r.get(0))
-            .at(path)?;
+        let next_id: Option<i64> =
+            self.conn.query_row("SELECT MAX(id) FROM ses WHERE t_registered <= ?1", [t], |r| r.get(0)).at(path)?;
         let next_id = next_id.map_or(0, |id| id as u64 + 1);
         let events = self.live_events(t)?;
         let history = self.history_at(t, options)?;
@@ -229,7 +231,8 @@ impl Database {
                      WHERE e.t_registered <= ?1 AND (e.purged_at IS NULL OR e.purged_at > ?1)",
                 )
                 .at(path)?;
-            let rows = stmt.query_map([t], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get(2)?))).at(path)?;
+            let rows =
+                stmt.query_map([t], |r| Ok((r.get::<_, i64>(0)?, r.get::<_, String>(1)?, r.get(2)?))).at(path)?;
             for row in rows {
                 let (id, k, v) = row.at(path)?;
                 attributes.entry(id).or_default().insert(k, v);
@@ -356,7 +359,12 @@ impl Database {
             let i = match tasks.iter().position(|task| task.name == name) {
                 Some(i) => i,
                 None => {
-                    tasks.push(Task { name: name.clone(), words: Vec::new(), value: 0.0, changed_at: f64::NEG_INFINITY });
+                    tasks.push(Task {
+                        name: name.clone(),
+                        words: Vec::new(),
+                        value: 0.0,
+                        changed_at: f64::NEG_INFINITY,
+                    });
                     tasks.len() - 1
                 }
             };
@@ -388,9 +396,7 @@ impl Database {
             )
             .optional()
             .at(&self.path)?;
-        value
-            .map(|v| serde_json::from_str(&v).map_err(|e| self.data(format!("restore_state {kind}: {e}"))))
-            .transpose()
+        value.map(|v| serde_json::from_str(&v).map_err(|e| self.data(format!("restore_state {kind}: {e}")))).transpose()
     }
 
     /// Refused inputs counted by kind, by `t` (task changes refused are not the SES's).

@@ -80,8 +80,9 @@ fn the_tables_hold_what_the_stream_says() {
     // Purged events keep their rows, with the purge's time.
     for line in of_kind(&stream, "purge") {
         for id in line["events"].as_array().unwrap() {
-            let purged_at: f64 =
-                conn.query_row("SELECT purged_at FROM ses WHERE id = ?1", [id.as_i64().unwrap()], |r| r.get(0)).unwrap();
+            let purged_at: f64 = conn
+                .query_row("SELECT purged_at FROM ses WHERE id = ?1", [id.as_i64().unwrap()], |r| r.get(0))
+                .unwrap();
             assert_eq!(purged_at, line["t"].as_f64().unwrap());
         }
     }
@@ -101,8 +102,13 @@ fn the_tables_hold_what_the_stream_says() {
         assert_eq!(row.2, line["salience"].as_f64().unwrap());
     }
     // Contributors and bound groups, row by row through the views, are the lines' lists.
-    let focus_ids: Vec<i64> =
-        conn.prepare("SELECT id FROM focus ORDER BY id").unwrap().query_map([], |r| r.get(0)).unwrap().map(Result::unwrap).collect();
+    let focus_ids: Vec<i64> = conn
+        .prepare("SELECT id FROM focus ORDER BY id")
+        .unwrap()
+        .query_map([], |r| r.get(0))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
     for (id, line) in focus_ids.iter().zip(&foa) {
         let rows: Vec<(i64, f64)> = conn
             .prepare("SELECT event, share FROM focus_contributors WHERE focus = ?1")
@@ -120,8 +126,13 @@ fn the_tables_hold_what_the_stream_says() {
         assert_eq!(rows, listed, "focus {id}");
     }
     let bindings = of_kind(&stream, "binding");
-    let binding_rows: Vec<(i64, Option<i64>)> =
-        conn.prepare("SELECT id, node FROM bindings ORDER BY id").unwrap().query_map([], |r| Ok((r.get(0)?, r.get(1)?))).unwrap().map(Result::unwrap).collect();
+    let binding_rows: Vec<(i64, Option<i64>)> = conn
+        .prepare("SELECT id, node FROM bindings ORDER BY id")
+        .unwrap()
+        .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
     assert_eq!(binding_rows.len(), bindings.len());
     for ((id, node), line) in binding_rows.iter().zip(&bindings) {
         assert_eq!(*node, line["node"].as_i64());

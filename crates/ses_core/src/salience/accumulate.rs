@@ -73,7 +73,8 @@ impl SalienceField {
         // The exponential classes' decay factors now, for the new bounds.
         factors.clear();
         factors.extend(exp_classes.iter().map(|c| (-(now - c.t_ref) / c.age_limit_secs).exp()));
-        let mut accumulators = Accumulators { sums, block_bound, exp_classes, factors, now, class, terms, keep_epochs: *keep_epochs };
+        let mut accumulators =
+            Accumulators { sums, block_bound, exp_classes, factors, now, class, terms, keep_epochs: *keep_epochs };
         // On a dome whose sums outgrow the cache, a first pass loads every node's line, so
         // that their misses overlap instead of each waiting behind the arithmetic of the
         // nodes before it; on small domes the lines are in the cache and the pass would only

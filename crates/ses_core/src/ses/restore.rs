@@ -5,14 +5,12 @@ use std::sync::Arc;
 use ses_dome::{Dome, NodeId};
 
 use super::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
+use crate::event::EventId;
 use crate::event::{self, EventInput};
 use crate::options::{BindingOptions, OneD, SesOptions};
 use crate::prefilter::History;
-use crate::snapshot::{
-    DecayClass, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot,
-};
-use crate::event::EventId;
 use crate::snapshot::{ActivationFactors, EventSpread};
+use crate::snapshot::{DecayClass, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot};
 use crate::spread::{Spread, reach};
 use crate::store::Restored;
 
@@ -124,10 +122,7 @@ impl Ses {
     #[must_use]
     pub fn activation_factors(&self, id: EventId) -> Option<ActivationFactors> {
         let record = self.store.record(id)?;
-        Some(ActivationFactors {
-            incidence: record.alpha,
-            task_relevance: record.task_term(self.options.salience),
-        })
+        Some(ActivationFactors { incidence: record.alpha, task_relevance: record.task_term(self.options.salience) })
     }
 
     /// Which age rules have changed a live event's age limit (bit `i` for rule `i`).
@@ -167,7 +162,8 @@ impl Ses {
     }
 
     fn restored(mut self, snapshot: Snapshot) -> Result<Self, RestoreError> {
-        let Snapshot { t, next_id, events, history, tasks, inhibition, decay_classes, decay_epochs, rejected } = snapshot;
+        let Snapshot { t, next_id, events, history, tasks, inhibition, decay_classes, decay_epochs, rejected } =
+            snapshot;
         let nodes = self.dome.node_count();
         if t != f64::NEG_INFINITY && !(t.is_finite() && t.abs() <= MAX_TIME_SECS) {
             return Err(RestoreError::BadTime { t });
@@ -202,8 +198,7 @@ impl Ses {
             let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
             let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
             let spread = self.spreads.spread(event.node, event.az_deg, band, a_i);
-            let alpha =
-                if event.boosted { (1.0 / event.habituation).min(MAX_HABIT_BOOST) } else { event.habituation };
+            let alpha = if event.boosted { (1.0 / event.habituation).min(MAX_HABIT_BOOST) } else { event.habituation };
             let (id, expiry) = (event.id, event.t_detect + event.age_limit_secs);
             let restored = Restored { spread, alpha, jitter_secs, applied_age_rules };
             let slot = self.store.restore(event, restored, &self.tasks);
@@ -215,7 +210,10 @@ impl Ses {
         self.field.drop_empty_classes();
         for (i, h) in history.into_iter().enumerate() {
             if h.node.index() >= nodes || h.spm.is_empty() || !h.t_detect.is_finite() || !h.t_posted.is_finite() {
-                return Err(entry(format!("history[{i}] ({})", h.spm), "expected an SPM name, a node of the dome and finite times"));
+                return Err(entry(
+                    format!("history[{i}] ({})", h.spm),
+                    "expected an SPM name, a node of the dome and finite times",
+                ));
             }
             let HistoryEntry { spm, node, identifier, band, t_detect, t_posted, count } = h;
             self.store.set_history(&spm, History { node, identifier, band, t_detect, t_posted, count });
