@@ -65,6 +65,8 @@ enum Command {
     Generate(robust::GenerateArgs),
     /// Run the seed's experiments and write a report: tables beside the seed's numbers, and plots.
     Report(report::ReportArgs),
+    /// Print the JSON Schema of scenario files (for editors: completion and validation of TOML).
+    Schema,
     /// Print a completion script for a shell, e.g. `ses completions bash > ~/.local/share/bash-completion/completions/ses`.
     Completions {
         /// The shell: bash, zsh, fish, elvish or powershell.
@@ -90,6 +92,11 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Db(command) => db::run(&command),
         Command::Generate(args) => robust::generate(&args),
         Command::Report(args) => report::run(&args),
+        Command::Schema => {
+            let schema = ses_sim::scenario::json_schema();
+            outln!("{}", serde_json::to_string_pretty(&schema).map_err(|e| Failure::Run(e.into()))?);
+            Ok(())
+        }
         Command::Completions { shell } => {
             let mut script = Vec::new();
             clap_complete::generate(shell, &mut Cli::command(), "ses", &mut script);

@@ -278,3 +278,14 @@ fn batch_draws_no_progress_bar_into_a_pipe() {
     assert!(report.join("report.md").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn schema_prints_the_json_schema_editors_read() {
+    let out = ses(&["schema"]);
+    assert!(out.status.success());
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let stored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo().join("schemas/scenario.schema.json")).unwrap()).unwrap();
+    assert_eq!(printed, stored);
+    assert_eq!(printed["title"], "SES testbed scenario file");
+}

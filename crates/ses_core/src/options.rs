@@ -9,6 +9,7 @@ pub use ses_dome::{Frequency, Metric};
 
 /// How incidence decays with an event's age (spec 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Decay {
     /// `I(t) = I(t0) * (1 - Age)` (eq 4.3, default).
@@ -35,6 +36,7 @@ impl Decay {
 
 /// How events with an azimuth but no elevation are spread (spec 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum OneD {
     /// Spread from every distinct nearest node along el in [-45, 10] at the event's azimuth,
@@ -47,6 +49,7 @@ pub enum OneD {
 
 /// How incidence, task relevance and habituation combine into salience (spec 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum SalienceForm {
     /// `S = (I + TR) * H` (eq 4.8, default).
@@ -61,6 +64,7 @@ pub enum SalienceForm {
 
 /// Habituation of repeated events (spec 5, eq 4.7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct HabituationOptions {
     /// Whether habituation applies at all (default: true).
@@ -96,6 +100,7 @@ impl Default for HabituationOptions {
 
 /// Inhibition of return, as the iCub egoSphere has it (beyond the seed; off by default).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct InhibitionOptions {
     /// Whether inhibition of return applies (default: false).
@@ -118,6 +123,7 @@ impl Default for InhibitionOptions {
 
 /// Per-SPM settings the attention network and the binder use.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct SpmAttention {
     /// Incidence width `a_I` for this SPM in degrees squared (default: the SES-wide `a_i`).
@@ -129,6 +135,7 @@ pub struct SpmAttention {
 
 /// The attention network's options (`[ses]` in a scenario file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct SesOptions {
     /// Dome frequency N (default: 14, 1962 nodes).
@@ -178,6 +185,7 @@ impl Default for SesOptions {
 
 /// Which temporal binder groups the spatially bound events (spec 6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TemporalBinder {
     /// The seed's k-th difference algorithm (Fig. 9).
@@ -193,6 +201,7 @@ pub enum TemporalBinder {
 
 /// A pair of event kinds that cannot share a source (the context evaluator).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ContextRule {
     /// A word matched against spm, sensor, identifier and tags.
@@ -203,6 +212,7 @@ pub struct ContextRule {
 
 /// A change of age limit for events bound together (the seed's future work).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AgeRule {
     /// Every word must match some event of the bound group (spm, sensor, identifier or tag);
@@ -214,6 +224,7 @@ pub struct AgeRule {
 
 /// The binder's options (`[binding]` in a scenario file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct BindingOptions {
     /// Which temporal binder runs (default: "gated").

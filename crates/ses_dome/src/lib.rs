@@ -67,6 +67,22 @@ impl Default for Frequency {
     }
 }
 
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for Frequency {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Frequency".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "The dome's frequency N: 10 N^2 + 2 nodes.",
+            "type": "integer",
+            "minimum": 1,
+            "maximum": MAX_FREQUENCY,
+        })
+    }
+}
+
 impl TryFrom<u32> for Frequency {
     type Error = DomeError;
 
@@ -201,6 +217,7 @@ impl std::fmt::Display for NodeId {
 
 /// How the distance between two directions is measured (spec option `metric`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
     /// Great-circle angle in degrees (default; the seed's future work, ch. VI).

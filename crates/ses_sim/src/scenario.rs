@@ -37,7 +37,7 @@ pub enum ScenarioError {
 }
 
 /// `[scenario]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioSection {
     /// Name of the run.
@@ -57,7 +57,7 @@ fn default_physics_hz() -> f64 {
 }
 
 /// `[[task.change]]`: when a task becomes current, changes priority or stops.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaskChange {
     /// Time of the change, seconds.
@@ -67,7 +67,7 @@ pub struct TaskChange {
 }
 
 /// `[[task]]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
     /// Unique name.
@@ -83,7 +83,7 @@ pub struct TaskSpec {
 }
 
 /// `[[event]]`: an SPM event replayed as if the SPM had posted it.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReplayEvent {
     /// Posting time, seconds.
@@ -191,7 +191,7 @@ impl ReplayEvent {
 }
 
 /// What a synthetic SPM detects (spec 8, seed Table 4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Detects {
     /// Moving sources (infrared or visual motion detection).
@@ -254,7 +254,7 @@ impl Detects {
 }
 
 /// `[[robot.spm]]`: a synthetic sensory processing module mounted on the robot.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpmSpec {
     /// Module name, e.g. `"ir_motion"` (the events' `spm`).
@@ -319,7 +319,7 @@ pub struct SpmSpec {
 }
 
 /// A burst of false alarms.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Storm {
     /// Start, seconds.
@@ -332,7 +332,7 @@ pub struct Storm {
 
 /// `[robot.spm.faults]`: what a broken sensor does. Faults draw from their own random stream,
 /// so adding them does not change what the SPM reports when it works.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FaultSpec {
     /// Intervals in which the SPM reports nothing.
@@ -379,7 +379,7 @@ fn ten() -> f64 {
 }
 
 /// How the head moves (`[robot.head]`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum HeadController {
     /// Turns toward the focus of attention (default).
@@ -392,7 +392,7 @@ pub enum HeadController {
 }
 
 /// A scripted gaze direction.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GazePoint {
     /// From this time, seconds.
@@ -404,7 +404,7 @@ pub struct GazePoint {
 }
 
 /// `[robot.head]`.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HeadSpec {
     /// The controller (default: "follow").
@@ -422,7 +422,7 @@ pub struct HeadSpec {
 }
 
 /// `[robot.gaze]`: the pan-tilt head is held by one visual SPM at a time.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GazeSpec {
     /// Seconds one SPM holds the head (default: 4).
@@ -448,7 +448,7 @@ fn two() -> f64 {
 }
 
 /// A scripted joint position.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointPoint {
     /// From this time, seconds.
@@ -458,7 +458,7 @@ pub struct JointPoint {
 }
 
 /// `[[robot.script]]`: a joint following timed targets (reach and grasp).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointScript {
     /// The joint.
@@ -468,7 +468,7 @@ pub struct JointScript {
 }
 
 /// How the robot is simulated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RobotModeSpec {
     /// Joints follow commands within limits; poses by forward kinematics (default).
@@ -479,7 +479,7 @@ pub enum RobotModeSpec {
 }
 
 /// `[robot]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
     /// URDF file, relative to the scenario file.
@@ -512,7 +512,7 @@ fn base_link() -> String {
 }
 
 /// A source's shape.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
 pub enum ShapeSpec {
     /// A sphere of this radius (m).
@@ -541,7 +541,7 @@ impl Default for ShapeSpec {
 }
 
 /// A position at a time.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Time, seconds.
@@ -551,7 +551,7 @@ pub struct Waypoint {
 }
 
 /// Periodic motion about the source's position (a waving hand).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Wave {
     /// Amplitude along x, y, z, metres.
@@ -561,7 +561,7 @@ pub struct Wave {
 }
 
 /// A timed hinge angle.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HingeAngle {
     /// Time, seconds.
@@ -571,7 +571,7 @@ pub struct HingeAngle {
 }
 
 /// `hinge = { origin, axis, angles }`: a source (a door) turning about a line.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Hinge {
     /// A point on the hinge line, world metres.
@@ -588,7 +588,7 @@ fn up() -> [f64; 3] {
 }
 
 /// A time interval.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Interval {
     /// Start, seconds.
@@ -606,7 +606,7 @@ impl Interval {
 }
 
 /// `[[source]]`: a thing in the simulated world.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SourceSpec {
     /// Unique name (the ground truth on events).
@@ -645,7 +645,9 @@ pub struct SourceSpec {
     pub tags: Vec<String>,
 }
 
-#[derive(Debug, Deserialize)]
+/// A scenario file: one run of the Sensory Ego-Sphere testbed (`shared/spec/INTERFACES.md`).
+#[derive(Debug, Deserialize, serde::Serialize, schemars::JsonSchema)]
+#[schemars(title = "SES testbed scenario file")]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
     scenario: ScenarioSection,
@@ -705,6 +707,16 @@ fn with_suggestion(message: &str) -> String {
 enum Part<'a> {
     Key(&'a str),
     Index(usize),
+}
+
+/// The JSON Schema of scenario files, made from the same serde types the parser reads them
+/// with, so it cannot drift from the parser: misspelt fields (every section denies unknown
+/// ones), wrong types and unknown enum values fail it. Ranges the parser checks after
+/// reading (a positive duration, say) are not all in it. Editors read it for TOML through
+/// taplo / Even Better TOML.
+#[must_use]
+pub fn json_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(RawScenario)).unwrap_or_default()
 }
 
 impl Scenario {

@@ -374,6 +374,17 @@ fn missing_package_mesh_falls_back_to_a_primitive_with_a_warning() {
         loaded.warnings
     );
     assert!(loaded.warnings.iter().any(|w| matches!(w, LoadWarning::VisualMeshMissing { .. })));
+    // Each says what was tried and what to do next (issue 24).
+    for w in &loaded.warnings {
+        let text = w.to_string();
+        if text.contains("ghost_pkg") {
+            assert!(text.contains("tried") && text.contains("search_path` is empty"), "{text}");
+            assert!(text.contains("add the folder that holds the package `ghost_pkg`"), "{text}");
+        }
+    }
+    let searched = RobotModel::load(&path, &[dir.join("meshes-here")]).unwrap();
+    let text = searched.warnings.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n");
+    assert!(text.contains("meshes-here"), "the search_path tried is named: {text}");
     let arm = &loaded.model.links()[loaded.model.link_index("arm").unwrap()];
     assert_eq!(arm.collision.len(), 1);
     assert_eq!(arm.collision[0].source, ShapeSource::Fallback);

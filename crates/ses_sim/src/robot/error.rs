@@ -114,6 +114,8 @@ pub enum LoadWarning {
         link: String,
         /// The mesh URI as written in the URDF.
         uri: String,
+        /// The paths tried, and what to do.
+        reason: String,
     },
     /// A link's mass was below the simulable minimum and was raised.
     MassClamped {
@@ -181,8 +183,8 @@ impl fmt::Display for LoadWarning {
             Self::MeshFallback { link, uri, reason, fallback } => {
                 write!(f, "link `{link}`: collision mesh `{uri}` not used ({reason}); using a {fallback} instead")
             }
-            Self::VisualMeshMissing { link, uri } => {
-                write!(f, "link `{link}`: visual mesh `{uri}` not found")
+            Self::VisualMeshMissing { link, uri, reason } => {
+                write!(f, "link `{link}`: visual mesh `{uri}` not used ({reason})")
             }
             Self::MassClamped { link, mass_kg, clamped_kg } => {
                 write!(f, "link `{link}`: mass {mass_kg} kg raised to {clamped_kg} kg (too small to simulate)")

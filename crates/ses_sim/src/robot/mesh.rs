@@ -13,6 +13,26 @@ use rapier3d::math::Vector;
 /// layout), then each `search_path` entry; under each root it tries the path as written and
 /// the path without its first component (the package name). Returns the first existing
 /// file, or the candidates tried.
+/// Why a mesh was not found, and what to do: the paths tried and the `search_path` they came
+/// from.
+pub(crate) fn not_found(uri: &str, tried: &[PathBuf], search_path: &[PathBuf]) -> String {
+    let tried = tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+    let searched = if search_path.is_empty() {
+        "the scenario's `[robot] search_path` is empty".to_owned()
+    } else {
+        format!(
+            "`[robot] search_path` is {}",
+            search_path.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )
+    };
+    let package = uri.strip_prefix("package://").and_then(|rest| rest.split('/').next()).filter(|p| !p.is_empty());
+    let hint = match package {
+        Some(package) => format!("add the folder that holds the package `{package}` to `[robot] search_path`"),
+        None => "add the folder that holds it to `[robot] search_path`".to_owned(),
+    };
+    format!("file not found; tried {tried} ({searched}): {hint}")
+}
+
 pub(crate) fn resolve_mesh_uri(uri: &str, urdf_dir: &Path, search_path: &[PathBuf]) -> Result<PathBuf, Vec<PathBuf>> {
     let mut roots: Vec<PathBuf> = vec![urdf_dir.to_path_buf()];
     if let Some(parent) = urdf_dir.parent() {

@@ -528,9 +528,11 @@ fn resolve_geometry(
             if let Geometry::Mesh { filename, .. } = &mut visual.geometry {
                 match mesh::resolve_mesh_uri(filename, urdf_dir, search_path) {
                     Ok(path) => *filename = path.to_string_lossy().into_owned(),
-                    Err(_) => {
-                        warnings.push(LoadWarning::VisualMeshMissing { link: link.name.clone(), uri: filename.clone() })
-                    }
+                    Err(tried) => warnings.push(LoadWarning::VisualMeshMissing {
+                        link: link.name.clone(),
+                        uri: filename.clone(),
+                        reason: mesh::not_found(filename, &tried, search_path),
+                    }),
                 }
             }
         }
@@ -550,12 +552,7 @@ fn resolve_geometry(
                 Geometry::Mesh { filename, scale } => {
                     let scale = scale.map_or([1.0; 3], |s| s.0);
                     let loaded = mesh::resolve_mesh_uri(filename, urdf_dir, search_path)
-                        .map_err(|tried| {
-                            format!(
-                                "file not found; tried {}",
-                                tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-                            )
-                        })
+                        .map_err(|tried| mesh::not_found(filename, &tried, search_path))
                         .and_then(|path| {
                             mesh::load_mesh(&path, scale)
                                 .map(|shapes| (path.clone(), shapes))
