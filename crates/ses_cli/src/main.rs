@@ -36,6 +36,7 @@ mod dome;
 mod report;
 mod robust;
 mod scenario_cmds;
+mod serve;
 
 /// `ses --version`: the crate's version and the git revision it was built from.
 const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (git ", env!("SES_GIT_REVISION"), ")");
@@ -58,6 +59,8 @@ enum Command {
     Batch(scenario_cmds::BatchArgs),
     /// Node, edge and spacing statistics of a dome.
     Dome(dome::DomeArgs),
+    /// Serve the SES on Zenoh: SPMs post events and agents query it from other processes.
+    Serve(serve::ServeArgs),
     /// Read an SES database written by `ses run --db`.
     #[command(subcommand)]
     Db(db::DbCommand),
@@ -90,6 +93,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Batch(args) => scenario_cmds::batch(&args),
         Command::Dome(args) => dome::run(&args),
         Command::Db(command) => db::run(&command),
+        Command::Serve(args) => serve::run(&args),
         Command::Generate(args) => robust::generate(&args),
         Command::Report(args) => report::run(&args),
         Command::Schema => {

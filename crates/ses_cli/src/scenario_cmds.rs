@@ -106,7 +106,7 @@ pub fn seeds_bar(total: usize, label: &str, quiet: bool) -> Option<indicatif::Pr
     })
 }
 
-fn load(path: &Path) -> Result<Scenario, Failure> {
+pub(crate) fn load(path: &Path) -> Result<Scenario, Failure> {
     Scenario::load(path).map_err(|e| Failure::BadInput(e.into()))
 }
 

@@ -272,6 +272,33 @@ impl<W: Write> ResultsWriter<W> {
         self.line(&PurgeLine { kind: "purge", t, events: ids })
     }
 
+    /// A line of a kind of the caller's (`fields`, an object, beside `kind` and `t`).
+    ///
+    /// # Errors
+    /// The underlying writer's.
+    pub fn note(&mut self, t: f64, kind: &'static str, fields: serde_json::Value) -> std::io::Result<()> {
+        #[derive(Serialize)]
+        struct Head {
+            kind: &'static str,
+            t: f64,
+        }
+        // `kind` and `t` first, as on every other line, then the fields.
+        let head = serde_json::to_string(&Head { kind, t })?;
+        let rest = match &fields {
+            serde_json::Value::Object(map) if !map.is_empty() => serde_json::to_string(&fields)?,
+            _ => String::new(),
+        };
+        self.out.write_all(head.trim_end_matches('}').as_bytes())?;
+        match rest.strip_prefix('{') {
+            Some(rest) => {
+                self.out.write_all(b",")?;
+                self.out.write_all(rest.as_bytes())?;
+            }
+            None => self.out.write_all(b"}")?,
+        }
+        self.out.write_all(b"\n")
+    }
+
     /// Records how often the robot was put back after the solver diverged (summary only).
     pub fn robot_recoveries(&mut self, n: u64) {
         self.counts.robot_recoveries = n;

@@ -260,6 +260,9 @@ pub struct Run<W: Write> {
     last_progress: f64,
     /// The time stepped to.
     now: f64,
+    /// The time the run's schedule starts at (0, or a live service's start on the system
+    /// clock): scans, task changes and the duration count from it.
+    origin: f64,
     shares: WallShares,
     started: Instant,
 }
@@ -341,6 +344,7 @@ impl<W: Write> Run<W> {
             last_binding: None,
             last_progress: 0.0,
             now: 0.0,
+            origin: 0.0,
             shares: WallShares::default(),
             started,
         })
@@ -402,19 +406,34 @@ impl<W: Write> Run<W> {
     /// # Errors
     /// A stream that cannot be written, an observer that stops the run.
     pub fn step_until(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
-        let limit = t.min(self.duration());
+        self.step(t, Next::Scan, observer)
+    }
+
+    /// Runs everything that happens before `t`, and at `t` what comes before a replayed
+    /// event does (physics, released inputs, task changes; not the scan), so that an event
+    /// posted at `t` next lands where a replayed one would.
+    fn step_before_event(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        self.step(t, Next::Action, observer)
+    }
+
+    /// The loop of [`Run::step_until`]: at `t` itself, only what comes up to `last` in the
+    /// order of ties.
+    fn step(&mut self, t: f64, last: Next, observer: &mut dyn Observer) -> Result<(), RunError> {
+        let limit = t.min(self.origin + self.duration());
         loop {
             // The next thing to happen, with ties in a fixed order: a physics step, an SPM's
             // input whose latency has passed, a task change, a replayed event, the scan.
             // Dividing indices (rather than adding periods) keeps times exact: 12 / 10 = 1.2.
-            let scan_t = self.scan_index as f64 / self.scenario.ses.scan_hz;
+            let scan_t = self.origin + self.scan_index as f64 / self.scenario.ses.scan_hz;
             let step_t = if self.sim.is_some() { (self.step_index + 1) as f64 * self.step_secs } else { f64::INFINITY };
             let release_t = self.sim.as_ref().and_then(Simulation::next_release).unwrap_or(f64::INFINITY);
-            let action_t = self.actions.get(self.next_action).map_or(f64::INFINITY, |a| a.t);
+            let action_t = self.actions.get(self.next_action).map_or(f64::INFINITY, |a| self.origin + a.t);
             let candidates =
                 [(step_t, Next::Step), (release_t, Next::Release), (action_t, Next::Action), (scan_t, Next::Scan)];
-            let Some(&(t, what)) =
-                candidates.iter().filter(|(t, _)| *t <= limit).min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+            let Some(&(t, what)) = candidates
+                .iter()
+                .filter(|(t, what)| *t < limit || (*t == limit && *what <= last))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
             else {
                 break;
             };
@@ -504,6 +523,106 @@ impl<W: Write> Run<W> {
         Ok(())
     }
 
+    /// Starts the run's schedule (scans, the scenario's task changes, its duration) at `t0`
+    /// instead of 0: a live service on the system clock starts at the present. Only before
+    /// the first step, and only without a simulated world (whose time starts at 0).
+    ///
+    /// # Errors
+    /// [`RunError::Scan`] when the run has stepped already, has a world, or `t0` is not a
+    /// usable time.
+    pub fn start_at(&mut self, t0: f64) -> Result<(), RunError> {
+        if self.scan_index > 0 || self.sim.is_some() || !t0.is_finite() || t0.abs() > ses_core::MAX_TIME_SECS {
+            return Err(RunError::Scan { t: t0, source: ses_core::UsageError::BadTime { t: t0 } });
+        }
+        self.origin = t0;
+        self.now = t0;
+        self.last_progress = t0;
+        Ok(())
+    }
+
+    /// Posts an input at time `t` (a live service's event), after everything the run has
+    /// scheduled before it, as a replayed event at `t` would be: the scans before `t` run
+    /// first, the scan at `t` after. An input stamped before [`Run::now`] is posted now with
+    /// its latency lengthened by the difference, so that it keeps its own detection time
+    /// (and is refused if that has expired).
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn post_at(&mut self, t: f64, mut input: EventInput, observer: &mut dyn Observer) -> Result<(), RunError> {
+        if t < self.now {
+            input.latency_secs += self.now - t;
+        } else {
+            self.step_to_input(t, observer)?;
+        }
+        let now = self.now;
+        post(&mut self.ses, &mut self.results, observer, now, input, &mut self.shares)
+    }
+
+    /// Moves the run to `t` as an input stamped `t` would (everything before it, and at `t`
+    /// what comes before a replayed event; not the scan at `t`): a live service's task change
+    /// at `t`. A `t` at or before [`Run::now`] does nothing.
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn step_to_input(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        if t > self.now {
+            self.step_before_event(t, observer)?;
+            self.now = self.now.max(t);
+        }
+        Ok(())
+    }
+
+    /// Moves the run to `t` (a live service's clock), running what is due.
+    ///
+    /// # Errors
+    /// A stream that cannot be written, an observer that stops the run.
+    pub fn advance_to(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), RunError> {
+        self.step(t, Next::Scan, observer)
+    }
+
+    /// Writes a `rejected` line at [`Run::now`] for an input refused before it reached the
+    /// SES (a payload that is not an event, say).
+    ///
+    /// # Errors
+    /// A stream that cannot be written.
+    pub fn reject(
+        &mut self,
+        spm: &str,
+        kind: &'static str,
+        reason: &str,
+        observer: &mut dyn Observer,
+    ) -> Result<(), RunError> {
+        observer.rejected(self.now, spm, kind, reason);
+        self.results.rejected(self.now, spm, kind, &reason)?;
+        Ok(())
+    }
+
+    /// Defines a task (or replaces its words) at [`Run::now`]: not current until its value
+    /// is set.
+    pub fn define_task(&mut self, name: &str, words: &[&str]) {
+        self.ses.define_task(name, words);
+    }
+
+    /// Writes a line of a kind the scenario cannot cause (a live service's `spm` presence
+    /// and `dropped` counts): `fields` beside `kind` and `t` = [`Run::now`].
+    ///
+    /// # Errors
+    /// A stream that cannot be written.
+    pub fn note(&mut self, kind: &'static str, fields: serde_json::Value) -> Result<(), RunError> {
+        self.results.note(self.now, kind, fields)?;
+        Ok(())
+    }
+
+    /// Ends the run at [`Run::now`] without stepping to the scenario's duration (a live
+    /// service that stops): the summary line, the stream flushed.
+    ///
+    /// # Errors
+    /// A stream that cannot be written.
+    pub fn finish_now(self, observer: &mut dyn Observer) -> Result<(RunSummary, W), RunError> {
+        let now = self.now;
+        self.finish_at(now, observer)
+    }
+
     /// Posts an input of the caller's at [`Run::now`], through the same path as the SPMs'
     /// and the replay's: an `event` or a `rejected` line.
     ///
@@ -530,10 +649,15 @@ impl<W: Write> Run<W> {
     /// # Errors
     /// A stream that cannot be written, an observer that stops the run.
     pub fn finish(mut self, observer: &mut dyn Observer) -> Result<(RunSummary, W), RunError> {
+        let end = self.origin + self.duration();
+        self.step_until(end, observer)?;
+        self.finish_at(end, observer)
+    }
+
+    fn finish_at(self, end: f64, observer: &mut dyn Observer) -> Result<(RunSummary, W), RunError> {
         let duration = self.duration();
-        self.step_until(duration, observer)?;
-        observer.progress(duration, duration);
-        let Self { scenario, seed, results, sim, mut shares, started, .. } = self;
+        observer.progress(end - self.origin, duration);
+        let Self { scenario, seed, results, sim, mut shares, started, origin, .. } = self;
         let mut results = results;
         results.robot_recoveries(sim.as_ref().map_or(0, Simulation::robot_recoveries));
         let wall_clock_secs = started.elapsed().as_secs_f64();
@@ -541,12 +665,12 @@ impl<W: Write> Run<W> {
         shares.physics_secs = (shares.physics_secs - shares.spm_secs).max(0.0);
         shares.output_secs = (wall_clock_secs - shares.physics_secs - shares.spm_secs - shares.ses_secs).max(0.0);
         let counts = results.counts();
-        let buffered = results.finish(duration, &scenario.scenario.name, seed, wall_clock_secs)?;
+        let buffered = results.finish(end, &scenario.scenario.name, seed, wall_clock_secs)?;
         let out = buffered.into_inner().map_err(std::io::IntoInnerError::into_error)?;
         let summary = RunSummary {
             scenario: scenario.scenario.name.clone(),
             seed,
-            sim_secs: duration,
+            sim_secs: end - origin,
             wall_clock_secs,
             wall: shares,
             counts,

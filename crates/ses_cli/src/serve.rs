@@ -1,0 +1,112 @@
+//! `ses serve`: the SES as a live service on Zenoh (crate `ses_serve`).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::anyhow;
+use ses_sim::runner::NoObserver;
+
+use crate::Failure;
+
+/// Where the service's time comes from.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ClockArg {
+    /// The system clock (Unix seconds); scans at `scan_hz`.
+    System,
+    /// The `t` of the events put: deterministic, as a replay.
+    Events,
+}
+
+/// Arguments of `ses serve`.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// The robot's name: the key space is `ses/<name>/...`.
+    #[arg(long, default_value = "ses")]
+    name: String,
+    /// Where time comes from.
+    #[arg(long, value_enum, default_value = "system")]
+    clock: ClockArg,
+    /// Zenoh endpoint to listen on (repeatable; default tcp/127.0.0.1:7447).
+    #[arg(long)]
+    listen: Vec<String>,
+    /// Zenoh endpoint to connect to, e.g. a router (repeatable).
+    #[arg(long)]
+    connect: Vec<String>,
+    /// Zenoh's own JSON5 config file (routers, TLS, access control).
+    #[arg(long)]
+    zenoh_config: Option<PathBuf>,
+    /// A scenario whose [ses], [binding] and [[task]] sections configure the service.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Also write the results stream here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Largest event payload accepted, bytes.
+    #[arg(long, default_value_t = 64 * 1024)]
+    max_payload: usize,
+    /// Under the system clock, refuse events stamped more than this many seconds ahead.
+    #[arg(long, default_value_t = 1.0)]
+    future_skew: f64,
+    /// No start-up and shutdown messages.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: &ServeArgs) -> Result<(), Failure> {
+    let scenario = match &args.scenario {
+        Some(path) => Some(crate::scenario_cmds::load(path)?),
+        None => None,
+    };
+    if !(args.future_skew.is_finite() && args.future_skew >= 0.0) {
+        return Err(Failure::BadInput(anyhow!("--future-skew {}: expected seconds >= 0", args.future_skew)));
+    }
+    let options = ses_serve::ServeOptions {
+        name: args.name.clone(),
+        clock: match args.clock {
+            ClockArg::System => ses_serve::Clock::System,
+            ClockArg::Events => ses_serve::Clock::Events,
+        },
+        listen: args.listen.clone(),
+        connect: args.connect.clone(),
+        zenoh_config: args.zenoh_config.clone(),
+        scenario,
+        max_payload: args.max_payload,
+        future_skew_secs: args.future_skew,
+        ..ses_serve::ServeOptions::default()
+    };
+    let file: Option<Box<dyn std::io::Write + Send>> = match &args.out {
+        Some(path) => Some(Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?,
+        ))),
+        None => None,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&stop)).map_err(|e| Failure::Run(e.into()))?;
+    }
+    let listen = if args.listen.is_empty() { vec!["tcp/127.0.0.1:7447".to_owned()] } else { args.listen.clone() };
+    let quiet = args.quiet;
+    let name = args.name.clone();
+    let mut ready = || {
+        if !quiet {
+            errln!("ses serve: ready, robot `{name}` on {} (key space ses/{name}/...)", listen.join(", "));
+        }
+    };
+    let summary = ses_serve::serve(&options, file, &stop, &mut NoObserver, &mut ready).map_err(|e| match e {
+        ses_serve::ServeError::Zenoh(_) | ses_serve::ServeError::Scenario(_) => Failure::BadInput(anyhow!(e)),
+        e => Failure::Run(anyhow!(e)),
+    })?;
+    if !quiet {
+        let c = &summary.counts;
+        errln!(
+            "ses serve: stopped after {:.1} s: events {}  rejected {}  focus changes {}  bindings {}",
+            summary.sim_secs,
+            c.events,
+            c.rejected,
+            c.foa_changes,
+            c.bindings
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! `ses serve` as a child process on a free loopback port (issue 18), with multicast
+//! scouting off in every session: with `--clock events` the events put give the same stream
+//! as `ses run` of the scenario that holds them, line for line; the stream is published on
+//! `out/<kind>`; the queryables answer; bad payloads get `rejected` lines; SPMs' liveliness
+//! tokens appear as `spm` lines; SIGTERM stops it with its summary. Every test stops what it
+//! started.
+
+#![allow(clippy::unwrap_used)] // a test fails loudly on purpose
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use ses_sim::scenario::Scenario;
+use zenoh::Wait;
+
+fn scenario_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(name)
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// A running `ses serve`, killed if the test fails before stopping it.
+struct Server {
+    child: Option<Child>,
+    port: u16,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Self {
+        let port = free_port();
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ses"))
+            .arg("serve")
+            .args(["--listen", &endpoint])
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Ready once it says so on stderr.
+        let stderr = child.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                tx.send(line).ok();
+            }
+        });
+        let line = rx.recv_timeout(Duration::from_secs(60)).expect("ses serve says it is ready");
+        assert!(line.contains("ready"), "{line}");
+        Self { child: Some(child), port }
+    }
+
+    fn session(&self) -> zenoh::Session {
+        let mut config = zenoh::Config::default();
+        config.insert_json5("mode", r#""client""#).unwrap();
+        config.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{}"]"#, self.port)).unwrap();
+        config.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        zenoh::open(config).wait().unwrap()
+    }
+
+    /// SIGTERM, then the exit status.
+    fn stop(mut self) -> std::process::ExitStatus {
+        let mut child = self.child.take().unwrap();
+        Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+        let started = Instant::now();
+        loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                return status;
+            }
+            if started.elapsed() > Duration::from_secs(30) {
+                child.kill().ok();
+                panic!("ses serve did not stop on SIGTERM");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            child.kill().ok();
+            child.wait().ok();
+        }
+    }
+}
+
+/// The stream's lines, the summary's wall clock aside.
+fn stream_lines(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if l.starts_with(r#"{"kind":"summary""#) {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v.as_object_mut().unwrap().remove("wall_clock_secs");
+                v.to_string()
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect()
+}
+
+/// Waits until `n` lines of the given kinds have been published.
+fn wait_for(
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    kinds: &[&str],
+    n: usize,
+) -> Vec<serde_json::Value> {
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while seen.len() < n {
+        let left = deadline.saturating_duration_since(Instant::now());
+        assert!(!left.is_zero(), "only {} of {n} lines of {kinds:?} published", seen.len());
+        if let Ok(Some(sample)) = sub.recv_timeout(left.min(Duration::from_millis(200))) {
+            let line: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
+            let kind = line["kind"].as_str().unwrap().to_owned();
+            assert!(sample.key_expr().as_str().ends_with(&format!("/out/{kind}")), "{}", sample.key_expr());
+            if kinds.contains(&kind.as_str()) {
+                seen.push(line);
+            }
+        }
+    }
+    seen
+}
+
+fn replay_through_the_service(scenario_file: &str) {
+    let path = scenario_path(scenario_file);
+    let scenario = Scenario::load(&path).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let served = dir.path().join("served.jsonl");
+    let server = Server::start(&[
+        "--clock",
+        "events",
+        "--name",
+        "replay",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--out",
+        served.to_str().unwrap(),
+    ]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/replay/out/**").wait().unwrap();
+    // Give the subscription a moment to reach the service before the first put.
+    std::thread::sleep(Duration::from_millis(300));
+    for event in &scenario.events {
+        let payload = serde_json::to_vec(event).unwrap();
+        session.put(format!("ses/replay/event/{}", event.spm), payload).wait().unwrap();
+    }
+    // Every event comes back as an `event` or `rejected` line.
+    wait_for(&out, &["event", "rejected"], scenario.events.len());
+    // The queryables answer from the live SES.
+    let replies = session.get("ses/replay/focus").timeout(Duration::from_secs(5)).wait().unwrap();
+    let reply = replies.recv().unwrap();
+    let focus: serde_json::Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
+    assert_eq!(focus["kind"], "foa");
+    let spm = &scenario.events[0].spm;
+    let replies = session.get(format!("ses/replay/query?spm={spm}")).timeout(Duration::from_secs(5)).wait().unwrap();
+    let reply = replies.recv().unwrap();
+    let events: serde_json::Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
+    assert!(events.as_array().unwrap().iter().all(|e| e["spm"] == spm.as_str() && e["kind"] == "event"), "{events}");
+    session.close().wait().unwrap();
+    let status = server.stop();
+    assert!(status.success(), "{status}");
+
+    let ran = dir.path().join("ran.jsonl");
+    let run = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", path.to_str().unwrap(), "--out", ran.to_str().unwrap(), "--quiet"])
+        .status()
+        .unwrap();
+    assert!(run.success());
+    let (served, ran) = (stream_lines(&served), stream_lines(&ran));
+    assert_eq!(served.len(), ran.len(), "{scenario_file}: lines served vs run");
+    for (i, (a, b)) in served.iter().zip(&ran).enumerate() {
+        assert_eq!(a, b, "{scenario_file}: line {i}");
+    }
+}
+
+#[test]
+fn events_put_give_the_stream_of_ses_run_of_the_replay_that_holds_them() {
+    replay_through_the_service("scenarios/two-events.toml");
+}
+
+#[test]
+fn a_longer_replay_with_a_task_change_and_exponential_decay_matches_too() {
+    replay_through_the_service("tests/golden/demo-events.toml");
+}
+
+#[test]
+fn bad_payloads_are_rejected_by_name_and_spm_tokens_are_reported() {
+    let server = Server::start(&["--clock", "events", "--name", "bad", "--max-payload", "2000"]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/bad/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let cases: [(&str, Vec<u8>, &str); 7] = [
+        ("ses/bad/event/ir", b"not json".to_vec(), "not JSON"),
+        ("ses/bad/event/ir", br#"[1, 2]"#.to_vec(), "expected a JSON object"),
+        ("ses/bad/event/ir", br#"{"sensor": "ir", "az": "north"}"#.to_vec(), "az"),
+        ("ses/bad/event/ir", br#"{"sensor": "ir", "az": 10.0, "colour": "red"}"#.to_vec(), "colour"),
+        ("ses/bad/event/ir", br#"{"sensor": "ir", "az": 1e999}"#.to_vec(), "not JSON"),
+        (
+            "ses/bad/event/ir",
+            format!(r#"{{"sensor": "ir", "az": 1.0, "tags": ["{}"]}}"#, "x".repeat(3000)).into_bytes(),
+            "over the limit",
+        ),
+        ("ses/bad/task/look", br#"{"value": "high"}"#.to_vec(), "task/look"),
+    ];
+    for (key, payload, _) in &cases {
+        session.put(*key, payload.clone()).wait().unwrap();
+    }
+    // One good event and an unknown task after them: the service is still serving.
+    session.put("ses/bad/event/ir", br#"{"sensor": "ir", "az": 10.0, "t": 1.0}"#.to_vec()).wait().unwrap();
+    session.put("ses/bad/task/nobody", br#"{"value": 1.0}"#.to_vec()).wait().unwrap();
+    let token = session.liveliness().declare_token("ses/bad/spm/my_detector").wait().unwrap();
+    let lines = wait_for(&out, &["rejected", "event", "spm"], cases.len() + 3);
+    let rejected: Vec<&serde_json::Value> = lines.iter().filter(|l| l["kind"] == "rejected").collect();
+    assert_eq!(rejected.len(), cases.len() + 1, "{lines:#?}");
+    for ((key, _, named), line) in cases.iter().zip(&rejected) {
+        let reason = line["reason"].as_str().unwrap();
+        assert!(reason.contains(named), "{key}: {reason}");
+    }
+    assert!(rejected[cases.len()]["reason"].as_str().unwrap().contains("nobody"), "{:?}", rejected[cases.len()]);
+    assert_eq!(lines.iter().filter(|l| l["kind"] == "event").count(), 1);
+    let spm = lines.iter().find(|l| l["kind"] == "spm").unwrap();
+    assert_eq!((spm["name"].as_str(), spm["alive"].as_bool()), (Some("my_detector"), Some(true)));
+    drop(token);
+    let gone = wait_for(&out, &["spm"], 1);
+    assert_eq!(gone[0]["alive"], false, "the token's end is reported");
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+}
