@@ -48,6 +48,9 @@ pub struct ServeArgs {
     /// Under the system clock, refuse events stamped more than this many seconds ahead.
     #[arg(long, default_value_t = 1.0)]
     future_skew: f64,
+    /// Inputs queued before new ones are dropped and counted (`dropped` lines).
+    #[arg(long, default_value_t = 65_536)]
+    queue: usize,
     /// No start-up and shutdown messages.
     #[arg(long)]
     quiet: bool,
@@ -73,7 +76,7 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
         scenario,
         max_payload: args.max_payload,
         future_skew_secs: args.future_skew,
-        ..ses_serve::ServeOptions::default()
+        queue: args.queue,
     };
     let file: Option<Box<dyn std::io::Write + Send>> = match &args.out {
         Some(path) => Some(Box::new(std::io::BufWriter::new(

@@ -234,3 +234,106 @@ fn bad_payloads_are_rejected_by_name_and_spm_tokens_are_reported() {
     session.close().wait().unwrap();
     assert!(server.stop().success());
 }
+
+/// The Python SPM of `examples/python_spm.py`, with the PyPI client of the same version as
+/// the service's crate (`SES_ZENOH_PYTHON`, made by `examples/install-python.sh`, which
+/// `.ci/run` runs; without it the test says it skipped).
+#[test]
+fn the_python_spm_example_posts_events_changes_a_task_and_sees_the_focus() {
+    let Some(python) = std::env::var_os("SES_ZENOH_PYTHON") else {
+        eprintln!("skipped: SES_ZENOH_PYTHON is not set (bash examples/install-python.sh makes it)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let served = dir.path().join("served.jsonl");
+    let server = Server::start(&["--clock", "events", "--name", "py", "--out", served.to_str().unwrap()]);
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/python_spm.py");
+    let out = Command::new(python)
+        .arg(example)
+        .args(["--connect", &format!("tcp/127.0.0.1:{}", server.port), "--name", "py", "--events", "20"])
+        .output()
+        .unwrap();
+    let printed = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{printed}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(printed.contains("events near 30 deg: 15"), "{printed}");
+    assert!(printed.lines().any(|l| l.starts_with("focus at") && l.contains("node 916")), "{printed}");
+    assert!(server.stop().success());
+    let lines = stream_lines(&served);
+    assert_eq!(lines.iter().filter(|l| l.contains(r#""kind":"event""#)).count(), 20);
+    assert!(lines.iter().any(|l| l.contains(r#""kind":"task""#) && l.contains("look_at_faces")));
+    assert!(lines.iter().any(|l| l.contains(r#""kind":"spm""#) && l.contains("python_camera")));
+}
+
+fn unix_now() -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs_f64()
+}
+
+/// Under the system clock: an event without `t` is stamped on receipt; one stamped in the
+/// past keeps its own detection time; one beyond the skew ahead is refused.
+#[test]
+fn the_system_clock_stamps_keeps_late_events_own_time_and_refuses_the_far_future() {
+    let server = Server::start(&["--name", "sys", "--future-skew", "1.0"]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/sys/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let now = unix_now();
+    session.put("ses/sys/event/ir", br#"{"sensor": "ir", "az": 10.0}"#.to_vec()).wait().unwrap();
+    let late = format!(r#"{{"sensor": "ir", "az": 50.0, "t": {}, "latency": 0.5, "age_limit": 30.0}}"#, now - 5.0);
+    session.put("ses/sys/event/ir", late.into_bytes()).wait().unwrap();
+    let far = format!(r#"{{"sensor": "ir", "az": 90.0, "t": {}}}"#, now + 100.0);
+    session.put("ses/sys/event/ir", far.into_bytes()).wait().unwrap();
+    let lines = wait_for(&out, &["event", "rejected"], 3);
+    let events: Vec<&serde_json::Value> = lines.iter().filter(|l| l["kind"] == "event").collect();
+    assert_eq!(events.len(), 2, "{lines:#?}");
+    let stamped = events.iter().find(|e| e["az"] == 10.0).unwrap();
+    assert!((stamped["t"].as_f64().unwrap() - now).abs() < 5.0, "stamped on receipt: {stamped}");
+    let kept = events.iter().find(|e| e["az"] == 50.0).unwrap();
+    assert!((kept["t_detect"].as_f64().unwrap() - (now - 5.5)).abs() < 1e-6, "its own detection time: {kept}");
+    let refused = lines.iter().find(|l| l["kind"] == "rejected").unwrap();
+    assert_eq!(refused["reason_kind"], "future", "{refused}");
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+}
+
+/// A flood from one publisher into a small queue: every input is accounted for, as an
+/// `event` line or in a `dropped` count, memory stays bounded by the queue, and the service
+/// still answers afterwards.
+#[test]
+fn a_flood_is_shed_with_counted_drops_and_the_service_keeps_answering() {
+    let server = Server::start(&["--clock", "events", "--name", "flood", "--queue", "256"]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/flood/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let n: u32 = 20_000;
+    for i in 0..n {
+        let payload = format!(
+            r#"{{"sensor": "ir", "az": {}, "t": {}, "age_limit": 1.0}}"#,
+            (i % 360) as f64 - 179.0,
+            f64::from(i) * 1e-4
+        );
+        session
+            .put("ses/flood/event/ir", payload.into_bytes())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .unwrap();
+    }
+    // Everything is in once the events and the drops add up to what was put.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let (mut events, mut dropped) = (0_u64, 0_u64);
+    while events + dropped < u64::from(n) {
+        assert!(Instant::now() < deadline, "{events} events + {dropped} dropped of {n}");
+        if let Ok(Some(sample)) = out.recv_timeout(Duration::from_millis(200)) {
+            let line: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
+            match line["kind"].as_str() {
+                Some("event" | "rejected") => events += 1,
+                Some("dropped") => dropped = line["total"].as_u64().unwrap(),
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(events + dropped, u64::from(n));
+    let replies = session.get("ses/flood/focus").timeout(Duration::from_secs(5)).wait().unwrap();
+    assert!(replies.recv().unwrap().result().is_ok(), "still answering");
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+}
