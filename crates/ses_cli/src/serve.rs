@@ -39,6 +39,10 @@ pub struct ServeArgs {
     /// A scenario whose [ses], [binding] and [[task]] sections configure the service.
     #[arg(long)]
     scenario: Option<PathBuf>,
+    /// The SES database as the service's journal: every registration committed before it is
+    /// published; an existing file is continued (the SES restored from it).
+    #[arg(long)]
+    db: Option<PathBuf>,
     /// Also write the results stream here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -77,6 +81,7 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
         max_payload: args.max_payload,
         future_skew_secs: args.future_skew,
         queue: args.queue,
+        db: args.db.clone(),
     };
     let file: Option<Box<dyn std::io::Write + Send>> = match &args.out {
         Some(path) => Some(Box::new(std::io::BufWriter::new(
@@ -98,6 +103,7 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
     };
     let summary = ses_serve::serve(&options, file, &stop, &mut NoObserver, &mut ready).map_err(|e| match e {
         ses_serve::ServeError::Zenoh(_) | ses_serve::ServeError::Scenario(_) => Failure::BadInput(anyhow!(e)),
+        ses_serve::ServeError::Db(db) if db.is_bad_input() => Failure::BadInput(anyhow!(db)),
         e => Failure::Run(anyhow!(e)),
     })?;
     if !quiet {

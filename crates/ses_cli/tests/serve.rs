@@ -337,3 +337,55 @@ fn a_flood_is_shed_with_counted_drops_and_the_service_keeps_answering() {
     session.close().wait().unwrap();
     assert!(server.stop().success());
 }
+
+/// `--db` is the service's journal: what it published is in the file when it is killed with
+/// SIGKILL, and a restart on the same file has the live events back and goes on from them.
+#[test]
+fn after_sigkill_a_restart_on_the_same_journal_has_the_live_events_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("journal.sqlite");
+    let db_arg = db.to_str().unwrap();
+    let server = Server::start(&["--clock", "events", "--name", "j", "--db", db_arg]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/j/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for i in 1..=10 {
+        let payload = format!(r#"{{"sensor": "ir", "az": {}, "t": {i}.0, "age_limit": 1000.0}}"#, 10 * i);
+        session.put("ses/j/event/ir", payload.into_bytes()).wait().unwrap();
+    }
+    let published = wait_for(&out, &["event"], 10);
+    session.close().wait().unwrap();
+    let mut server = server;
+    let mut child = server.child.take().unwrap();
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    // Everything published is in the journal.
+    let conn = rusqlite::Connection::open(&db).unwrap();
+    for line in &published {
+        let found: i64 = conn
+            .query_row("SELECT COUNT(*) FROM ses WHERE id = ?1", [line["id"].as_i64().unwrap()], |r| r.get(0))
+            .unwrap();
+        assert_eq!(found, 1, "published but not in the journal: {line}");
+    }
+    drop(conn);
+
+    let server = Server::start(&["--clock", "events", "--name", "j", "--db", db_arg]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/j/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let replies = session.get("ses/j/query").timeout(Duration::from_secs(5)).wait().unwrap();
+    let live: serde_json::Value =
+        serde_json::from_slice(&replies.recv().unwrap().result().unwrap().payload().to_bytes()).unwrap();
+    assert_eq!(live.as_array().unwrap().len(), 10, "the live events are back: {live}");
+    session
+        .put("ses/j/event/ir", br#"{"sensor": "ir", "az": 5.0, "t": 11.0, "age_limit": 1000.0}"#.to_vec())
+        .wait()
+        .unwrap();
+    let next = wait_for(&out, &["event"], 1);
+    assert_eq!(next[0]["id"], 10, "ids go on from the journal's");
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+    let info = Command::new(env!("CARGO_BIN_EXE_ses")).args(["db", "info", db_arg, "--json"]).output().unwrap();
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!((info["events"].as_u64(), info["status"].as_str()), (Some(11), Some("complete")), "{info}");
+}

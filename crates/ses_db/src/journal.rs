@@ -25,6 +25,9 @@ pub(crate) enum Msg {
     Purge(i64, f64),
     /// Commit what came since the last commit (a scan's end).
     Commit,
+    /// Commit now and say so on the channel given (a service that publishes only what is
+    /// committed waits for it).
+    Sync(std::sync::mpsc::SyncSender<()>),
     /// Commit, set these `meta` rows, make the indexes, and stop.
     End(Vec<(String, String)>),
 }
@@ -118,6 +121,11 @@ fn apply(conn: &mut Connection, path: &std::path::Path, msg: Msg, pending: &mut 
         Msg::Commit => {
             flush(conn, path, pending)?;
             conn.execute_batch("COMMIT").at(path)?;
+        }
+        Msg::Sync(done) => {
+            flush(conn, path, pending)?;
+            conn.execute_batch("COMMIT").at(path)?;
+            done.send(()).ok();
         }
         Msg::End(meta) => {
             flush(conn, path, pending)?;

@@ -148,6 +148,25 @@ impl Database {
         })
     }
 
+    /// The last time the file records the SES at (a registration, a task change, a scan):
+    /// where a service restarted on it resumes. `None` for an empty journal.
+    ///
+    /// # Errors
+    /// SQLite's.
+    pub fn last_time(&self) -> Result<Option<f64>, DbError> {
+        let scans = if has_table(&self.conn, "scans") { "scans" } else { "focus" };
+        self.conn
+            .query_row(
+                &format!(
+                    "SELECT MAX(t) FROM (SELECT MAX(t_registered) AS t FROM ses UNION ALL SELECT MAX(t) FROM {scans} \
+                     UNION ALL SELECT MAX(t) FROM task_relevance WHERE change = 'value')"
+                ),
+                [],
+                |r| r.get(0),
+            )
+            .at(&self.path)
+    }
+
     /// The options the run's SES had.
     ///
     /// # Errors

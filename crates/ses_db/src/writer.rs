@@ -137,8 +137,24 @@ impl DbWriter {
     /// written), each naming the file.
     pub fn create(path: &Path, overwrite: bool, info: RunInfo) -> Result<Self, DbError> {
         let conn = schema::create(path, overwrite)?;
-        conn.set_prepared_statement_cache_capacity(64);
         write_meta(&conn, path, &info)?;
+        Self::start(conn, path, info)
+    }
+
+    /// Goes on writing into an existing SES database (a service restarted on its journal):
+    /// its rows stay, new ones follow, `status` is `running` again. A file of an older schema
+    /// is migrated first.
+    ///
+    /// # Errors
+    /// [`DbError::NotSes`], [`DbError::Newer`], or SQLite's, each naming the file.
+    pub fn append(path: &Path, info: RunInfo) -> Result<Self, DbError> {
+        let conn = schema::open_for_writing(path)?;
+        conn.execute("INSERT OR REPLACE INTO meta (key, value) VALUES ('status', 'running')", []).at(path)?;
+        Self::start(conn, path, info)
+    }
+
+    fn start(conn: Connection, path: &Path, info: RunInfo) -> Result<Self, DbError> {
+        conn.set_prepared_statement_cache_capacity(64);
         let (tx, rx) = sync_channel(QUEUE);
         let band = info.ses.habituation.confidence_band;
         let failed = Arc::new(AtomicBool::new(false));
@@ -175,6 +191,26 @@ impl DbWriter {
     pub fn commit_every(mut self, every: Duration) -> Self {
         self.commit_every = every;
         self
+    }
+
+    /// Commits everything observed so far and waits until it is in the file: what a service
+    /// calls before it publishes, so that nothing published is missing from its journal.
+    ///
+    /// # Errors
+    /// The first error the writer met, naming the file.
+    pub fn sync(&mut self) -> Result<(), DbError> {
+        let (done, wait) = sync_channel(1);
+        self.last_commit = Instant::now();
+        self.batch.push(Msg::Sync(done));
+        if self.failed.load(Ordering::Acquire) {
+            return self.join();
+        }
+        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let sent = self.tx.as_ref().map(|tx| tx.send(batch));
+        if !matches!(sent, Some(Ok(()))) || wait.recv().is_err() {
+            return self.join();
+        }
+        Ok(())
     }
 
     /// The file.

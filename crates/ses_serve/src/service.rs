@@ -11,7 +11,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use serde::Deserialize;
 use ses_core::{Query, Ses};
 use ses_sim::results::ResultsWriter;
-use ses_sim::runner::{Observer, Run, RunError, RunSummary};
+use ses_sim::runner::{Observer, ObserverError, Run, RunError, RunSummary};
 use ses_sim::scenario::{ReplayEvent, Scenario};
 use zenoh::{Config, Wait};
 
@@ -53,6 +53,10 @@ pub struct ServeOptions {
     pub future_skew_secs: f64,
     /// Inputs queued before new ones are dropped and counted (default 65,536).
     pub queue: usize,
+    /// The SES database as the service's journal: every registration is committed before it
+    /// is published; an existing file is continued (the SES restored from it at its last
+    /// committed time, so a restart after a crash has the live events back).
+    pub db: Option<PathBuf>,
 }
 
 impl Default for ServeOptions {
@@ -67,6 +71,7 @@ impl Default for ServeOptions {
             max_payload: 64 * 1024,
             future_skew_secs: 1.0,
             queue: 65_536,
+            db: None,
         }
     }
 }
@@ -84,6 +89,9 @@ pub enum ServeError {
     /// The stream could not be written (`--out`).
     #[error("cannot write the results stream: {0}")]
     Write(#[from] std::io::Error),
+    /// The journal could not be opened, written or restored from.
+    #[error("{0}")]
+    Db(#[from] ses_db::DbError),
     /// A scenario for the service could not be made.
     #[error("{0}")]
     Scenario(String),
@@ -223,26 +231,138 @@ pub fn serve(
             .map_err(zenoh_error)?
     };
     drop(tx);
+    let (mut db, restored) = open_journal(options, &scenario)?;
+    let mut both = Both { db: db.as_mut(), other: observer };
     let sink = Sink::new(session.clone(), keys.clone(), file);
-    let mut run = Run::new(&scenario, scenario.scenario.seed, None, sink, observer)?;
+    let mut run = Run::new(&scenario, scenario.scenario.seed, None, sink, &mut both)?;
     if options.clock == Clock::System {
         run.start_at(unix_now())?;
     }
+    if let Some(ses) = restored {
+        run.resume(ses)?;
+    }
+    both.sync()?;
     run.output()?;
     ready();
     let mut service = Service { options, keys, run, reported_drops: 0 };
-    let outcome = service.run_loop(&rx, &dropped, stop, observer);
+    let outcome = service.run_loop(&rx, &dropped, stop, &mut both);
     drop(presence);
     drop(queryables);
     drop(declared);
     let Service { run, .. } = service;
     let finished = outcome.and_then(|()| {
         let ends_with_duration = options.clock == Clock::Events && options.scenario.is_some();
-        let (summary, _) = if ends_with_duration { run.finish(observer)? } else { run.finish_now(observer)? };
+        let (summary, _) = if ends_with_duration { run.finish(&mut both)? } else { run.finish_now(&mut both)? };
         Ok(summary)
     });
     session.close().wait().ok();
-    finished
+    let summary = finished?;
+    if let Some(db) = db {
+        db.finish(&summary)?;
+    }
+    Ok(summary)
+}
+
+/// The journal of `options.db`: a new database, or an existing one continued with the SES
+/// restored at its last committed time.
+fn open_journal(
+    options: &ServeOptions,
+    scenario: &Scenario,
+) -> Result<(Option<ses_db::DbWriter>, Option<Ses>), ServeError> {
+    let Some(path) = &options.db else { return Ok((None, None)) };
+    let info = ses_db::RunInfo::of(scenario, scenario.scenario.seed);
+    if !path.exists() {
+        return Ok((Some(ses_db::DbWriter::create(path, false, info)?.commit_every(Duration::ZERO)), None));
+    }
+    let database = ses_db::Database::open_and_migrate(path)?;
+    let restored = match database.last_time()? {
+        Some(t) => Some(database.restore(t)?),
+        None => None,
+    };
+    drop(database);
+    Ok((Some(ses_db::DbWriter::append(path, info)?.commit_every(Duration::ZERO)), restored))
+}
+
+/// The journal and the caller's observer, each told everything.
+struct Both<'a> {
+    db: Option<&'a mut ses_db::DbWriter>,
+    other: &'a mut dyn Observer,
+}
+
+impl Both<'_> {
+    /// Everything observed so far in the journal's file (before it is published).
+    fn sync(&mut self) -> Result<(), ServeError> {
+        if let Some(db) = &mut self.db {
+            db.sync()?;
+        }
+        Ok(())
+    }
+}
+
+impl Observer for Both<'_> {
+    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.start(ses)?;
+        }
+        self.other.start(ses)
+    }
+    fn warning(&mut self, message: &str) {
+        if let Some(db) = &mut self.db {
+            db.warning(message);
+        }
+        self.other.warning(message);
+    }
+    fn input(&mut self, t: f64, input: &ses_core::EventInput) {
+        self.other.input(t, input);
+    }
+    fn rejected(&mut self, t: f64, spm: &str, kind: &'static str, reason: &str) {
+        if let Some(db) = &mut self.db {
+            db.rejected(t, spm, kind, reason);
+        }
+        self.other.rejected(t, spm, kind, reason);
+    }
+    fn event(&mut self, t: f64, ses: &Ses, id: ses_core::EventId) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.event(t, ses, id)?;
+        }
+        self.other.event(t, ses, id)
+    }
+    fn purge(&mut self, t: f64, ids: &[ses_core::EventId]) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.purge(t, ids)?;
+        }
+        self.other.purge(t, ids)
+    }
+    fn task(&mut self, t: f64, ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.task(t, ses, name, value)?;
+        }
+        self.other.task(t, ses, name, value)
+    }
+    fn before_scan(&mut self, t: f64, ses: &Ses) {
+        self.other.before_scan(t, ses);
+    }
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &ses_core::Scan) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.scan(t, ses, scan)?;
+        }
+        self.other.scan(t, ses, scan)
+    }
+    fn focus_changed(&mut self, t: f64, focus: Option<&ses_core::Focus>) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.focus_changed(t, focus)?;
+        }
+        self.other.focus_changed(t, focus)
+    }
+    fn binding_changed(&mut self, t: f64, binding: Option<&ses_core::Binding>) -> Result<(), ObserverError> {
+        if let Some(db) = &mut self.db {
+            db.binding_changed(t, binding)?;
+        }
+        self.other.binding_changed(t, binding)
+    }
+    fn progress(&mut self, t: f64, duration: f64) {
+        self.other.progress(t, duration);
+    }
 }
 
 struct Service<'a> {
@@ -274,7 +394,7 @@ impl Service<'_> {
         rx: &Receiver<Input>,
         dropped: &AtomicU64,
         stop: &AtomicBool,
-        observer: &mut dyn Observer,
+        observer: &mut Both<'_>,
     ) -> Result<(), ServeError> {
         while !stop.load(Ordering::Relaxed) {
             let wait = match self.options.clock {
@@ -287,7 +407,13 @@ impl Service<'_> {
                 Clock::Events => Duration::from_millis(100),
             };
             match rx.recv_timeout(wait) {
-                Ok(input) => self.handle(input, observer)?,
+                Ok(input) => {
+                    self.handle(input, observer)?;
+                    // What else is queued, up to a batch, before one commit and publication.
+                    for input in rx.try_iter().take(1023) {
+                        self.handle(input, observer)?;
+                    }
+                }
                 Err(RecvTimeoutError::Timeout) => {}
                 Err(RecvTimeoutError::Disconnected) => break,
             }
@@ -300,6 +426,8 @@ impl Service<'_> {
                 self.run.note("dropped", serde_json::json!({ "count": count, "total": total }))?;
                 self.reported_drops = total;
             }
+            // The journal first: nothing is published that it does not hold.
+            observer.sync()?;
             self.run.output()?;
         }
         Ok(())

@@ -13,13 +13,16 @@ pub(crate) struct Sink {
     keys: Keys,
     file: Option<Box<dyn Write + Send>>,
     pending: Vec<u8>,
+    /// Complete lines not published yet: published at `flush`, so that a service publishes
+    /// only what its journal holds.
+    lines: Vec<Vec<u8>>,
     /// Puts that failed (a session closing).
     pub(crate) failed_puts: u64,
 }
 
 impl Sink {
     pub(crate) fn new(session: Session, keys: Keys, file: Option<Box<dyn Write + Send>>) -> Self {
-        Self { session, keys, file, pending: Vec::new(), failed_puts: 0 }
+        Self { session, keys, file, pending: Vec::new(), lines: Vec::new(), failed_puts: 0 }
     }
 
     fn publish(&mut self, line: &[u8]) {
@@ -42,13 +45,17 @@ impl Write for Sink {
         }
         self.pending.extend_from_slice(buf);
         while let Some(end) = self.pending.iter().position(|&b| b == b'\n') {
-            let line: Vec<u8> = self.pending.drain(..=end).collect();
-            self.publish(&line[..line.len() - 1]);
+            let mut line: Vec<u8> = self.pending.drain(..=end).collect();
+            line.pop();
+            self.lines.push(line);
         }
         Ok(buf.len())
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
+        for line in std::mem::take(&mut self.lines) {
+            self.publish(&line);
+        }
         match &mut self.file {
             Some(file) => file.flush(),
             None => Ok(()),

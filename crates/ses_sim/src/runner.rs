@@ -540,6 +540,31 @@ impl<W: Write> Run<W> {
         Ok(())
     }
 
+    /// Continues the run with `ses` (an SES restored from a journal, whose clock is at or
+    /// after the run's): the run's clock moves to the SES's, and what the run had scheduled
+    /// up to then (scans, task changes) is taken as done.
+    ///
+    /// # Errors
+    /// [`RunError::Scan`] when the run has a simulated world (which cannot be restored).
+    pub fn resume(&mut self, ses: Ses) -> Result<(), RunError> {
+        let t = ses.now();
+        if self.sim.is_some() || !t.is_finite() {
+            return Err(RunError::Scan { t, source: ses_core::UsageError::BadTime { t } });
+        }
+        self.ses = ses;
+        if t > self.now {
+            self.now = t;
+        }
+        let hz = self.scenario.ses.scan_hz;
+        while self.origin + self.scan_index as f64 / hz <= self.now {
+            self.scan_index += 1;
+        }
+        while self.actions.get(self.next_action).is_some_and(|a| self.origin + a.t <= self.now) {
+            self.next_action += 1;
+        }
+        Ok(())
+    }
+
     /// Posts an input at time `t` (a live service's event), after everything the run has
     /// scheduled before it, as a replayed event at `t` would be: the scans before `t` run
     /// first, the scan at `t` after. An input stamped before [`Run::now`] is posted now with
