@@ -50,7 +50,8 @@ def main() -> None:
             else:
                 event = {"t": t, "sensor": "visual", "az": 30.0, "el": 5.0, "tags": ["face"], "latency": 0.1}
                 key = f"{prefix}/event/python_camera"
-            session.put(key, json.dumps(event))
+            # BLOCK: Zenoh's default congestion control drops a put when the link is busy.
+            session.put(key, json.dumps(event), congestion_control=zenoh.CongestionControl.BLOCK)
         session.put(f"{prefix}/clock", json.dumps({"t": 0.5 + 0.25 * args.events + 1.0}))
         time.sleep(0.5)
         near = []
