@@ -43,6 +43,9 @@ pub struct ServeArgs {
     /// published; an existing file is continued (the SES restored from it).
     #[arg(long)]
     db: Option<PathBuf>,
+    /// Record the service's SES as a Rerun recording here (as `ses run --rrd` does).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
     /// Also write the results stream here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -101,7 +104,22 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
             errln!("ses serve: ready, robot `{name}` on {} (key space ses/{name}/...)", listen.join(", "));
         }
     };
-    let summary = ses_serve::serve(&options, file, &stop, &mut NoObserver, &mut ready).map_err(|e| match e {
+    let mut recording = match &args.rrd {
+        Some(path) => Some(
+            ses_cli::recording::Recording::create(path)
+                .map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+    let observer: &mut dyn ses_sim::runner::Observer = match &mut recording {
+        Some(recording) => recording,
+        None => &mut NoObserver,
+    };
+    let served = ses_serve::serve(&options, file, &stop, observer, &mut ready);
+    if let Some(recording) = recording {
+        recording.finish().map_err(|e| Failure::Run(anyhow!(e)))?;
+    }
+    let summary = served.map_err(|e| match e {
         ses_serve::ServeError::Zenoh(_) | ses_serve::ServeError::Scenario(_) => Failure::BadInput(anyhow!(e)),
         ses_serve::ServeError::Db(db) if db.is_bad_input() => Failure::BadInput(anyhow!(db)),
         e => Failure::Run(anyhow!(e)),

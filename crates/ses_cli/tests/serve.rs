@@ -410,3 +410,27 @@ fn after_sigkill_a_restart_on_the_same_journal_has_the_live_events_back() {
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!((info["events"].as_u64(), info["status"].as_str()), (Some(11), Some("complete")), "{info}");
 }
+
+/// `--rrd` records the service's SES as `ses run --rrd` does.
+#[test]
+fn the_service_records_a_rerun_file_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("served.rrd");
+    let server = Server::start(&["--clock", "events", "--name", "rec", "--rrd", rrd.to_str().unwrap()]);
+    let session = server.session();
+    for (i, az) in [10.0, 12.0, -80.0].iter().enumerate() {
+        let payload = format!(r#"{{"sensor": "ir", "az": {az}, "t": {}.5}}"#, i + 1);
+        session
+            .put("ses/rec/event/ir", payload.into_bytes())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .unwrap();
+    }
+    session.put("ses/rec/clock", br#"{"t": 6.0}"#.to_vec()).wait().unwrap();
+    let replies = session.get("ses/rec/focus").timeout(Duration::from_secs(10)).wait().unwrap();
+    assert!(replies.recv().unwrap().result().is_ok());
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+    let bytes = std::fs::read(&rrd).unwrap();
+    assert!(bytes.len() > 1000 && bytes.starts_with(b"RRF"), "{} bytes", bytes.len());
+}
