@@ -434,3 +434,69 @@ fn the_service_records_a_rerun_file_when_asked() {
     let bytes = std::fs::read(&rrd).unwrap();
     assert!(bytes.len() > 1000 && bytes.starts_with(b"RRF"), "{} bytes", bytes.len());
 }
+
+/// A Zenoh config with an access-control rule that denies incoming puts on the event keys is
+/// honoured: an event put there never reaches the SES, while other keys still work.
+#[test]
+fn an_access_control_rule_denying_event_puts_is_honoured() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("zenoh.json5");
+    std::fs::write(
+        &config,
+        r#"{
+  mode: "peer",
+  scouting: { multicast: { enabled: false } },
+  access_control: {
+    enabled: true,
+    default_permission: "allow",
+    rules: [
+      { id: "no-events", messages: ["put"], flows: ["ingress"], permission: "deny", key_exprs: ["ses/acl/event/**"] },
+    ],
+    subjects: [ { id: "everyone" } ],
+    policies: [ { rules: ["no-events"], subjects: ["everyone"] } ],
+  },
+}"#,
+    )
+    .unwrap();
+    let served = dir.path().join("acl.jsonl");
+    let server = Server::start(&[
+        "--clock",
+        "events",
+        "--name",
+        "acl",
+        "--zenoh-config",
+        config.to_str().unwrap(),
+        "--out",
+        served.to_str().unwrap(),
+    ]);
+    let session = server.session();
+    std::thread::sleep(Duration::from_millis(300));
+    session
+        .put("ses/acl/event/ir", br#"{"sensor": "ir", "az": 10.0, "t": 1.0}"#.to_vec())
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .wait()
+        .unwrap();
+    session
+        .put("ses/acl/task/look", br#"{"words": ["ir"], "value": 1.0}"#.to_vec())
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .wait()
+        .unwrap();
+    // The task reached the service (not denied); the event did not.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let replies = session.get("ses/acl/query").timeout(Duration::from_secs(5)).wait().unwrap();
+        let live: serde_json::Value =
+            serde_json::from_slice(&replies.recv().unwrap().result().unwrap().payload().to_bytes()).unwrap();
+        assert_eq!(live.as_array().unwrap().len(), 0, "a denied event reached the SES: {live}");
+        let text = std::fs::read_to_string(&served).unwrap_or_default();
+        if text.contains(r#""kind":"task""#) || Instant::now() > deadline {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+    let lines = stream_lines(&served);
+    assert!(lines.iter().any(|l| l.contains(r#""kind":"task""#)), "the task got through: {lines:#?}");
+    assert!(!lines.iter().any(|l| l.contains(r#""kind":"event""#)), "no event: {lines:#?}");
+}
