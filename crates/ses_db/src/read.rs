@@ -154,14 +154,21 @@ impl Database {
     /// # Errors
     /// SQLite's.
     pub fn last_time(&self) -> Result<Option<f64>, DbError> {
+        self.clock_at(f64::MAX)
+    }
+
+    /// The SES's clock at `t`: the last time by `t` it moved to (a registration, a task
+    /// change, a scan; a refused input does not move it).
+    fn clock_at(&self, t: f64) -> Result<Option<f64>, DbError> {
         let scans = if has_table(&self.conn, "scans") { "scans" } else { "focus" };
         self.conn
             .query_row(
                 &format!(
-                    "SELECT MAX(t) FROM (SELECT MAX(t_registered) AS t FROM ses UNION ALL SELECT MAX(t) FROM {scans} \
-                     UNION ALL SELECT MAX(t) FROM task_relevance WHERE change = 'value')"
+                    "SELECT MAX(t) FROM (SELECT MAX(t_registered) AS t FROM ses WHERE t_registered <= ?1 \
+                     UNION ALL SELECT MAX(t) FROM {scans} WHERE t <= ?1 \
+                     UNION ALL SELECT MAX(t) FROM task_relevance WHERE change = 'value' AND t <= ?1)"
                 ),
-                [],
+                [t],
                 |r| r.get(0),
             )
             .at(&self.path)
@@ -219,21 +226,7 @@ impl Database {
         let decay_classes: Vec<DecayClass> = self.state_at(t, "decay_classes")?.unwrap_or_default();
         let decay_epochs: Vec<(NodeId, f64)> = self.state_at(t, "decay_epochs")?.unwrap_or_default();
         let rejected = self.rejected_at(t)?;
-        // The SES's clock: the last time by `t` it moved to (a registration, a task change, a
-        // scan; a refused input does not move it).
-        let scans = if has_table(&self.conn, "scans") { "scans" } else { "focus" };
-        let clock: Option<f64> = self
-            .conn
-            .query_row(
-                &format!(
-                    "SELECT MAX(t) FROM (SELECT MAX(t_registered) AS t FROM ses WHERE t_registered <= ?1 \
-                     UNION ALL SELECT MAX(t) FROM {scans} WHERE t <= ?1 \
-                     UNION ALL SELECT MAX(t) FROM task_relevance WHERE change = 'value' AND t <= ?1)"
-                ),
-                [t],
-                |r| r.get(0),
-            )
-            .at(path)?;
+        let clock = self.clock_at(t)?;
         let now = clock.unwrap_or(f64::NEG_INFINITY);
         Ok(Snapshot { t: now, next_id, events, history, tasks, inhibition, decay_classes, decay_epochs, rejected })
     }

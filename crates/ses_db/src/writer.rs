@@ -627,6 +627,10 @@ impl Observer for DbWriter {
     fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
         self.guard(|w| w.write_pose(t, sim))
     }
+
+    fn sync(&mut self) -> Result<(), ObserverError> {
+        DbWriter::sync(self).map_err(ObserverError::new)
+    }
 }
 
 /// Serialising an option set to JSON without naming its type.

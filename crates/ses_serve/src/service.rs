@@ -11,7 +11,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use serde::Deserialize;
 use ses_core::{Query, Ses};
 use ses_sim::results::ResultsWriter;
-use ses_sim::runner::{Observer, ObserverError, Run, RunError, RunSummary};
+use ses_sim::runner::{NoObserver, Observer, Pair, Run, RunError, RunSummary};
 use ses_sim::scenario::{ReplayEvent, Scenario};
 use zenoh::{Config, Wait};
 
@@ -232,7 +232,12 @@ pub fn serve(
     };
     drop(tx);
     let (mut db, restored) = open_journal(options, &scenario)?;
-    let mut both = Both { db: db.as_mut(), other: observer };
+    let mut none = NoObserver;
+    let journal: &mut dyn Observer = match db.as_mut() {
+        Some(db) => db,
+        None => &mut none,
+    };
+    let mut both = Pair { first: journal, second: observer };
     let sink = Sink::new(session.clone(), keys.clone(), file);
     let mut run = Run::new(&scenario, scenario.scenario.seed, None, sink, &mut both)?;
     if options.clock == Clock::System {
@@ -241,7 +246,7 @@ pub fn serve(
     if let Some(ses) = restored {
         run.resume(ses)?;
     }
-    both.sync()?;
+    both.sync().map_err(RunError::Observer)?;
     run.output()?;
     ready();
     let mut service = Service { options, keys, run, reported_drops: 0 };
@@ -283,88 +288,6 @@ fn open_journal(
     Ok((Some(ses_db::DbWriter::append(path, info)?.commit_every(Duration::ZERO)), restored))
 }
 
-/// The journal and the caller's observer, each told everything.
-struct Both<'a> {
-    db: Option<&'a mut ses_db::DbWriter>,
-    other: &'a mut dyn Observer,
-}
-
-impl Both<'_> {
-    /// Everything observed so far in the journal's file (before it is published).
-    fn sync(&mut self) -> Result<(), ServeError> {
-        if let Some(db) = &mut self.db {
-            db.sync()?;
-        }
-        Ok(())
-    }
-}
-
-impl Observer for Both<'_> {
-    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.start(ses)?;
-        }
-        self.other.start(ses)
-    }
-    fn warning(&mut self, message: &str) {
-        if let Some(db) = &mut self.db {
-            db.warning(message);
-        }
-        self.other.warning(message);
-    }
-    fn input(&mut self, t: f64, input: &ses_core::EventInput) {
-        self.other.input(t, input);
-    }
-    fn rejected(&mut self, t: f64, spm: &str, kind: &'static str, reason: &str) {
-        if let Some(db) = &mut self.db {
-            db.rejected(t, spm, kind, reason);
-        }
-        self.other.rejected(t, spm, kind, reason);
-    }
-    fn event(&mut self, t: f64, ses: &Ses, id: ses_core::EventId) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.event(t, ses, id)?;
-        }
-        self.other.event(t, ses, id)
-    }
-    fn purge(&mut self, t: f64, ids: &[ses_core::EventId]) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.purge(t, ids)?;
-        }
-        self.other.purge(t, ids)
-    }
-    fn task(&mut self, t: f64, ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.task(t, ses, name, value)?;
-        }
-        self.other.task(t, ses, name, value)
-    }
-    fn before_scan(&mut self, t: f64, ses: &Ses) {
-        self.other.before_scan(t, ses);
-    }
-    fn scan(&mut self, t: f64, ses: &Ses, scan: &ses_core::Scan) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.scan(t, ses, scan)?;
-        }
-        self.other.scan(t, ses, scan)
-    }
-    fn focus_changed(&mut self, t: f64, focus: Option<&ses_core::Focus>) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.focus_changed(t, focus)?;
-        }
-        self.other.focus_changed(t, focus)
-    }
-    fn binding_changed(&mut self, t: f64, binding: Option<&ses_core::Binding>) -> Result<(), ObserverError> {
-        if let Some(db) = &mut self.db {
-            db.binding_changed(t, binding)?;
-        }
-        self.other.binding_changed(t, binding)
-    }
-    fn progress(&mut self, t: f64, duration: f64) {
-        self.other.progress(t, duration);
-    }
-}
-
 struct Service<'a> {
     options: &'a ServeOptions,
     keys: Keys,
@@ -394,7 +317,7 @@ impl Service<'_> {
         rx: &Receiver<Input>,
         dropped: &AtomicU64,
         stop: &AtomicBool,
-        observer: &mut Both<'_>,
+        observer: &mut dyn Observer,
     ) -> Result<(), ServeError> {
         while !stop.load(Ordering::Relaxed) {
             let wait = match self.options.clock {
@@ -427,7 +350,7 @@ impl Service<'_> {
                 self.reported_drops = total;
             }
             // The journal first: nothing is published that it does not hold.
-            observer.sync()?;
+            observer.sync().map_err(RunError::Observer)?;
             self.run.output()?;
         }
         Ok(())
@@ -536,13 +459,7 @@ impl Service<'_> {
         map.insert("t".into(), t.into());
         let event: ReplayEvent = match serde_path_to_error::deserialize(serde_json::Value::Object(map)) {
             Ok(e) => e,
-            Err(e) => {
-                let reason = match e.path().to_string().as_str() {
-                    "." => e.inner().to_string(),
-                    path => format!("field `{path}`: {}", e.inner()),
-                };
-                return reject(&mut self.run, "bad_payload", reason, observer);
-            }
+            Err(e) => return reject(&mut self.run, "bad_payload", field_error(&e), observer),
         };
         if self.options.clock == Clock::System && t > now + self.options.future_skew_secs {
             let reason = format!(
@@ -557,13 +474,9 @@ impl Service<'_> {
 
     fn on_task(&mut self, key: &str, payload: &[u8], observer: &mut dyn Observer) -> Result<(), ServeError> {
         let name = Keys::last_chunk(key).to_owned();
-        let parsed =
-            serde_json::from_slice::<serde_json::Value>(payload).map_err(|e| format!("not JSON: {e}")).and_then(|v| {
-                serde_path_to_error::deserialize::<_, TaskPayload>(v).map_err(|e| match e.path().to_string().as_str() {
-                    "." => e.inner().to_string(),
-                    path => format!("field `{path}`: {}", e.inner()),
-                })
-            });
+        let parsed = serde_json::from_slice::<serde_json::Value>(payload)
+            .map_err(|e| format!("not JSON: {e}"))
+            .and_then(|v| serde_path_to_error::deserialize::<_, TaskPayload>(v).map_err(|e| field_error(&e)));
         let task: TaskPayload = match parsed {
             Ok(t) => t,
             Err(e) => {
@@ -584,6 +497,14 @@ impl Service<'_> {
             self.run.set_task_value(&name, value, observer)?;
         }
         Ok(())
+    }
+}
+
+/// A payload's error with the field it is in (`field `az`: invalid type ...`).
+fn field_error(e: &serde_path_to_error::Error<serde_json::Error>) -> String {
+    match e.path().to_string().as_str() {
+        "." => e.inner().to_string(),
+        path => format!("field `{path}`: {}", e.inner()),
     }
 }
 

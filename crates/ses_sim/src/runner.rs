@@ -140,6 +140,81 @@ pub trait Observer {
     }
     /// Simulated time reached `t` of `duration`.
     fn progress(&mut self, _t: f64, _duration: f64) {}
+    /// Makes what was observed so far durable (a database journal commits and waits): a live
+    /// service calls it before it publishes.
+    ///
+    /// # Errors
+    /// A message that stops the run.
+    fn sync(&mut self) -> Result<(), ObserverError> {
+        Ok(())
+    }
+}
+
+/// Two observers, each told everything, the first first.
+pub struct Pair<'a> {
+    /// Told first.
+    pub first: &'a mut dyn Observer,
+    /// Told second.
+    pub second: &'a mut dyn Observer,
+}
+
+impl Observer for Pair<'_> {
+    fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
+        self.first.start(ses)?;
+        self.second.start(ses)
+    }
+    fn warning(&mut self, message: &str) {
+        self.first.warning(message);
+        self.second.warning(message);
+    }
+    fn input(&mut self, t: f64, input: &EventInput) {
+        self.first.input(t, input);
+        self.second.input(t, input);
+    }
+    fn rejected(&mut self, t: f64, spm: &str, kind: &'static str, reason: &str) {
+        self.first.rejected(t, spm, kind, reason);
+        self.second.rejected(t, spm, kind, reason);
+    }
+    fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
+        self.first.event(t, ses, id)?;
+        self.second.event(t, ses, id)
+    }
+    fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
+        self.first.purge(t, ids)?;
+        self.second.purge(t, ids)
+    }
+    fn task(&mut self, t: f64, ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
+        self.first.task(t, ses, name, value)?;
+        self.second.task(t, ses, name, value)
+    }
+    fn before_scan(&mut self, t: f64, ses: &Ses) {
+        self.first.before_scan(t, ses);
+        self.second.before_scan(t, ses);
+    }
+    fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
+        self.first.scan(t, ses, scan)?;
+        self.second.scan(t, ses, scan)
+    }
+    fn focus_changed(&mut self, t: f64, focus: Option<&ses_core::Focus>) -> Result<(), ObserverError> {
+        self.first.focus_changed(t, focus)?;
+        self.second.focus_changed(t, focus)
+    }
+    fn binding_changed(&mut self, t: f64, binding: Option<&Binding>) -> Result<(), ObserverError> {
+        self.first.binding_changed(t, binding)?;
+        self.second.binding_changed(t, binding)
+    }
+    fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
+        self.first.world(t, sim)?;
+        self.second.world(t, sim)
+    }
+    fn progress(&mut self, t: f64, duration: f64) {
+        self.first.progress(t, duration);
+        self.second.progress(t, duration);
+    }
+    fn sync(&mut self) -> Result<(), ObserverError> {
+        self.first.sync()?;
+        self.second.sync()
+    }
 }
 
 /// An observer that observes nothing.
