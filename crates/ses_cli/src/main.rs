@@ -31,6 +31,7 @@ macro_rules! errln {
     };
 }
 
+mod batch;
 mod db;
 mod dome;
 mod report;
@@ -56,7 +57,7 @@ enum Command {
     /// Validate scenario files without running them.
     Check(scenario_cmds::CheckArgs),
     /// Run one scenario over many seeds in parallel, with a summary of outcome statistics.
-    Batch(scenario_cmds::BatchArgs),
+    Batch(batch::BatchArgs),
     /// Node, edge and spacing statistics of a dome.
     Dome(dome::DomeArgs),
     /// Serve the SES on Zenoh: SPMs post events and agents query it from other processes.
@@ -90,7 +91,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Run(args) => scenario_cmds::run(&args),
         Command::Check(args) => scenario_cmds::check(&args),
-        Command::Batch(args) => scenario_cmds::batch(&args),
+        Command::Batch(args) => batch::batch(&args),
         Command::Dome(args) => dome::run(&args),
         Command::Db(command) => db::run(&command),
         Command::Serve(args) => serve::run(&args),

@@ -1,13 +1,12 @@
-//! `ses run`, `ses check` and `ses batch`.
+//! `ses run` and `ses check`, and what `ses batch` shares with them.
 
 use std::fs::File;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Context, anyhow};
-use ses_core::{Dome, EventId, EventInput, Scan, Ses};
-use ses_sim::runner::{self, NoObserver, Observer, ObserverError, RunSummary};
+use ses_core::{EventId, EventInput, Scan, Ses};
+use ses_sim::runner::{self, Observer, ObserverError, RunSummary};
 use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
@@ -54,40 +53,6 @@ pub struct CheckArgs {
     /// Scenario files to validate.
     #[arg(required = true)]
     scenarios: Vec<PathBuf>,
-}
-
-/// Arguments of `ses batch`.
-#[derive(Debug, clap::Args)]
-pub struct BatchArgs {
-    /// The scenario file (TOML); leave out with `--generate`.
-    #[arg(required_unless_present = "generate")]
-    scenario: Option<PathBuf>,
-    /// Seeds as `A..B` (B excluded) or `A..=B`.
-    #[arg(long)]
-    seeds: String,
-    /// Runs at once (default: the number of cores).
-    #[arg(long)]
-    jobs: Option<usize>,
-    /// Write `seed-N.jsonl` for every seed into this folder.
-    #[arg(long, conflicts_with_all = ["check", "generate"])]
-    out: Option<PathBuf>,
-    /// Run every seed under the invariant checker (see `ses run --check`).
-    #[arg(long)]
-    check: bool,
-    /// Generate a random scenario with faults for every seed (see `ses generate`) and check it.
-    #[arg(long, conflicts_with = "scenario")]
-    generate: bool,
-    /// With `--generate`: ISAC's URDF (default robots/isac.urdf in the working directory or
-    /// in the source tree `ses` was built from; `none` for
-    /// replay-only scenarios).
-    #[arg(long, requires = "generate")]
-    robot: Option<PathBuf>,
-    /// With `--generate`: a simulated day at high event rates per seed (the long soak).
-    #[arg(long, requires = "generate")]
-    soak: bool,
-    /// No progress bar (there is none when stderr is not a terminal either).
-    #[arg(long)]
-    quiet: bool,
 }
 
 /// A progress bar over `total` seeds on stderr, when it is a terminal and not `quiet`:
@@ -409,7 +374,7 @@ pub fn check(args: &CheckArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn parse_seeds(text: &str) -> Result<Vec<u64>, Failure> {
+pub(crate) fn parse_seeds(text: &str) -> Result<Vec<u64>, Failure> {
     let bad = || Failure::BadInput(anyhow!("--seeds {text}: expected A..B or A..=B with whole numbers A <= B"));
     let (a, b, inclusive) = if let Some((a, b)) = text.split_once("..=") {
         (a, b, true)
@@ -425,105 +390,4 @@ fn parse_seeds(text: &str) -> Result<Vec<u64>, Failure> {
         return Err(bad());
     }
     Ok((a..end).collect())
-}
-
-pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
-    let seeds = parse_seeds(&args.seeds)?;
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)).max(1);
-    if args.generate || args.check {
-        let generate = args
-            .generate
-            .then(|| crate::robust::generate_options(args.robot.as_deref(), args.soak, false))
-            .transpose()?;
-        if generate.as_ref().is_some_and(|g| g.is_soak() && g.robot_urdf.is_none()) {
-            return Err(Failure::BadInput(anyhow!("--soak needs a robot: give --robot robots/isac.urdf")));
-        }
-        let robot_arg = args.robot.as_ref().map_or(String::new(), |r| format!(" --robot {}", r.display()));
-        let bar = seeds_bar(seeds.len(), if args.generate { "robustness" } else { "checking" }, args.quiet);
-        let outcome = crate::robust::batch(args.scenario.as_deref(), generate, &seeds, jobs, &robot_arg, bar.as_ref());
-        if let Some(bar) = bar {
-            bar.finish_and_clear();
-        }
-        return outcome;
-    }
-    let scenario_path = args.scenario.as_deref().ok_or_else(|| Failure::BadInput(anyhow!("no scenario given")))?;
-    let scenario = load(scenario_path)?;
-    if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create the output folder", dir.display()))
-            .map_err(Failure::BadInput)?;
-    }
-    let dome =
-        Arc::new(Dome::new(scenario.ses.frequency).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}")))?);
-    let bar = seeds_bar(seeds.len(), &scenario.scenario.name, args.quiet);
-    let results = ses_sim::par::par_map(seeds.len(), jobs, |k| {
-        let seed = seeds[k];
-        let outcome = run_one(&scenario, seed, &dome, args.out.as_deref());
-        if let Some(bar) = &bar {
-            bar.inc(1);
-        }
-        (seed, outcome)
-    });
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
-    let mut failed = Vec::new();
-    let mut summaries = Vec::new();
-    for (seed, outcome) in results {
-        match outcome {
-            Ok(s) => summaries.push(s),
-            Err(e) => {
-                errln!("seed {seed} failed: {e}");
-                errln!("  reproduce: ses run {} --seed {seed}", scenario_path.display());
-                failed.push(seed);
-            }
-        }
-    }
-    print_batch_summary(&scenario.scenario.name, &summaries);
-    if !failed.is_empty() {
-        return Err(Failure::Run(anyhow!("{} of {} seeds failed: {failed:?}", failed.len(), seeds.len())));
-    }
-    Ok(())
-}
-
-fn run_one(scenario: &Scenario, seed: u64, dome: &Arc<Dome>, out: Option<&Path>) -> Result<RunSummary, String> {
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match out {
-        Some(dir) => {
-            let path = dir.join(format!("seed-{seed}.jsonl"));
-            let (file, handle) = AtomicFile::create(&path).map_err(|e| format!("{e:?}"))?;
-            let summary = runner::run(scenario, seed, Some(Arc::clone(dome)), handle, &mut NoObserver)
-                .map_err(|e| e.to_string())?;
-            file.commit().map_err(|e| format!("{e:?}"))?;
-            Ok(summary)
-        }
-        None => runner::run(scenario, seed, Some(Arc::clone(dome)), std::io::sink(), &mut NoObserver)
-            .map_err(|e| e.to_string()),
-    }));
-    outcome.unwrap_or_else(|_| Err("panicked".into()))
-}
-
-fn print_batch_summary(name: &str, summaries: &[RunSummary]) {
-    let n = summaries.len().max(1) as f64;
-    let stat = |f: &dyn Fn(&RunSummary) -> f64| -> (f64, f64, f64) {
-        let values: Vec<f64> = summaries.iter().map(f).collect();
-        let mean = values.iter().sum::<f64>() / n;
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (mean, min, max)
-    };
-    outln!("{name}: {} seeds", summaries.len());
-    outln!("  {:<14} {:>10} {:>10} {:>10}", "", "mean", "min", "max");
-    type Column<'a> = (&'a str, &'a dyn Fn(&RunSummary) -> f64);
-    let rows: [Column<'_>; 6] = [
-        ("events", &|s| s.counts.events as f64),
-        ("rejected", &|s| s.counts.rejected as f64),
-        ("focus changes", &|s| s.counts.foa_changes as f64),
-        ("bindings", &|s| s.counts.bindings as f64),
-        ("purged", &|s| s.counts.purged as f64),
-        ("wall clock s", &|s| s.wall_clock_secs),
-    ];
-    for (label, f) in rows {
-        let (mean, min, max) = stat(f);
-        outln!("  {label:<14} {mean:>10.2} {min:>10.2} {max:>10.2}");
-    }
 }

@@ -289,3 +289,100 @@ fn schema_prints_the_json_schema_editors_read() {
     assert_eq!(printed, stored);
     assert_eq!(printed["title"], "SES testbed scenario file");
 }
+
+/// The statistics `ses batch` printed, wall-clock rows aside (they differ run to run).
+fn statistics(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| !l.contains("wall clock") && !l.starts_with("shard "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A sweep over a grid and seeds cut into shards (as a cluster's job array runs it) and merged
+/// gives what the unsharded sweep prints, and every trial's stream is the same file.
+#[test]
+fn batch_shards_merge_to_the_unsharded_statistics() {
+    let dir = temp_dir("shards");
+    let grid = dir.join("grid.toml");
+    std::fs::write(&grid, "[grid]\n\"binding.t_b\" = [0.5, 3.0]\n\"ses.max_edges\" = [1, 2]\n").unwrap();
+    let (grid, demo) = (grid.to_str().unwrap(), scenario("demo.toml"));
+    let whole = dir.join("whole");
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["batch", demo.as_str(), "--seeds", "0..3", "--grid", grid, "--jobs", "2"];
+        args.extend_from_slice(extra);
+        ses(&args)
+    };
+    let unsharded = sweep(&["--out", whole.to_str().unwrap()]);
+    assert!(unsharded.status.success(), "{}", String::from_utf8_lossy(&unsharded.stderr));
+    let expected = statistics(&unsharded);
+    assert_eq!(expected.matches(": 3 seeds").count(), 4, "one block per grid point:\n{expected}");
+    assert!(expected.contains("demo [binding.t_b = 0.5, ses.max_edges = 1]"), "{expected}");
+
+    // Five shards of twelve trials into one shared folder; shard 4 gets two trials.
+    let shards = dir.join("shards");
+    for index in 0..5 {
+        let shard = format!("{index}/5");
+        let out = sweep(&["--out", shards.to_str().unwrap(), "--shard", &shard]);
+        assert!(out.status.success(), "shard {shard}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let merged = ses(&["batch", "merge", shards.to_str().unwrap()]);
+    assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
+    assert_eq!(statistics(&merged), expected);
+    for point in 0..4 {
+        for seed in 0..3 {
+            let name = format!("point-{point}/seed-{seed}.jsonl");
+            assert_eq!(without_wall_clock(&whole.join(&name)), without_wall_clock(&shards.join(&name)), "{name}");
+        }
+    }
+    // An unsharded batch's folder merges too (one shard of one).
+    assert_eq!(statistics(&ses(&["batch", "merge", whole.to_str().unwrap()])), expected);
+
+    // A missing shard, a shard given twice and a shard of another batch are refused by name.
+    let shard_file = |i: u32| shards.join(format!("batch-shard-{i}-of-5.json")).display().to_string();
+    let missing = ses(&["batch", "merge", &shard_file(0), &shard_file(1), &shard_file(3), &shard_file(4)]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("missing shards: 2/5"), "{missing:?}");
+    let twice = ses(&["batch", "merge", shards.to_str().unwrap(), &shard_file(2)]);
+    assert!(String::from_utf8_lossy(&twice.stderr).contains("shard 2/5 is given twice"), "{twice:?}");
+    let other = dir.join("other");
+    let out =
+        ses(&["batch", &demo, "--seeds", "0..4", "--grid", grid, "--out", other.to_str().unwrap(), "--shard", "2/5"]);
+    assert!(out.status.success());
+    let mixed = ses(&[
+        "batch",
+        "merge",
+        &shard_file(0),
+        &shard_file(1),
+        &other.join("batch-shard-2-of-5.json").display().to_string(),
+    ]);
+    assert_eq!(mixed.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&mixed.stderr).contains("from different batches"), "{mixed:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A grid naming a field the scenario lacks, or a value it refuses, fails before any run,
+/// naming the grid point and the field.
+#[test]
+fn batch_grid_errors_name_the_point_and_field() {
+    let dir = temp_dir("grid-errors");
+    let grid = dir.join("grid.toml");
+    for (text, wanted) in [
+        ("[grid]\n\"binding.t_bee\" = [1.0]\n", "did you mean `t_b`?"),
+        ("[grid]\n\"binding.t_b\" = [1.0, -2.0]\n", "grid point 1 (binding.t_b = -2.0)"),
+        ("[grid]\n\"binding.t_b\" = 1.0\n", "expected a list of values"),
+        ("[grid]\n\"source[7].face\" = [\"x\"]\n", "past the end"),
+        ("[sweep]\n", "no [grid] table"),
+    ] {
+        std::fs::write(&grid, text).unwrap();
+        let out = ses(&["batch", &scenario("demo.toml"), "--seeds", "0..2", "--grid", grid.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{text}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(wanted), "{text}: {stderr}");
+        assert!(out.stdout.is_empty(), "nothing ran: {}", String::from_utf8_lossy(&out.stdout));
+    }
+    let no_out = ses(&["batch", &scenario("demo.toml"), "--seeds", "0..2", "--shard", "0/2"]);
+    assert_eq!(no_out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&no_out.stderr).contains("--out"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -6,4 +6,5 @@ pub mod robustness;
 pub mod runner;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 pub mod world;

@@ -3,11 +3,11 @@
 
 use std::io::Write;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use ses_core::{Binding, Event, EventId, Focus, NodeId};
 
 /// Counts for the closing `summary` line.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counts {
     /// Events registered.
     pub events: u64,

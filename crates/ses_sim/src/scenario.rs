@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use ses_core::{BindingOptions, Event, EventInput, SesOptions};
 
+mod overrides;
+
 /// Why a scenario file was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
@@ -30,6 +32,16 @@ pub enum ScenarioError {
         column: usize,
         /// Dotted name of the field, with a trailing ": ", or empty when the parser did not
         /// say.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A value given for a field (a sweep's grid point, [`Scenario::with_values`]) is refused.
+    #[error("{path}: {field}: {message}")]
+    Value {
+        /// The scenario the value was for.
+        path: PathBuf,
+        /// The dotted field (or fields) given.
         field: String,
         /// What is wrong and what was expected.
         message: String,
