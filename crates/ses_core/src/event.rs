@@ -165,6 +165,16 @@ impl EventInput {
         self.source = Some(source.into());
         self
     }
+
+    /// The refusal [`crate::Ses::post`] would give this input posted at `t_posted`, without
+    /// posting it: lets a caller check a whole batch before storing any of it.
+    ///
+    /// # Errors
+    /// The [`Rejection`] `post` would return (its clock checks aside: whether `t_posted` is
+    /// a valid next time for an SES is the SES's to say).
+    pub fn check(&self, t_posted: f64) -> Result<(), Rejection> {
+        validate(self, t_posted)
+    }
 }
 
 /// A registered event (a row of the SES table).
