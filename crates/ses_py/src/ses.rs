@@ -531,10 +531,12 @@ impl PySes {
         self.ses.define_task(name, &words);
     }
 
-    /// Sets a task's value (its weight `a_TR`; 0: not current) at time `t` (default: now).
+    /// Sets a task's value (its weight `a_TR`; 0: not current) at time `t` (default: now, or
+    /// 0 before anything happened).
     #[pyo3(signature = (name, value, t = None))]
     fn set_task(&mut self, name: &str, value: f64, t: Option<f64>) -> PyResult<()> {
-        let t = t.unwrap_or_else(|| self.ses.now());
+        let now = self.ses.now();
+        let t = t.unwrap_or(if now.is_finite() { now } else { 0.0 });
         self.ses.set_task_value(name, value, t).map_err(|e| usage(&e))
     }
 
