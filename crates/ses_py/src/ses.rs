@@ -284,12 +284,47 @@ fn triple(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64)> {
 impl PySes {
     /// A new, empty SES. `options` holds `[ses]` fields of a scenario file (`frequency`,
     /// `max_edges`, `a_i`, `decay`, `habituation`, ...), `binding` the `[binding]` ones; left
-    /// out, the spec's defaults.
+    /// out, the spec's defaults. `[ses]` fields can also be given as keywords
+    /// (`Ses(frequency=8, max_edges=1)`), over those in `options`.
     #[new]
-    #[pyo3(signature = (options = None, binding = None))]
-    fn new(options: Option<&Bound<'_, PyAny>>, binding: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (options = None, binding = None, **fields))]
+    fn new(
+        py: Python<'_>,
+        options: Option<&Bound<'_, PyAny>>,
+        binding: Option<&Bound<'_, PyAny>>,
+        fields: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let merged;
+        let options = match fields.filter(|f| !f.is_empty()) {
+            Some(fields) => {
+                let all = PyDict::new(py);
+                if let Some(o) = options.filter(|o| !o.is_none()) {
+                    all.update(o.cast::<pyo3::types::PyMapping>().map_err(|_| {
+                        crate::errors::OptionsError::new_err("ses options: expected a dict of [ses] fields")
+                    })?)?;
+                }
+                all.update(fields.as_mapping())?;
+                merged = all.into_any();
+                Some(&merged)
+            }
+            None => options,
+        };
         let ses = Ses::new(ses_options(options)?, binding_options(binding)?)
             .map_err(|e| crate::errors::OptionsError::new_err(e.to_string()))?;
+        Ok(Self { ses })
+    }
+
+    /// An empty SES with a scenario's `[ses]` and `[binding]` options and its tasks defined
+    /// (their values are the scenario's to set over time: none is current yet).
+    #[staticmethod]
+    fn from_scenario(scenario: &crate::run::PyScenario) -> PyResult<Self> {
+        let s = &scenario.scenario;
+        let mut ses = Ses::new(s.ses.clone(), s.binding.clone())
+            .map_err(|e| crate::errors::OptionsError::new_err(e.to_string()))?;
+        for task in &s.tasks {
+            let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
+            ses.define_task(&task.name, &words);
+        }
         Ok(Self { ses })
     }
 

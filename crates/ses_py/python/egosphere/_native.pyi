@@ -106,7 +106,12 @@ class Ses:
     """The Sensory Ego-Sphere. ``options`` holds ``[ses]`` fields (``frequency``, ``max_edges``,
     ``a_i``, ``decay``, ``habituation``, ...), ``binding`` the ``[binding]`` ones."""
 
-    def __init__(self, options: Optional[Mapping[str, Any]] = None, binding: Optional[Mapping[str, Any]] = None) -> None: ...
+    def __init__(
+        self, options: Optional[Mapping[str, Any]] = None, binding: Optional[Mapping[str, Any]] = None, **fields: Any
+    ) -> None: ...
+    @staticmethod
+    def from_scenario(scenario: "Scenario") -> "Ses":
+        """An empty SES with the scenario's options and its tasks defined (none current)."""
     @property
     def now(self) -> float: ...
     @property

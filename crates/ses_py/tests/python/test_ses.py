@@ -174,3 +174,15 @@ def test_snapshot_restore_pickle_and_copy_continue_exactly():
             so.focus.node, so.focus.salience, so.focus.contributors)
     with pytest.raises(eg.UsageError, match="snapshot"):
         eg.Ses.restore({"events": "nonsense"})
+
+
+def test_keywords_and_scenarios_give_options(scenario_path):
+    ses = eg.Ses({"frequency": 14, "max_edges": 1}, frequency=8)
+    assert ses.dome.frequency == 8 and ses.options["max_edges"] == 1
+    with pytest.raises(eg.OptionsError, match="unknown field `max_edge`"):
+        eg.Ses(max_edge=1)
+    scenario = eg.Scenario.load(scenario_path("demo.toml"))
+    from_scenario = eg.Ses.from_scenario(scenario)
+    assert from_scenario.options == scenario.ses_options
+    assert from_scenario.binding_options == scenario.binding_options
+    assert [t["name"] for t in from_scenario.tasks] and all(t["value"] == 0.0 for t in from_scenario.tasks)
