@@ -50,7 +50,7 @@ fn check(path: &str, expected: &str) {
 
 #[test]
 fn the_demo_scenarios_stream_is_unchanged() {
-    check("scenarios/demo.toml", "eed359cd448bd79c8b4c91c4ff4554349e601cf599fe483e8237596eb774fb58");
+    check("scenarios/demo.toml", "f74cce8e6e661d8717deb98553c1ebf9326aed5b9967ac5a609255e6d6ddb0c8");
 }
 
 #[test]

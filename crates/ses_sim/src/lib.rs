@@ -1,4 +1,5 @@
 //! Simulation in the loop for the Sensory Ego-Sphere: Rapier world, URDF robots, sources, synthetic SPMs and scenario files.
+mod gaze;
 pub mod par;
 pub mod results;
 pub mod robot;

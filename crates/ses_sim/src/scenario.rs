@@ -415,22 +415,77 @@ pub struct GazePoint {
     pub el: f64,
 }
 
-/// `[robot.head]`.
+/// Which axis of a camera frame it looks along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum OpticalAxis {
+    /// +x, as REP-103's body frames (and every SPM mount here) do (default).
+    #[default]
+    X,
+    /// +z, as REP-103's `_optical` frames do.
+    Z,
+}
+
+/// `[[robot.head.chain]]`: one head given joint by joint.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HeadChainSpec {
+    /// The joints that turn this head, from the SES frame outwards (a waist, a neck yaw, a
+    /// head pitch, ...): revolute or continuous joints on the way to the camera.
+    pub joints: Vec<String>,
+    /// The link whose optical axis is aimed (default: the first gaze-holding SPM mounted on
+    /// a link the chain moves, along its mount's +x; else the last joint's child link).
+    pub camera: Option<String>,
+    /// The camera frame's optical axis (default: `[robot.head] optical_axis`).
+    pub optical_axis: Option<OpticalAxis>,
+    /// Camera frame offset in the camera link, metres (default: 0).
+    #[serde(default)]
+    pub camera_offset: [f64; 3],
+    /// Camera frame rotation in the camera link, roll-pitch-yaw degrees (default: 0).
+    #[serde(default)]
+    pub camera_rpy: [f64; 3],
+}
+
+/// `[robot.head]`: which joints turn the head(s) and which camera they aim. The controller
+/// solves the joints through the robot's kinematics so that the camera's optical axis points
+/// at the focus of attention, whatever the joints' axes and signs.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HeadSpec {
     /// The controller (default: "follow").
     #[serde(default)]
     pub controller: HeadController,
-    /// Pan joints (one per head; ISAC has two).
+    /// Pan joints (one per head; ISAC has two): each pan/tilt pair is a two-joint chain.
     #[serde(default)]
     pub pan: Vec<String>,
     /// Tilt joints, paired with `pan`.
     #[serde(default)]
     pub tilt: Vec<String>,
+    /// Camera links aimed by the pan/tilt pairs, one per pair (default: as for a chain).
+    #[serde(default)]
+    pub camera: Vec<String>,
+    /// The camera links' optical axis (default: "x").
+    #[serde(default)]
+    pub optical_axis: OpticalAxis,
+    /// Heads given joint by joint, any number of joints each.
+    #[serde(default)]
+    pub chain: Vec<HeadChainSpec>,
     /// Scripted gaze for `controller = "scripted"`.
     #[serde(default)]
     pub script: Vec<GazePoint>,
+}
+
+/// `[robot.pose]`: where the robot's root link stands in the world.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, serde::Serialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Position of the root link in the world, metres (default: the origin).
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Rotation of the root link, roll-pitch-yaw degrees (default: 0). A y-up model stands
+    /// upright with `rpy = [90, 0, 0]`; gravity stays the world's -z.
+    #[serde(default)]
+    pub rpy: [f64; 3],
 }
 
 /// `[robot.gaze]`: the pan-tilt head is held by one visual SPM at a time.
@@ -499,9 +554,19 @@ pub struct RobotSpec {
     /// Folders searched for `package://` and relative mesh paths, relative to the scenario.
     #[serde(default)]
     pub search_path: Vec<PathBuf>,
-    /// The link whose frame is the SES frame (default: "base_link").
+    /// The link whose frame is the SES frame (default: "base_link"); any link.
     #[serde(default = "base_link")]
     pub ses_frame: String,
+    /// The SES frame's offset in that link, metres (default: 0).
+    #[serde(default)]
+    pub ses_frame_offset: [f64; 3],
+    /// The SES frame's rotation in that link, roll-pitch-yaw degrees (default: 0), e.g.
+    /// `[0, 0, 180]` to face the SES forward on a robot whose link faces backward.
+    #[serde(default)]
+    pub ses_frame_rpy: [f64; 3],
+    /// Where the root link stands in the world (default: at the origin, unturned).
+    #[serde(default)]
+    pub pose: PoseSpec,
     /// Simulation mode (default: "kinematic").
     #[serde(default)]
     pub mode: RobotModeSpec,
@@ -848,6 +913,21 @@ impl Scenario {
         if let Some(robot) = &self.robot {
             if robot.head.pan.len() != robot.head.tilt.len() {
                 return bad("robot.head.tilt".into(), "expected one tilt joint for every pan joint".into());
+            }
+            let mut vectors = vec![
+                ("robot.ses_frame_offset".to_owned(), robot.ses_frame_offset),
+                ("robot.ses_frame_rpy".to_owned(), robot.ses_frame_rpy),
+                ("robot.pose.position".to_owned(), robot.pose.position),
+                ("robot.pose.rpy".to_owned(), robot.pose.rpy),
+            ];
+            for (i, chain) in robot.head.chain.iter().enumerate() {
+                vectors.push((format!("robot.head.chain[{i}].camera_offset"), chain.camera_offset));
+                vectors.push((format!("robot.head.chain[{i}].camera_rpy"), chain.camera_rpy));
+            }
+            for (field, v) in vectors {
+                if v.iter().any(|x| !x.is_finite()) {
+                    return bad(field, format!("is {v:?}: expected three finite numbers"));
+                }
             }
             if !(robot.gaze.hold.is_finite() && robot.gaze.hold > 0.0) {
                 return bad("robot.gaze.hold".into(), format!("is {}: expected seconds > 0", robot.gaze.hold));

@@ -72,6 +72,19 @@ pub enum ShapeKind {
 /// Head targets closer than this to the current ones are left alone (0.5 deg).
 const HEAD_DEADBAND_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
+/// How far away a focus without a known range is aimed at, metres: far enough that every
+/// head looks parallel to the direction the SES frame sees it in.
+const FAR_M: f64 = 1000.0;
+
+/// A sensor's pose at one sample.
+#[derive(Debug, Clone, Copy)]
+struct SensorPose {
+    /// In the world, where sources and colliders are.
+    world: Isometry3<f64>,
+    /// In the SES frame, where it reports.
+    ses: Isometry3<f64>,
+}
+
 /// Speed above which a source counts as moving for motion detection, m/s.
 const MOTION_SPEED_M_PER_S: f64 = 0.02;
 
@@ -144,6 +157,10 @@ pub struct Simulation {
     scripts: Vec<crate::scenario::JointScript>,
     time_secs: f64,
     ses_frame: String,
+    /// The SES frame in the `ses_frame` link (`ses_frame_offset`, `ses_frame_rpy`).
+    link_from_ses: Isometry3<f64>,
+    /// The heads the controller aims, solved through the robot's kinematics.
+    chains: Vec<crate::gaze::HeadChain>,
     recoveries: u64,
     warnings: Vec<String>,
     sensing_secs: f64,
@@ -160,7 +177,7 @@ fn stream_seed(seed: u64, name: &str) -> u64 {
     h ^ seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
-fn iso_from(offset: &[f64; 3], rpy_deg: &[f64; 3]) -> Isometry3<f64> {
+pub(crate) fn iso_from(offset: &[f64; 3], rpy_deg: &[f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(offset[0], offset[1], offset[2]),
         UnitQuaternion::from_euler_angles(rpy_deg[0].to_radians(), rpy_deg[1].to_radians(), rpy_deg[2].to_radians()),
@@ -281,6 +298,8 @@ impl Simulation {
         let mut gaze = crate::scenario::GazeSpec::default();
         let mut scripts = Vec::new();
         let mut ses_frame = "base_link".to_owned();
+        let mut link_from_ses = Isometry3::identity();
+        let mut chains = Vec::new();
         if let Some(spec) = &scenario.robot {
             let path = scenario.resolve(&spec.urdf);
             let search: Vec<_> = spec.search_path.iter().map(|p| scenario.resolve(p)).collect();
@@ -291,17 +310,18 @@ impl Simulation {
                 RobotModeSpec::Dynamic => RobotMode::Dynamic,
             };
             warnings.extend(loaded.warnings.iter().map(|w| format!("robot.urdf: {w}")));
-            let sim_robot =
-                SimRobot::new(loaded.model, &mut world, &SimRobotOptions { mode, ..SimRobotOptions::default() })
-                    .map_err(|source| SimError::Robot { field: "robot".into(), source })?;
+            let options = SimRobotOptions {
+                mode,
+                world_from_base: iso_from(&spec.pose.position, &spec.pose.rpy),
+                ..SimRobotOptions::default()
+            };
+            let sim_robot = SimRobot::new(loaded.model, &mut world, &options)
+                .map_err(|source| SimError::Robot { field: "robot".into(), source })?;
             sim_robot
                 .frame_pose(&spec.ses_frame, &Isometry3::identity())
                 .map_err(|source| SimError::Robot { field: "robot.ses_frame".into(), source })?;
-            for (i, joint) in spec.head.pan.iter().chain(&spec.head.tilt).enumerate() {
-                sim_robot
-                    .joint_position(joint)
-                    .map_err(|source| SimError::Robot { field: format!("robot.head joint {i}"), source })?;
-            }
+            chains = crate::gaze::chains(sim_robot.model(), &spec.head, &spec.spm)
+                .map_err(|(field, message)| SimError::World { field, message })?;
             for (i, script) in spec.script.iter().enumerate() {
                 sim_robot
                     .joint_position(&script.joint)
@@ -338,6 +358,7 @@ impl Simulation {
             gaze = spec.gaze.clone();
             scripts = spec.script.clone();
             ses_frame = spec.ses_frame.clone();
+            link_from_ses = iso_from(&spec.ses_frame_offset, &spec.ses_frame_rpy);
             robot = Some(sim_robot);
         }
         world.refresh_queries();
@@ -355,6 +376,8 @@ impl Simulation {
             scripts,
             time_secs: 0.0,
             ses_frame,
+            link_from_ses,
+            chains,
             recoveries: 0,
             warnings,
             sensing_secs: 0.0,
@@ -406,10 +429,8 @@ impl Simulation {
             if self.head.controller == HeadController::Scripted
                 && let Some(point) = self.head.script.iter().rev().find(|p| p.at <= t)
             {
-                for (pan, tilt) in self.head.pan.iter().zip(&self.head.tilt) {
-                    let _ = robot.set_joint_target(pan, point.az.to_radians());
-                    let _ = robot.set_joint_target(tilt, point.el.to_radians());
-                }
+                let target = unit_from_az_el(point.az, point.el) * FAR_M;
+                Self::aim(robot, &self.chains, &self.ses_frame, &self.link_from_ses, &Point3::from(target));
             }
             // Rapier's multibody solver can diverge (a solid source driven deep into an arm)
             // and then panics inside its own step: catch it and put the robot back.
@@ -505,13 +526,23 @@ impl Simulation {
         holder == i && within < self.gaze.hold
     }
 
-    /// The pose of SPM `i` in the SES frame now.
-    fn sensor_pose(&self, i: usize) -> Option<Isometry3<f64>> {
+    /// The SES frame in the world now (the world's origin without a robot).
+    #[must_use]
+    pub fn world_from_ses(&self) -> Isometry3<f64> {
+        self.robot
+            .as_ref()
+            .and_then(|r| r.frame_pose_in_world(&self.ses_frame, &self.link_from_ses).ok())
+            .unwrap_or_else(Isometry3::identity)
+    }
+
+    /// The pose of SPM `i` now: in the world (where its rays and fields of view are tested
+    /// against the sources) and in the SES frame (where it reports).
+    fn sensor_pose(&self, i: usize) -> Option<SensorPose> {
         let robot = self.robot.as_ref()?;
         let spm = &self.spms[i];
-        let base_from_sensor = robot.frame_pose(&spm.spec.link, &spm.link_from_sensor).ok()?;
-        let base_from_ses = robot.frame_pose(&self.ses_frame, &Isometry3::identity()).ok()?;
-        Some(base_from_ses.inverse() * base_from_sensor)
+        let world_from_sensor = robot.frame_pose_in_world(&spm.spec.link, &spm.link_from_sensor).ok()?;
+        let ses_from_world = self.world_from_ses().inverse();
+        Some(SensorPose { world: world_from_sensor, ses: ses_from_world * world_from_sensor })
     }
 
     fn sample(&mut self, i: usize, t: f64) {
@@ -525,13 +556,15 @@ impl Simulation {
             }
             return;
         }
-        let Some(ses_from_sensor) = self.sensor_pose(i) else { return };
+        let Some(pose) = self.sensor_pose(i) else { return };
         if self.spms[i].spec.detects.is_proprioceptive() {
-            self.sample_proprioceptive(i, t, &ses_from_sensor);
+            self.sample_proprioceptive(i, t, &pose);
             return;
         }
-        let sensor_origin = Point3::from(ses_from_sensor.translation.vector);
-        let axis = ses_from_sensor.rotation * Vector3::x();
+        // Geometry in the world's frame, where the sources and the colliders are.
+        let world_from_sensor = pose.world;
+        let sensor_origin = Point3::from(world_from_sensor.translation.vector);
+        let axis = world_from_sensor.rotation * Vector3::x();
         let mut detections: Vec<(Vector3<f64>, Option<usize>)> = Vec::new();
         for (s, source) in self.sources.iter().enumerate() {
             if source.object.is_none() || !self.detectable(i, source, t) {
@@ -570,12 +603,12 @@ impl Simulation {
                 let az = spm.rng.random_range(-half..=half);
                 let el = spm.rng.random_range(-half.min(90.0)..=half.min(90.0));
                 let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
-                detections.push(((ses_from_sensor * Point3::from(in_sensor)).coords, None));
+                detections.push(((world_from_sensor * Point3::from(in_sensor)).coords, None));
             }
         }
-        Self::storm(&mut self.spms[i], t, &ses_from_sensor, &mut detections);
+        Self::storm(&mut self.spms[i], t, &world_from_sensor, &mut detections);
         for (position, source) in detections {
-            let input = self.measure(i, t, &ses_from_sensor, &position, source);
+            let input = self.measure(i, t, &pose, &position, source);
             self.report(i, t, input);
         }
     }
@@ -600,7 +633,7 @@ impl Simulation {
     /// A module that reads the robot's own joints (grasp: the arm stopping, the hand closing
     /// or opening; arm force): an event at its mount when its state changes. The source is
     /// the one nearest the mount within 0.3 m (what the hand is grasping), if any.
-    fn sample_proprioceptive(&mut self, i: usize, t: f64, ses_from_sensor: &Isometry3<f64>) {
+    fn sample_proprioceptive(&mut self, i: usize, t: f64, pose: &SensorPose) {
         let Some(robot) = &self.robot else { return };
         let spec = &self.spms[i].spec;
         let threshold = spec.threshold.unwrap_or_else(|| spec.detects.default_threshold());
@@ -640,13 +673,14 @@ impl Simulation {
         if !changed || fires_on.is_some_and(|f| f != now) {
             return;
         }
-        let mount = ses_from_sensor.translation.vector;
+        let mount = pose.ses.translation.vector;
+        let mount_in_world = pose.world.translation.vector;
         let source = self
             .sources
             .iter()
             .enumerate()
             .filter(|(_, s)| s.object.is_some())
-            .map(|(k, s)| (k, ((s.position - mount).norm() - s.radius_m).max(0.0)))
+            .map(|(k, s)| (k, ((s.position - mount_in_world).norm() - s.radius_m).max(0.0)))
             .filter(|&(_, d)| d <= 0.3)
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(k, _)| k);
@@ -681,7 +715,7 @@ impl Simulation {
     fn storm(
         spm: &mut SpmState,
         t: f64,
-        ses_from_sensor: &Isometry3<f64>,
+        world_from_sensor: &Isometry3<f64>,
         detections: &mut Vec<(Vector3<f64>, Option<usize>)>,
     ) {
         let rate: f64 = spm.spec.faults.storm.iter().filter(|s| s.from <= t && t < s.to).map(|s| s.rate).sum();
@@ -692,7 +726,7 @@ impl Simulation {
             let az = spm.fault_rng.random_range(-half..=half);
             let el = spm.fault_rng.random_range(-half.min(90.0)..=half.min(90.0));
             let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
-            detections.push(((ses_from_sensor * Point3::from(in_sensor)).coords, None));
+            detections.push(((world_from_sensor * Point3::from(in_sensor)).coords, None));
         }
     }
 
@@ -749,18 +783,19 @@ impl Simulation {
         }
     }
 
-    /// What the SPM reports of a point: the direction in its own frame with bias, noise and
-    /// quantisation, brought into the SES frame with the sensor's pose at detection time and
-    /// the range (spec 7, known range).
+    /// What the SPM reports of a point (in the world): the direction in its own frame with
+    /// bias, noise and quantisation, brought into the SES frame with the sensor's pose at
+    /// detection time and the range (spec 7, known range).
     fn measure(
         &mut self,
         i: usize,
         t: f64,
-        ses_from_sensor: &Isometry3<f64>,
+        pose: &SensorPose,
         position: &Vector3<f64>,
         source: Option<usize>,
     ) -> EventInput {
-        let in_sensor = ses_from_sensor.inverse() * Point3::from(*position);
+        let ses_from_sensor = &pose.ses;
+        let in_sensor = pose.world.inverse() * Point3::from(*position);
         let range = in_sensor.coords.norm();
         let (az, el) = az_el_from_unit(&in_sensor.coords);
         let spm = &mut self.spms[i];
@@ -831,33 +866,57 @@ impl Simulation {
         if self.head.controller != HeadController::Follow {
             return;
         }
-        let range = range_m.filter(|r| r.is_finite() && *r > 0.0);
-        let target = unit_from_az_el(focus.az_deg, focus.el_deg) * range.unwrap_or(1.0);
-        let ses_from_base = robot.frame_pose(&self.ses_frame, &Isometry3::identity()).ok().map(|p| p.inverse());
-        for (pan, tilt) in self.head.pan.iter().zip(&self.head.tilt) {
-            let origin = range.and_then(|_| {
-                let model = robot.model();
-                let joint = &model.joints()[model.joint_index(pan).ok()?];
-                let parent = &model.links()[joint.parent_link].name;
-                let base_from_joint = robot.frame_pose(parent, &joint.parent_from_joint).ok()?;
-                Some((ses_from_base? * base_from_joint).translation.vector)
-            });
-            let (az, el) = match origin {
-                Some(origin) if (target - origin).norm() > 1e-6 => az_el_from_unit(&(target - origin)),
-                _ => (focus.az_deg, focus.el_deg),
-            };
+        let range = range_m.filter(|r| r.is_finite() && *r > 0.0).unwrap_or(FAR_M);
+        let target = Point3::from(unit_from_az_el(focus.az_deg, focus.el_deg) * range);
+        Self::aim(robot, &self.chains, &self.ses_frame, &self.link_from_ses, &target);
+    }
+
+    /// Commands every head chain so that its camera's optical axis points at `target` (a point
+    /// in the SES frame), solved through the robot's kinematics from where the joints are.
+    fn aim(
+        robot: &mut SimRobot,
+        chains: &[crate::gaze::HeadChain],
+        ses_frame: &str,
+        link_from_ses: &Isometry3<f64>,
+        target: &Point3<f64>,
+    ) {
+        let Ok(base_from_ses) = robot.frame_pose(ses_frame, link_from_ses) else { return };
+        let target = base_from_ses * target;
+        // From the current targets of the head joints (where the head is going), the other
+        // joints where they are.
+        let mut q = robot.joint_positions().to_vec();
+        for chain in chains {
+            for (&j, name) in chain.joints.iter().zip(&chain.names) {
+                if let Ok(goal) = robot.joint_target(name) {
+                    q[j] = goal;
+                }
+            }
+        }
+        for chain in chains {
+            let solution = chain.solve(robot.model(), &q, &target);
             // A deadband: sub-degree changes (a focus whose events' ranges vary) would keep a
             // dynamic robot awake, re-solving its whole multibody every step.
-            let (pan_target, tilt_target) = (az.to_radians(), el.to_radians());
-            let unchanged = |joint: &str, target: f64| {
-                robot.joint_target(joint).is_ok_and(|now| (now - target).abs() < HEAD_DEADBAND_RAD)
-            };
-            if unchanged(pan, pan_target) && unchanged(tilt, tilt_target) {
+            let unchanged =
+                chain.names.iter().zip(&solution).all(|(name, &goal)| {
+                    robot.joint_target(name).is_ok_and(|now| (now - goal).abs() < HEAD_DEADBAND_RAD)
+                });
+            if unchanged {
                 continue;
             }
-            let _ = robot.set_joint_target(pan, pan_target);
-            let _ = robot.set_joint_target(tilt, tilt_target);
+            for (name, &goal) in chain.names.iter().zip(&solution) {
+                let _ = robot.set_joint_target(name, goal);
+            }
         }
+    }
+
+    /// How far, in degrees, each head's camera points from a point in the SES frame with the
+    /// joints where they are now (for tests and tuning): one figure per head chain.
+    #[must_use]
+    pub fn gaze_error_deg(&self, target_in_ses: &Point3<f64>) -> Vec<f64> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        let Ok(base_from_ses) = robot.frame_pose(&self.ses_frame, &self.link_from_ses) else { return Vec::new() };
+        let target = base_from_ses * target_in_ses;
+        self.chains.iter().map(|c| c.pointing_error_deg(robot.model(), robot.joint_positions(), &target)).collect()
     }
 
     /// Every joint's current position (radians, or metres for a prismatic joint), by name in
@@ -917,12 +976,23 @@ impl Simulation {
     #[must_use]
     pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
         let Some(robot) = &self.robot else { return Vec::new() };
+        let ses_from_base = self.ses_from_base();
         robot
             .model()
             .links()
             .iter()
-            .filter_map(|l| robot.frame_pose(&l.name, &Isometry3::identity()).ok().map(|p| (l.name.clone(), p)))
+            .filter_map(|l| {
+                robot.frame_pose(&l.name, &Isometry3::identity()).ok().map(|p| (l.name.clone(), ses_from_base * p))
+            })
             .collect()
+    }
+
+    /// The robot's base (root link) frame in the SES frame now.
+    fn ses_from_base(&self) -> Isometry3<f64> {
+        self.robot
+            .as_ref()
+            .and_then(|r| r.frame_pose(&self.ses_frame, &self.link_from_ses).ok())
+            .map_or_else(Isometry3::identity, |p| p.inverse())
     }
 
     /// Current pose in the SES frame of every link, in the order of the robot model's links
@@ -931,7 +1001,13 @@ impl Simulation {
     #[must_use]
     pub fn link_poses_in_order(&self) -> Vec<Option<Isometry3<f64>>> {
         let Some(robot) = &self.robot else { return Vec::new() };
-        robot.model().links().iter().map(|l| robot.frame_pose(&l.name, &Isometry3::identity()).ok()).collect()
+        let ses_from_base = self.ses_from_base();
+        robot
+            .model()
+            .links()
+            .iter()
+            .map(|l| robot.frame_pose(&l.name, &Isometry3::identity()).ok().map(|p| ses_from_base * p))
+            .collect()
     }
 
     /// Names of the robot's links, in model order.
@@ -946,14 +1022,20 @@ impl Simulation {
         (0..self.spms.len())
             .filter_map(|i| {
                 let spm = &self.spms[i].spec;
-                self.sensor_pose(i).map(|p| (spm.name.clone(), p, spm.fov, spm.range))
+                self.sensor_pose(i).map(|p| (spm.name.clone(), p.ses, spm.fov, spm.range))
             })
             .collect()
     }
 
-    /// True position of every present source, by name.
+    /// True position of every present source in the SES frame, by name (the world's
+    /// positions seen from the robot).
     #[must_use]
     pub fn source_positions(&self) -> Vec<(&str, Vector3<f64>)> {
-        self.sources.iter().filter(|s| s.object.is_some()).map(|s| (s.spec.name.as_str(), s.position)).collect()
+        let ses_from_world = self.world_from_ses().inverse();
+        self.sources
+            .iter()
+            .filter(|s| s.object.is_some())
+            .map(|s| (s.spec.name.as_str(), (ses_from_world * Point3::from(s.position)).coords))
+            .collect()
     }
 }

@@ -1,0 +1,238 @@
+//! Gaze control through the robot's own kinematics: the head's joints (any number, a waist
+//! included where listed) are solved so that a camera frame's optical axis points at the
+//! focus of attention, using the joints' real axes, limits and the chain between them.
+//!
+//! A damped least-squares solve on the pointing error (the rotation that takes the optical
+//! axis onto the direction to the target), with a numerical Jacobian of the chain's forward
+//! kinematics: a few joints and tens of iterations, run when the focus moves, not every step.
+
+use nalgebra::{DMatrix, DVector, Isometry3, Point3, UnitQuaternion, Vector3};
+
+use crate::robot::{JointKind, RobotModel};
+use crate::scenario::{HeadSpec, OpticalAxis, SpmSpec};
+
+/// One head: the joints that turn it and the camera frame they aim.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct HeadChain {
+    /// Indices of the chain's joints in the robot model, from the SES frame outwards.
+    pub joints: Vec<usize>,
+    /// The joints' names, for commands.
+    pub names: Vec<String>,
+    /// The link the camera frame is on.
+    pub camera_link: usize,
+    /// The camera frame in that link, turned so that its +x is the optical axis.
+    pub link_from_camera: Isometry3<f64>,
+}
+
+/// The optical axis `axis` of a frame as the +x of a frame turned within it.
+fn axis_to_x(axis: OpticalAxis) -> Isometry3<f64> {
+    match axis {
+        OpticalAxis::X => Isometry3::identity(),
+        // REP-103 `_optical` frames look along +z: x of the turned frame = z of the link.
+        OpticalAxis::Z => Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2),
+        ),
+    }
+}
+
+/// Whether `joint` moves `link` (the link is its child or a descendant of it).
+fn moves(model: &RobotModel, joint: usize, link: usize) -> bool {
+    let mut here = link;
+    while let Some(j) = model.links()[here].parent_joint {
+        if j == joint {
+            return true;
+        }
+        here = model.joints()[j].parent_link;
+    }
+    false
+}
+
+/// The head chains of a `[robot.head]`, checked against the model: `[[robot.head.chain]]`
+/// entries, then one chain per `pan`/`tilt` pair. A chain's camera is its `camera` link (with
+/// `optical_axis`), else the first SPM that holds the gaze (or, failing that, any SPM) mounted on
+/// a link the chain moves (its mount's +x, as it senses), else the last joint's child link.
+///
+/// # Errors
+/// `(field, message)`: an unknown joint or link, a joint that cannot turn (fixed, prismatic),
+/// a joint that does not move the camera.
+pub(crate) fn chains(
+    model: &RobotModel,
+    head: &HeadSpec,
+    spms: &[SpmSpec],
+) -> Result<Vec<HeadChain>, (String, String)> {
+    // (field, joints, camera link, optical axis, camera frame in the camera link)
+    type Spec = (String, Vec<String>, Option<String>, OpticalAxis, Isometry3<f64>);
+    let mut specs: Vec<Spec> = Vec::new();
+    for (i, c) in head.chain.iter().enumerate() {
+        let extra = crate::sim::iso_from(&c.camera_offset, &c.camera_rpy);
+        specs.push((
+            format!("robot.head.chain[{i}]"),
+            c.joints.clone(),
+            c.camera.clone(),
+            c.optical_axis.unwrap_or(head.optical_axis),
+            extra,
+        ));
+    }
+    if head.pan.len() != head.tilt.len() {
+        return Err((
+            "robot.head.tilt".into(),
+            format!("{} pan joints and {} tilt joints: expected one tilt per pan", head.pan.len(), head.tilt.len()),
+        ));
+    }
+    if !head.camera.is_empty() && head.camera.len() != head.pan.len() {
+        return Err((
+            "robot.head.camera".into(),
+            format!(
+                "{} cameras for {} pan/tilt pairs: expected one per pair, or none",
+                head.camera.len(),
+                head.pan.len()
+            ),
+        ));
+    }
+    for (i, (pan, tilt)) in head.pan.iter().zip(&head.tilt).enumerate() {
+        specs.push((
+            format!("robot.head (pair {i})"),
+            vec![pan.clone(), tilt.clone()],
+            head.camera.get(i).cloned(),
+            head.optical_axis,
+            Isometry3::identity(),
+        ));
+    }
+    let mut out = Vec::with_capacity(specs.len());
+    for (field, names, camera, axis, extra) in specs {
+        if names.is_empty() {
+            return Err((format!("{field}.joints"), "is empty: expected the joints that turn the head".into()));
+        }
+        let mut joints = Vec::with_capacity(names.len());
+        for name in &names {
+            let j = model.joint_index(name).map_err(|e| (format!("{field}.joints"), e.to_string()))?;
+            let kind = model.joints()[j].kind;
+            if !matches!(kind, JointKind::Revolute | JointKind::Continuous) {
+                return Err((
+                    format!("{field}.joints"),
+                    format!("joint `{name}` is {kind:?}: expected a revolute or continuous joint that turns the head"),
+                ));
+            }
+            joints.push(j);
+        }
+        let last = *joints.last().unwrap_or(&0);
+        let (camera_link, link_from_camera) = match &camera {
+            Some(link) => {
+                let l = model.link_index(link).map_err(|e| (format!("{field}.camera"), e.to_string()))?;
+                (l, extra * axis_to_x(axis))
+            }
+            None => {
+                let mounted = |s: &&SpmSpec| model.link_index(&s.link).is_ok_and(|l| moves(model, last, l));
+                let spm = spms.iter().filter(|s| s.needs_gaze).find(mounted).or_else(|| spms.iter().find(mounted));
+                match spm {
+                    Some(s) => (
+                        model.link_index(&s.link).map_err(|e| (format!("{field}.camera"), e.to_string()))?,
+                        crate::sim::iso_from(&s.offset, &s.rpy),
+                    ),
+                    None => (model.joints()[last].child_link, extra * axis_to_x(axis)),
+                }
+            }
+        };
+        for (&j, name) in joints.iter().zip(&names) {
+            if !moves(model, j, camera_link) {
+                return Err((
+                    format!("{field}.joints"),
+                    format!(
+                        "joint `{name}` does not move the camera link `{}`: list joints on the way from the SES frame to the camera",
+                        model.links()[camera_link].name
+                    ),
+                ));
+            }
+        }
+        out.push(HeadChain { joints, names, camera_link, link_from_camera });
+    }
+    Ok(out)
+}
+
+/// The rotation vector that turns unit `a` onto unit `d` (its length the angle, radians).
+fn pointing_error(a: &Vector3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
+    let cross = a.cross(d);
+    let sin = cross.norm();
+    let cos = a.dot(d);
+    let angle = sin.atan2(cos);
+    if sin > 1e-12 {
+        cross * (angle / sin)
+    } else if cos > 0.0 {
+        Vector3::zeros()
+    } else {
+        // Exactly behind: any perpendicular axis; half a turn.
+        let other = if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        a.cross(&other).normalize() * std::f64::consts::PI
+    }
+}
+
+impl HeadChain {
+    /// The camera frame in the base frame for joint positions `q` (every joint of the model).
+    fn camera(&self, model: &RobotModel, q: &[f64]) -> Isometry3<f64> {
+        model.base_from_link(q, self.camera_link) * self.link_from_camera
+    }
+
+    fn error(&self, model: &RobotModel, q: &[f64], target: &Point3<f64>) -> Vector3<f64> {
+        let camera = self.camera(model, q);
+        let axis = camera.rotation * Vector3::x();
+        let to_target = target.coords - camera.translation.vector;
+        let norm = to_target.norm();
+        if norm < 1e-9 {
+            return Vector3::zeros();
+        }
+        pointing_error(&axis, &(to_target / norm))
+    }
+
+    /// Positions of the chain's joints (in its order) that point the camera's optical axis at
+    /// `target` (base frame), within the joints' limits, starting from `q` (every joint's
+    /// position; the joints outside the chain stay where they are). The best reachable
+    /// pointing when the target is out of reach.
+    pub(crate) fn solve(&self, model: &RobotModel, q: &[f64], target: &Point3<f64>) -> Vec<f64> {
+        const ITERATIONS: usize = 40;
+        const STEP_RAD: f64 = 1e-6;
+        const DAMPING: f64 = 0.05;
+        const TOLERANCE_RAD: f64 = 1e-5;
+        let mut x = q.to_vec();
+        for &j in &self.joints {
+            x[j] = model.joints()[j].clamp(x[j]);
+        }
+        let n = self.joints.len();
+        for _ in 0..ITERATIONS {
+            let e = self.error(model, &x, target);
+            if e.norm() < TOLERANCE_RAD {
+                break;
+            }
+            let mut jacobian = DMatrix::<f64>::zeros(3, n);
+            for (col, &j) in self.joints.iter().enumerate() {
+                let saved = x[j];
+                x[j] = saved + STEP_RAD;
+                let moved = self.error(model, &x, target);
+                x[j] = saved;
+                jacobian.set_column(col, &((moved - e) / STEP_RAD));
+            }
+            // dq = -J^T (J J^T + lambda^2 I)^-1 e
+            let jjt = &jacobian * jacobian.transpose() + DMatrix::<f64>::identity(3, 3) * (DAMPING * DAMPING);
+            let Some(inverse) = jjt.try_inverse() else { break };
+            let step: DVector<f64> = -(jacobian.transpose() * (inverse * DVector::from_column_slice(e.as_slice())));
+            let mut moved = 0.0_f64;
+            for (col, &j) in self.joints.iter().enumerate() {
+                // At most a quarter turn an iteration: far targets converge without overshoot.
+                let delta = step[col].clamp(-std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_4);
+                let next = model.joints()[j].clamp(x[j] + delta);
+                moved = moved.max((next - x[j]).abs());
+                x[j] = next;
+            }
+            if moved < 1e-9 {
+                break;
+            }
+        }
+        self.joints.iter().map(|&j| x[j]).collect()
+    }
+
+    /// The angle between the camera's optical axis and the direction to `target` (base
+    /// frame) at joint positions `q`, degrees.
+    pub(crate) fn pointing_error_deg(&self, model: &RobotModel, q: &[f64], target: &Point3<f64>) -> f64 {
+        self.error(model, q, target).norm().to_degrees()
+    }
+}
