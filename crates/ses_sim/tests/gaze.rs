@@ -266,3 +266,57 @@ path = [{{ at = 0.0, position = [0.2, 2.0, 1.2] }}]
         assert!(checked >= 10, "ses_frame {frame}, pose {pose_rpy}: only {checked} reports");
     }
 }
+
+/// A y-up model (its links stacked along +y) stands upright with `pose.rpy = [90, 0, 0]`: its
+/// head is above its pelvis in the world, in both modes, and stays there under gravity.
+#[test]
+fn a_y_up_model_stands_upright_when_posed() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = r#"<?xml version="1.0"?>
+<robot name="y_up">
+  <link name="pelvis">
+    <inertial><mass value="10"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.3 0.2 0.2"/></geometry></collision>
+  </link>
+  <link name="head">
+    <inertial><mass value="2"/><inertia ixx="0.02" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><sphere radius="0.1"/></geometry></collision>
+  </link>
+  <joint name="neck" type="revolute">
+    <parent link="pelvis"/><child link="head"/><origin xyz="0 0.6 0"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="50" velocity="2"/>
+  </joint>
+</robot>
+"#;
+    std::fs::write(dir.path().join("y_up.urdf"), urdf).unwrap();
+    for mode in ["kinematic", "dynamic"] {
+        let text = format!(
+            r#"
+[scenario]
+name = "y-up"
+duration = 3.0
+[robot]
+urdf = "y_up.urdf"
+ses_frame = "pelvis"
+ses_frame_rpy = [-90.0, 0.0, 0.0]
+pose = {{ position = [0.0, 0.0, 1.0], rpy = [90.0, 0.0, 0.0] }}
+mode = "{mode}"
+[robot.head]
+controller = "fixed"
+"#
+        );
+        let mut sim = Simulation::new(&scenario(&text, dir.path()), 1).unwrap();
+        run_for(&mut sim, 0.0, 2.0);
+        let world_from_ses = sim.world_from_ses();
+        let height = |link: &str| {
+            let (_, pose) = sim.link_poses().into_iter().find(|(n, _)| n == link).unwrap();
+            (world_from_ses * pose).translation.z
+        };
+        let (pelvis, head) = (height("pelvis"), height("head"));
+        assert!((pelvis - 1.0).abs() < 1e-6, "{mode}: the pelvis stands where posed, at {pelvis}");
+        assert!(head > pelvis + 0.55, "{mode}: the head is {:.3} m above the pelvis, expected 0.6", head - pelvis);
+        // The SES frame, turned back in the pelvis (whose y is up), has z up in the world.
+        let up = world_from_ses.rotation * Vector3::z();
+        assert!(up.z > 0.999, "{mode}: the SES frame's z is {up:?} in the world");
+    }
+}
