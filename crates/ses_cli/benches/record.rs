@@ -1,6 +1,7 @@
 //! What `--rrd` costs (issue 4: at most twice the run without it): the 60-s demo run
 //! headlessly, without and with its Rerun recording, in the same process, so the ratio of
-//! the medians is the figure to report.
+//! the medians is the figure to report; and the same for a mesh robot (JVRC-1, 43 visual
+//! meshes, 60 s, when `bash robots/third-party/install.sh` has installed it).
 //!
 //! `cargo bench -p ses_cli --bench record`
 
@@ -14,34 +15,53 @@ use ses_cli::recording::Recording;
 use ses_sim::runner::{self, NoObserver};
 use ses_sim::scenario::Scenario;
 
-fn demo_60s() -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/demo.toml");
-    let mut s = Scenario::load(&path).expect("the demo scenario loads");
+fn sixty_seconds(file: &str) -> Option<Scenario> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(file);
+    let mut s = Scenario::load(&path).expect("the scenario loads");
+    let urdf = s.resolve(&s.robot.as_ref()?.urdf);
+    if !urdf.exists() {
+        eprintln!("{file}: skipped, {} is missing (bash robots/third-party/install.sh)", urdf.display());
+        return None;
+    }
     s.scenario.duration = 60.0;
-    s
+    for source in &mut s.sources {
+        for interval in &mut source.sound {
+            interval.to = interval.to.max(60.0);
+        }
+    }
+    Some(s)
 }
 
 fn benches(c: &mut Criterion) {
-    let s = demo_60s();
+    for (name, file) in [("demo_60s", "demo.toml"), ("jvrc1_meshes_60s", "robots/jvrc1.toml")] {
+        if let Some(s) = sixty_seconds(file) {
+            bench(c, name, &s);
+        }
+    }
+}
+
+fn bench(c: &mut Criterion, name: &str, s: &Scenario) {
+    let s = s.clone();
     let dir = std::env::temp_dir().join(format!("ses-bench-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary folder");
-    let rrd = dir.join("demo60.rrd");
-    let mut group = c.benchmark_group("demo_60s");
+    let rrd = dir.join(format!("{name}.rrd"));
+    let seed = s.scenario.seed;
+    let mut group = c.benchmark_group(name);
     group.sample_size(10);
     group.bench_function("without_rrd", |b| {
-        b.iter(|| black_box(runner::run(&s, 7, None, std::io::sink(), &mut NoObserver).expect("the run succeeds")));
+        b.iter(|| black_box(runner::run(&s, seed, None, std::io::sink(), &mut NoObserver).expect("the run succeeds")));
     });
     group.bench_function("with_rrd", |b| {
         b.iter(|| {
             let mut recording = Recording::create(&rrd).expect("a recording");
-            let summary = runner::run(&s, 7, None, std::io::sink(), &mut recording).expect("the run succeeds");
+            let summary = runner::run(&s, seed, None, std::io::sink(), &mut recording).expect("the run succeeds");
             recording.finish().expect("the recording closes");
             black_box(summary)
         });
     });
     group.finish();
     let size = std::fs::metadata(&rrd).map_or(0, |m| m.len());
-    eprintln!("demo_60s recording: {size} bytes ({:.2} MB per simulated minute)", size as f64 / 1e6);
+    eprintln!("{name} recording: {size} bytes ({:.2} MB per simulated minute)", size as f64 / 1e6);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

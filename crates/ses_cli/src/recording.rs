@@ -5,23 +5,21 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use ses_core::{EventId, Scan, Ses};
-use ses_rerun::{LinkShape, RecordError, Recorder};
+use ses_rerun::{LinkShape, RecordError, Recorder, RobotLink, VisualShape};
+use ses_sim::robot::VisualGeometry;
 use ses_sim::runner::{Observer, ObserverError};
 use ses_sim::sim::{ShapeKind, Simulation};
-
-/// A drawn robot shape: its name, its link's index in the model, link_from_drawn, and the
-/// pose last logged.
-type DrawnShape = (String, usize, Isometry3<f64>, Option<Isometry3<f64>>);
 
 /// Logs what the runner reports into a recording.
 pub struct Recording {
     recorder: Recorder,
     per_modality: BTreeMap<String, u64>,
-    shapes: Vec<DrawnShape>,
-    shapes_logged: bool,
-    /// What was last logged of each robot shape, sensor and source: rows are written only
-    /// when something moved (most links and sensors stand still most of the time).
+    /// Whether the robot's tree, visuals, collision shapes and sensor mounts were logged.
+    robot_logged: bool,
+    /// What was last logged of each source: rows are written only when it moved.
     last_poses: BTreeMap<String, Isometry3<f64>>,
+    /// What the robot's visuals could not draw, for the caller to report once.
+    warnings: Vec<String>,
 }
 
 /// Moves smaller than this (metres, or radians of rotation) are not logged again.
@@ -45,9 +43,9 @@ impl Recording {
         Ok(Self {
             recorder,
             per_modality: BTreeMap::new(),
-            shapes: Vec::new(),
-            shapes_logged: false,
+            robot_logged: false,
             last_poses: BTreeMap::new(),
+            warnings: Vec::new(),
         })
     }
 
@@ -89,44 +87,112 @@ impl Recording {
         self.recorder.log_counts(&counts).map_err(err)
     }
 
-    /// Logs what moved in the world: robot links, sensors, sources.
-    pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
-        self.recorder.set_time(t);
-        if !self.shapes_logged {
-            let names = sim.link_names();
+    /// What the recording could not draw of the robot (visual meshes that could not be read).
+    #[must_use]
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Logs the robot once: its link tree, the URDF's visual geometry (meshes and primitives,
+    /// static), its collision shapes (a layer of their own) and its sensors' mounts.
+    fn log_robot(&mut self, sim: &Simulation) -> Result<(), ObserverError> {
+        let links: Vec<RobotLink> =
+            sim.robot_links().into_iter().map(|(name, parent)| RobotLink { name, parent }).collect();
+        self.recorder.set_robot(&links);
+        if let Some(visuals) = sim.robot_visuals() {
+            let mut per_link = vec![0usize; links.len()];
+            for visual in &visuals.visuals {
+                let shape = match &visual.geometry {
+                    VisualGeometry::Box { half_extents } => Some(LinkShape::Box { half_extents: *half_extents }),
+                    VisualGeometry::Sphere { radius } => Some(LinkShape::Sphere { radius: *radius }),
+                    VisualGeometry::Cylinder { radius, half_length } => {
+                        Some(LinkShape::Cylinder { radius: *radius, half_length: *half_length })
+                    }
+                    VisualGeometry::Capsule { radius, half_length } => {
+                        Some(LinkShape::Capsule { radius: *radius, half_length: *half_length })
+                    }
+                    VisualGeometry::Meshes(_) => None,
+                };
+                let link = visual.link;
+                match (&visual.geometry, shape) {
+                    (_, Some(shape)) => {
+                        let index = next(&mut per_link, link);
+                        self.recorder
+                            .log_link_visual(
+                                link,
+                                index,
+                                &visual.link_from_visual,
+                                VisualShape::Shape(shape),
+                                visual.rgba,
+                            )
+                            .map_err(err)?;
+                    }
+                    (VisualGeometry::Meshes(meshes), None) => {
+                        for mesh in meshes {
+                            let index = next(&mut per_link, link);
+                            let shape = VisualShape::Mesh {
+                                positions: &mesh.positions,
+                                normals: &mesh.normals,
+                                triangles: &mesh.triangles,
+                            };
+                            // The URDF's material wins over the file's own colour, as in RViz.
+                            let rgba = visual.rgba.or(mesh.rgba);
+                            self.recorder
+                                .log_link_visual(link, index, &visual.link_from_visual, shape, rgba)
+                                .map_err(err)?;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            // A link the URDF draws with nothing is drawn by its collision shapes.
+            let names = sim.link_names().iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
             for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
+                let Some(index) = names.iter().position(|n| *n == link) else { continue };
                 let shape = match kind {
                     ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
                     ShapeKind::Sphere { radius } => LinkShape::Sphere { radius },
                     ShapeKind::Cylinder { radius, half_length } => LinkShape::Cylinder { radius, half_length },
                     ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
                 };
-                self.recorder.log_link_geometry(&name, shape).map_err(err)?;
-                if let Some(index) = names.iter().position(|n| *n == link) {
-                    self.shapes.push((name, index, link_from_drawn, None));
+                let shape_index = name.rsplit('#').next().and_then(|i| i.parse().ok()).unwrap_or(0);
+                self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
+                if per_link[index] == 0 {
+                    self.recorder
+                        .log_link_visual(index, 0, &link_from_drawn, VisualShape::Shape(shape), None)
+                        .map_err(err)?;
                 }
             }
-            self.shapes_logged = true;
+            self.warnings = visuals.warnings;
         }
-        let links = sim.link_poses_in_order();
-        let mut poses: Vec<(String, Isometry3<f64>)> = Vec::new();
-        for (name, link, drawn, last) in &mut self.shapes {
-            let Some(Some(link_pose)) = links.get(*link) else { continue };
-            let pose = link_pose * *drawn;
-            if moved(last.as_ref(), &pose) {
-                *last = Some(pose);
-                poses.push((name.clone(), pose));
-            }
+        for (name, link, link_from_sensor, fov, range) in sim.sensor_mounts() {
+            self.recorder.log_sensor_mount(&name, link, &link_from_sensor, fov, range.min(2.0)).map_err(err)?;
         }
-        if !poses.is_empty() {
-            self.recorder.log_link_poses(&poses).map_err(err)?;
+        // The world view framed on the robot and the sources around it, with the SES origin.
+        let mut points: Vec<nalgebra::Vector3<f64>> =
+            sim.link_poses().into_iter().map(|(_, pose)| pose.translation.vector).collect();
+        points.extend(sim.source_positions().into_iter().map(|(_, p)| p));
+        points.push(nalgebra::Vector3::zeros());
+        let (lo, hi) = points.iter().fold(
+            (nalgebra::Vector3::repeat(f64::INFINITY), nalgebra::Vector3::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        );
+        let centre = (lo + hi) / 2.0;
+        let radius = ((hi - lo).norm() / 2.0).max(0.5);
+        self.recorder.frame_world([centre.x, centre.y, centre.z], radius).map_err(err)?;
+        self.robot_logged = true;
+        Ok(())
+    }
+
+    /// Logs what moved in the world: the robot's joints (a link's transform only when its
+    /// joint moved) and the sources.
+    pub fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
+        self.recorder.set_time(t);
+        if !self.robot_logged {
+            self.log_robot(sim)?;
         }
-        for (name, pose, fov, range) in sim.sensor_poses() {
-            let key = format!("sensor/{name}");
-            if moved(self.last_poses.get(&key), &pose) {
-                self.recorder.log_sensor_frustum(&name, &pose, fov, range.min(2.0)).map_err(err)?;
-                self.last_poses.insert(key, pose);
-            }
+        for (link, pose) in sim.link_local_poses().iter().enumerate() {
+            self.recorder.log_link_transform(link, pose).map_err(err)?;
         }
         for (name, position) in sim.source_positions() {
             let key = format!("source/{name}");
@@ -138,6 +204,13 @@ impl Recording {
         }
         Ok(())
     }
+}
+
+/// The next free visual index of `link`.
+fn next(per_link: &mut [usize], link: usize) -> usize {
+    let index = per_link[link];
+    per_link[link] += 1;
+    index
 }
 
 impl Observer for Recording {

@@ -45,6 +45,50 @@ pub const WORLD_EYE: ([f32; 3], [f32; 3]) = ([3.2, -2.2, 2.2], [0.5, 0.0, 0.8]);
 /// # Errors
 /// What rerun reports when the blueprint cannot be logged.
 pub fn send_default_blueprint(stream: &RecordingStream, application_id: ApplicationId) -> RecordingStreamResult<()> {
+    send_blueprint(stream, application_id, &WorldView::default())
+}
+
+/// How the default blueprint's world view looks at the scene: its eye and what it looks at,
+/// and the entity subtrees it leaves out (the robot's collision layer).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldView {
+    /// The eye's position, in the SES frame.
+    pub eye: [f32; 3],
+    /// The point it looks at.
+    pub target: [f32; 3],
+    /// Entity paths whose subtrees the view leaves out (`robot/.../collision`).
+    pub excluded: Vec<String>,
+}
+
+impl Default for WorldView {
+    fn default() -> Self {
+        Self { eye: WORLD_EYE.0, target: WORLD_EYE.1, excluded: Vec::new() }
+    }
+}
+
+impl WorldView {
+    /// A view of a scene that fits in the sphere at `centre` with `radius`, from in front of
+    /// the robot, to its right and above (as [`WORLD_EYE`] is for ISAC).
+    #[must_use]
+    pub fn framing(centre: [f64; 3], radius: f64, excluded: Vec<String>) -> Self {
+        let direction = nalgebra::Vector3::new(3.2, -2.2, 1.4).normalize();
+        let distance = (2.8 * radius).clamp(1.5, 50.0);
+        let eye = nalgebra::Vector3::from(centre) + direction * distance;
+        let f = |x: f64| x as f32;
+        Self { eye: [f(eye.x), f(eye.y), f(eye.z)], target: centre.map(f), excluded }
+    }
+}
+
+/// [`send_default_blueprint`] with the world view given: sent again once the robot is known,
+/// it replaces the first (same blueprint id).
+///
+/// # Errors
+/// What rerun reports when the blueprint cannot be logged.
+pub fn send_blueprint(
+    stream: &RecordingStream,
+    application_id: ApplicationId,
+    world_view: &WorldView,
+) -> RecordingStreamResult<()> {
     let (bp, storage) = RecordingStreamBuilder::new(application_id)
         .recording_id(format!("ses_testbed_blueprint_{}", uuid_text(0)))
         .blueprint()
@@ -76,10 +120,14 @@ pub fn send_default_blueprint(stream: &RecordingStream, application_id: Applicat
     let dome_tabs = container(&bp, &mut ids, ContainerKind::Tabs, &tabs, None, Some(first_tab))?;
 
     let world_eye = EyeControls3D::new()
-        .with_position(Position3D::from(WORLD_EYE.0))
-        .with_look_target(Position3D::from(WORLD_EYE.1))
+        .with_position(Position3D::from(world_view.eye))
+        .with_look_target(Position3D::from(world_view.target))
         .with_eye_up(Vector3D::from([0.0, 0.0, 1.0]));
-    let world_contents = [format!("+ /{}/**", paths::ROBOT), "+ /world/**".to_owned()];
+    // The robot (its visuals and sensors; not the collision layer), the world's sources, and
+    // the focus arrow and bound group, so the world view shows where the robot attends.
+    let mut world_contents = vec![format!("+ /{}/**", paths::ROBOT), "+ /world/**".to_owned()];
+    world_contents.extend(focus_and_binding.iter().cloned());
+    world_contents.extend(world_view.excluded.iter().map(|path| format!("- /{path}/**")));
     let world = view(&bp, &mut ids, "3D", "world", "/", &world_contents, Some(&world_eye))?;
     let plots = view(&bp, &mut ids, "TimeSeries", "plots", "/plots", &["+ $origin/**".to_owned()], None)?;
     let log_origin = format!("/{}", paths::LOG);

@@ -33,6 +33,7 @@
 mod blueprint;
 mod colour;
 pub mod paths;
+mod robot;
 mod shapes;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -46,7 +47,8 @@ use rerun::{
 use ses_core::{Event, EventId, NodeId, Scan, Ses};
 use ses_dome::Dome;
 
-pub use blueprint::send_default_blueprint;
+pub use blueprint::{WorldView, send_blueprint, send_default_blueprint};
+pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
 pub use shapes::{LinkShape, frustum_strips};
 
 /// The time line every temporal row is logged on: simulated time in seconds.
@@ -155,6 +157,8 @@ pub struct RecordStats {
     pub event_points: u64,
     /// Inputs skipped because a number was NaN or infinite, or a shape had a negative size.
     pub skipped_invalid: u64,
+    /// Vertices of the robot's visual meshes (logged once, static).
+    pub mesh_vertices: u64,
 }
 
 impl RecordStats {
@@ -277,6 +281,10 @@ pub struct Recorder {
     named_series: BTreeSet<String>,
     last_counts: BTreeMap<String, u64>,
     frusta: BTreeMap<String, (f64, f64)>,
+    /// Entity path of each robot link ([`Recorder::set_robot`]).
+    robot_paths: Vec<EntityPath>,
+    /// The transform last written for each link.
+    robot_transforms: Vec<Option<Isometry3<f64>>>,
     stats: RecordStats,
 }
 
@@ -361,6 +369,8 @@ impl Recorder {
             named_series: BTreeSet::new(),
             last_counts: BTreeMap::new(),
             frusta: BTreeMap::new(),
+            robot_paths: Vec::new(),
+            robot_transforms: Vec::new(),
             stats: RecordStats::default(),
         })
     }
@@ -854,6 +864,17 @@ impl Drop for Recorder {
 }
 
 /// `Transform3D` of a pose, `None` when a number is not finite.
+/// Smallest change of a pose, metres or radians, that is written again.
+const POSE_TOLERANCE: f64 = 1e-4;
+
+/// Whether `now` differs from `last` (or there is none) by more than [`POSE_TOLERANCE`].
+fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
+    last.is_none_or(|last| {
+        (last.translation.vector - now.translation.vector).norm() > POSE_TOLERANCE
+            || last.rotation.angle_to(&now.rotation) > POSE_TOLERANCE
+    })
+}
+
 fn transform_of(pose: &Isometry3<f64>) -> Option<Transform3D> {
     let t = pose.translation.vector;
     let q = pose.rotation.quaternion();

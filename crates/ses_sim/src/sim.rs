@@ -1010,6 +1010,55 @@ impl Simulation {
             .collect()
     }
 
+    /// The robot's link tree: each link's name and its parent link's index, in model order
+    /// (the root's parent is `None`); empty without a robot.
+    #[must_use]
+    pub fn robot_links(&self) -> Vec<(String, Option<usize>)> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        let model = robot.model();
+        model.links().iter().map(|l| (l.name.clone(), l.parent_joint.map(|j| model.joints()[j].parent_link))).collect()
+    }
+
+    /// Each link's frame in its parent link's frame now (the joint's transform at its
+    /// position), the root's in the SES frame, in model order: what a recording's link tree
+    /// moves by.
+    #[must_use]
+    pub fn link_local_poses(&self) -> Vec<Isometry3<f64>> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        let model = robot.model();
+        let q = robot.joint_positions();
+        let ses_from_base = self.ses_from_base();
+        model
+            .links()
+            .iter()
+            .map(|l| match l.parent_joint {
+                Some(j) => model.joints()[j].parent_from_child(q[j]),
+                None => ses_from_base,
+            })
+            .collect()
+    }
+
+    /// The robot's visual geometry (the URDF's `<visual>` meshes, read from disk now, and
+    /// primitives, with their materials' colours), for a recording; `None` without a robot.
+    #[must_use]
+    pub fn robot_visuals(&self) -> Option<crate::robot::Visuals> {
+        self.robot.as_ref().map(|r| r.model().visuals())
+    }
+
+    /// Every SPM's mount: its name, the index of its link (model order), its frame in the
+    /// link, its full field-of-view angle (deg) and range (m).
+    #[must_use]
+    pub fn sensor_mounts(&self) -> Vec<(String, usize, Isometry3<f64>, f64, f64)> {
+        let Some(robot) = &self.robot else { return Vec::new() };
+        self.spms
+            .iter()
+            .filter_map(|s| {
+                let link = robot.model().link_index(&s.spec.link).ok()?;
+                Some((s.spec.name.clone(), link, s.link_from_sensor, s.spec.fov, s.spec.range))
+            })
+            .collect()
+    }
+
     /// Names of the robot's links, in model order.
     #[must_use]
     pub fn link_names(&self) -> Vec<&str> {

@@ -11,6 +11,7 @@ mod mesh;
 mod model;
 mod sanitize;
 mod sim;
+mod visual;
 
 pub use error::{LoadWarning, RobotError};
 pub use model::{
@@ -18,3 +19,4 @@ pub use model::{
     ShapeSource,
 };
 pub use sim::{RobotMode, SimRobot, SimRobotOptions};
+pub use visual::{LinkVisual, VisualGeometry, VisualMesh, Visuals};
