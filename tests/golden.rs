@@ -50,7 +50,7 @@ fn check(path: &str, expected: &str) {
 
 #[test]
 fn the_demo_scenarios_stream_is_unchanged() {
-    check("scenarios/demo.toml", "f74cce8e6e661d8717deb98553c1ebf9326aed5b9967ac5a609255e6d6ddb0c8");
+    check("scenarios/demo.toml", "34ad051523c908f94a9538870dfcce7bca4071b7c733acd3685d3c12bf388768");
 }
 
 #[test]

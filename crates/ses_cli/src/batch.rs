@@ -153,10 +153,22 @@ pub fn batch(args: &BatchArgs) -> Result<(), Failure> {
             .with_context(|| format!("{}: cannot create the output folder", dir.display()))
             .map_err(Failure::BadInput)?;
     }
-    let domes = scenarios
-        .iter()
-        .map(|s| Dome::new(s.ses.frequency).map(Arc::new).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}"))))
-        .collect::<Result<Vec<_>, _>>()?;
+    // One dome per frequency, shared by every point that has it.
+    let mut by_frequency: std::collections::BTreeMap<u32, Arc<Dome>> = std::collections::BTreeMap::new();
+    let mut domes = Vec::with_capacity(scenarios.len());
+    for s in &scenarios {
+        let frequency = s.ses.frequency;
+        let dome = match by_frequency.get(&frequency.get()) {
+            Some(dome) => Arc::clone(dome),
+            None => {
+                let dome =
+                    Arc::new(Dome::new(frequency).map_err(|e| Failure::BadInput(anyhow!("ses.frequency: {e}")))?);
+                by_frequency.insert(frequency.get(), Arc::clone(&dome));
+                dome
+            }
+        };
+        domes.push(dome);
+    }
     let with_grid = !grid.axes.is_empty();
     let bar = seeds_bar(mine.len(), &base.scenario.name, args.quiet);
     let records = ses_sim::par::par_map(mine.len(), jobs, |k| {
@@ -286,7 +298,7 @@ fn merge(paths: &[PathBuf]) -> Result<(), Failure> {
         shards.push((path, file));
     }
     let (first_path, first) = &shards[0];
-    let mut seen: Vec<Option<&Path>> = vec![None; first.shard_count as usize];
+    let mut seen: std::collections::BTreeMap<u32, &Path> = std::collections::BTreeMap::new();
     for (path, file) in &shards {
         if file.digest != first.digest || file.shard_count != first.shard_count {
             return Err(bad(anyhow!(
@@ -295,10 +307,10 @@ fn merge(paths: &[PathBuf]) -> Result<(), Failure> {
                 path.display()
             )));
         }
-        let slot = seen
-            .get_mut(file.shard_index as usize)
-            .ok_or_else(|| bad(anyhow!("{}: shard {} of {}", path.display(), file.shard_index, file.shard_count)))?;
-        if let Some(other) = slot {
+        if file.shard_index >= file.shard_count {
+            return Err(bad(anyhow!("{}: shard {} of {}", path.display(), file.shard_index, file.shard_count)));
+        }
+        if let Some(other) = seen.insert(file.shard_index, path) {
             return Err(bad(anyhow!(
                 "shard {}/{} is given twice: {} and {}",
                 file.shard_index,
@@ -307,16 +319,17 @@ fn merge(paths: &[PathBuf]) -> Result<(), Failure> {
                 path.display()
             )));
         }
-        *slot = Some(path);
     }
-    let missing: Vec<String> = seen
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.is_none())
-        .map(|(i, _)| format!("{i}/{}", first.shard_count))
-        .collect();
-    if !missing.is_empty() {
-        return Err(bad(anyhow!("missing shards: {} (run them, or give their folders)", missing.join(", "))));
+    if seen.len() != first.shard_count as usize {
+        // Named up to a point: a count edited to billions must not list them all.
+        let missing: Vec<String> = (0..first.shard_count)
+            .filter(|i| !seen.contains_key(i))
+            .take(20)
+            .map(|i| format!("{i}/{}", first.shard_count))
+            .collect();
+        let more = first.shard_count as usize - seen.len() - missing.len();
+        let more = if more > 0 { format!(" and {more} more") } else { String::new() };
+        return Err(bad(anyhow!("missing shards: {}{more} (run them, or give their folders)", missing.join(", "))));
     }
     let mut records: Vec<TrialRecord> = shards.iter().flat_map(|(_, f)| f.trials.iter().cloned()).collect();
     records.sort_by_key(|r| r.index);
@@ -352,23 +365,30 @@ fn report(batch: &BatchFile, records: &[TrialRecord]) -> Result<(), Failure> {
     }
     for r in records {
         if let Some(e) = &r.error {
-            errln!("seed {} failed: {e}", r.seed);
+            let label = batch.points.get(r.point).map_or("", String::as_str);
             if batch.grid.is_empty() {
+                errln!("seed {} failed: {e}", r.seed);
                 errln!("  reproduce: ses run {} --seed {}", batch.scenario_path, r.seed);
+                failed.push(format!("seed {}", r.seed));
             } else {
-                errln!("  reproduce: ses run {} --seed {} with {}", batch.scenario_path, r.seed, batch.points[r.point]);
+                errln!("grid point {} ({label}), seed {} failed: {e}", r.point, r.seed);
+                errln!("  reproduce: ses run {} --seed {} with {label}", batch.scenario_path, r.seed);
+                failed.push(format!("point {} seed {}", r.point, r.seed));
             }
-            failed.push(r.seed);
         }
     }
     if !failed.is_empty() {
-        return Err(Failure::Run(anyhow!("{} of {} runs failed: seeds {failed:?}", failed.len(), records.len())));
+        return Err(Failure::Run(anyhow!("{} of {} runs failed: {}", failed.len(), records.len(), failed.join(", "))));
     }
     Ok(())
 }
 
 fn print_summary(title: &str, runs: &[(Counts, f64)]) {
-    let n = runs.len().max(1) as f64;
+    if runs.is_empty() {
+        outln!("{title}: 0 seeds (every run failed)");
+        return;
+    }
+    let n = runs.len() as f64;
     let stat = |f: &dyn Fn(&(Counts, f64)) -> f64| -> (f64, f64, f64) {
         let values: Vec<f64> = runs.iter().map(f).collect();
         let mean = values.iter().sum::<f64>() / n;

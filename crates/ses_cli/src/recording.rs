@@ -146,6 +146,7 @@ impl Recording {
                 }
             }
             // A link the URDF draws with nothing is drawn by its collision shapes.
+            let drawn: Vec<bool> = per_link.iter().map(|&n| n > 0).collect();
             let names = sim.link_names().iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
             for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
                 let Some(index) = names.iter().position(|n| *n == link) else { continue };
@@ -157,9 +158,10 @@ impl Recording {
                 };
                 let shape_index = name.rsplit('#').next().and_then(|i| i.parse().ok()).unwrap_or(0);
                 self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
-                if per_link[index] == 0 {
+                if !drawn[index] {
+                    let visual = next(&mut per_link, index);
                     self.recorder
-                        .log_link_visual(index, 0, &link_from_drawn, VisualShape::Shape(shape), None)
+                        .log_link_visual(index, visual, &link_from_drawn, VisualShape::Shape(shape), None)
                         .map_err(err)?;
                 }
             }

@@ -358,6 +358,15 @@ fn batch_shards_merge_to_the_unsharded_statistics() {
     ]);
     assert_eq!(mixed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&mixed.stderr).contains("from different batches"), "{mixed:?}");
+    // A shard count edited to billions is refused without listing (or allocating) them all.
+    let edited = dir.join("edited.json");
+    let text =
+        std::fs::read_to_string(shard_file(0)).unwrap().replace("\"shard_count\": 5", "\"shard_count\": 4000000000");
+    std::fs::write(&edited, text).unwrap();
+    let huge = ses(&["batch", "merge", edited.to_str().unwrap()]);
+    assert_eq!(huge.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&huge.stderr);
+    assert!(stderr.contains("missing shards: 1/4000000000") && stderr.contains("more"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

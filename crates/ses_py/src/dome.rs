@@ -89,7 +89,8 @@ impl PyDome {
             let mut out = Vec::with_capacity(az.len());
             let mut hint = None;
             for (i, (&a, &e)) in az.iter().zip(&el).enumerate() {
-                let direction = ses_dome::unit_from_az_el(a, e);
+                // As the scalar call (`nearest_az_el`) does: elevations beyond the poles clamp.
+                let direction = ses_dome::unit_from_az_el(a, e.clamp(-90.0, 90.0));
                 let found = match hint {
                     Some(h) => dome.nearest_from(h, &direction, metric),
                     None => dome.nearest(&direction, metric),

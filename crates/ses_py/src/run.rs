@@ -121,7 +121,9 @@ impl PyScenario {
     /// Pickling (Dask, multiprocessing): as TOML text and its path.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let this = slf.get();
-        let args = (this.scenario.to_toml(), this.scenario.path.display().to_string());
+        // Absolute, so that a worker in another folder resolves the robot's files the same.
+        let path = std::path::absolute(&this.scenario.path).unwrap_or_else(|_| this.scenario.path.clone());
+        let args = (this.scenario.to_toml(), path.display().to_string());
         Ok((slf.get_type().getattr("from_toml")?, args.into_pyobject(slf.py())?))
     }
 }
@@ -230,8 +232,16 @@ impl PyRun {
     /// steps there first; an earlier `t` keeps its detection time), else now. A value the
     /// SES refuses becomes a `rejected` line of the stream, as an SPM's would.
     fn post(&mut self, event: &Bound<'_, PyAny>) -> PyResult<()> {
-        let now = self.get()?.now();
+        let (now, end) = {
+            let run = self.get()?;
+            (run.now(), run.duration())
+        };
         let (t, input) = event_input(event, Some(now))?;
+        if !t.is_finite() || t > end {
+            return Err(UsageError::new_err(format!(
+                "event t = {t}: expected a time within the run (it ends at {end} s)"
+            )));
+        }
         let run = self.get_mut()?;
         run.post_at(t, input, &mut NoObserver).map_err(|e| run_error(&e))
     }

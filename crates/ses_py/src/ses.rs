@@ -401,7 +401,9 @@ impl PySes {
     ///
     /// `errors="raise"` (default): the whole batch is checked first, and if any event would
     /// be refused nothing is posted and EventRejected (or UsageError) names the first.
-    /// `errors="skip"`: refused events are counted in `rejected` and get id -1.
+    /// `errors="skip"`: events the SES refuses are counted in `rejected` and get id -1, as do
+    /// events at a time before the clock (not counted: that is the caller's clock, not an
+    /// SPM's report). A dict that is not an event raises in both modes.
     /// Returns the ids as an int64 array.
     #[pyo3(signature = (events = None, *, t = None, az = None, el = None, spm = None, sensor = None,
         confidence = None, latency = None, age_limit = None, identifier = None, errors = "raise"))]

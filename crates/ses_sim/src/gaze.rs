@@ -61,13 +61,23 @@ pub(crate) fn chains(
     head: &HeadSpec,
     spms: &[SpmSpec],
 ) -> Result<Vec<HeadChain>, (String, String)> {
-    // (field, joints, camera link, optical axis, camera frame in the camera link)
-    type Spec = (String, Vec<String>, Option<String>, OpticalAxis, Isometry3<f64>);
+    // (field of the joints, field of the camera, joints, camera link, optical axis, camera
+    // frame in the camera link)
+    type Spec = (Vec<String>, String, Vec<String>, Option<String>, OpticalAxis, Isometry3<f64>);
     let mut specs: Vec<Spec> = Vec::new();
     for (i, c) in head.chain.iter().enumerate() {
+        let has_frame = c.camera_offset != [0.0; 3] || c.camera_rpy != [0.0; 3] || c.optical_axis.is_some();
+        if c.camera.is_none() && has_frame {
+            return Err((
+                format!("robot.head.chain[{i}].camera"),
+                "is not given, but camera_offset, camera_rpy or optical_axis is: they place a camera frame in the `camera` link, so name it".into(),
+            ));
+        }
         let extra = crate::sim::iso_from(&c.camera_offset, &c.camera_rpy);
+        let field = format!("robot.head.chain[{i}]");
         specs.push((
-            format!("robot.head.chain[{i}]"),
+            c.joints.iter().map(|_| format!("{field}.joints")).collect(),
+            format!("{field}.camera"),
             c.joints.clone(),
             c.camera.clone(),
             c.optical_axis.unwrap_or(head.optical_axis),
@@ -92,7 +102,8 @@ pub(crate) fn chains(
     }
     for (i, (pan, tilt)) in head.pan.iter().zip(&head.tilt).enumerate() {
         specs.push((
-            format!("robot.head (pair {i})"),
+            vec![format!("robot.head.pan[{i}]"), format!("robot.head.tilt[{i}]")],
+            format!("robot.head.camera[{i}]"),
             vec![pan.clone(), tilt.clone()],
             head.camera.get(i).cloned(),
             head.optical_axis,
@@ -100,26 +111,37 @@ pub(crate) fn chains(
         ));
     }
     let mut out = Vec::with_capacity(specs.len());
-    for (field, names, camera, axis, extra) in specs {
+    for (fields, camera_field, names, camera, axis, extra) in specs {
         if names.is_empty() {
+            let field = camera_field.trim_end_matches(".camera");
             return Err((format!("{field}.joints"), "is empty: expected the joints that turn the head".into()));
         }
         let mut joints = Vec::with_capacity(names.len());
-        for name in &names {
-            let j = model.joint_index(name).map_err(|e| (format!("{field}.joints"), e.to_string()))?;
+        for (name, field) in names.iter().zip(&fields) {
+            let j = model.joint_index(name).map_err(|e| (field.clone(), e.to_string()))?;
             let kind = model.joints()[j].kind;
             if !matches!(kind, JointKind::Revolute | JointKind::Continuous) {
                 return Err((
-                    format!("{field}.joints"),
+                    field.clone(),
                     format!("joint `{name}` is {kind:?}: expected a revolute or continuous joint that turns the head"),
                 ));
             }
             joints.push(j);
         }
-        let last = *joints.last().unwrap_or(&0);
+        // The most distal joint: the one whose child every other joint of the chain moves.
+        let distal = joints.iter().copied().find(|&j| {
+            let child = model.joints()[j].child_link;
+            joints.iter().all(|&k| k == j || moves(model, k, child))
+        });
+        let Some(last) = distal else {
+            return Err((
+                fields[0].clone(),
+                format!("joints {names:?} are not on one chain from the SES frame outwards: each must carry the next"),
+            ));
+        };
         let (camera_link, link_from_camera) = match &camera {
             Some(link) => {
-                let l = model.link_index(link).map_err(|e| (format!("{field}.camera"), e.to_string()))?;
+                let l = model.link_index(link).map_err(|e| (camera_field.clone(), e.to_string()))?;
                 (l, extra * axis_to_x(axis))
             }
             None => {
@@ -127,17 +149,17 @@ pub(crate) fn chains(
                 let spm = spms.iter().filter(|s| s.needs_gaze).find(mounted).or_else(|| spms.iter().find(mounted));
                 match spm {
                     Some(s) => (
-                        model.link_index(&s.link).map_err(|e| (format!("{field}.camera"), e.to_string()))?,
+                        model.link_index(&s.link).map_err(|e| (camera_field.clone(), e.to_string()))?,
                         crate::sim::iso_from(&s.offset, &s.rpy),
                     ),
                     None => (model.joints()[last].child_link, extra * axis_to_x(axis)),
                 }
             }
         };
-        for (&j, name) in joints.iter().zip(&names) {
+        for ((&j, name), field) in joints.iter().zip(&names).zip(&fields) {
             if !moves(model, j, camera_link) {
                 return Err((
-                    format!("{field}.joints"),
+                    field.clone(),
                     format!(
                         "joint `{name}` does not move the camera link `{}`: list joints on the way from the SES frame to the camera",
                         model.links()[camera_link].name
@@ -167,6 +189,73 @@ fn pointing_error(a: &Vector3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
     }
 }
 
+/// Positions of every chain's joints that point each camera's optical axis at `target` (base
+/// frame), within the joints' limits, starting from `q` (every joint's position; joints in
+/// no chain stay where they are). Chains that share joints (two eyes on one neck, two heads on
+/// one waist) are solved together, as one least-squares problem over all their errors. The
+/// best reachable pointing when the target is out of reach. Returns `(joint, position)`.
+pub(crate) fn solve(chains: &[HeadChain], model: &RobotModel, q: &[f64], target: &Point3<f64>) -> Vec<(usize, f64)> {
+    const ITERATIONS: usize = 40;
+    const STEP_RAD: f64 = 1e-6;
+    const DAMPING: f64 = 0.05;
+    const TOLERANCE_RAD: f64 = 1e-5;
+    let mut joints: Vec<usize> = chains.iter().flat_map(|c| c.joints.iter().copied()).collect();
+    joints.sort_unstable();
+    joints.dedup();
+    let mut x = q.to_vec();
+    for &j in &joints {
+        x[j] = model.joints()[j].clamp(x[j]);
+    }
+    let (m, n) = (3 * chains.len(), joints.len());
+    if m == 0 || n == 0 {
+        return Vec::new();
+    }
+    let errors = |x: &[f64]| -> DVector<f64> {
+        DVector::from_iterator(
+            m,
+            chains.iter().flat_map(|c| {
+                let e = c.error(model, x, target);
+                [e.x, e.y, e.z]
+            }),
+        )
+    };
+    for _ in 0..ITERATIONS {
+        let e = errors(&x);
+        if chains.iter().enumerate().all(|(i, _)| e.rows(3 * i, 3).norm() < TOLERANCE_RAD) {
+            break;
+        }
+        let mut jacobian = DMatrix::<f64>::zeros(m, n);
+        for (col, &j) in joints.iter().enumerate() {
+            let saved = x[j];
+            x[j] = saved + STEP_RAD;
+            let moved = errors(&x);
+            x[j] = saved;
+            jacobian.set_column(col, &((moved - &e) / STEP_RAD));
+        }
+        // dq = -J^T (J J^T + lambda^2 I)^-1 e
+        let jjt = &jacobian * jacobian.transpose() + DMatrix::<f64>::identity(m, m) * (DAMPING * DAMPING);
+        let Some(inverse) = jjt.try_inverse() else { break };
+        let step: DVector<f64> = -(jacobian.transpose() * (inverse * &e));
+        let mut largest = 0.0_f64;
+        for (col, &j) in joints.iter().enumerate() {
+            // At most a quarter turn an iteration: far targets converge without overshoot.
+            let delta = step[col].clamp(-std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_4);
+            let next = model.joints()[j].clamp(x[j] + delta);
+            largest = largest.max((next - x[j]).abs());
+            x[j] = next;
+        }
+        if largest < 1e-9 {
+            break;
+        }
+    }
+    joints.iter().map(|&j| (j, x[j])).collect()
+}
+
+/// Whether any chain's joints move link `link` (the SES frame must not turn with the head).
+pub(crate) fn moved_by_chains(chains: &[HeadChain], model: &RobotModel, link: usize) -> Option<usize> {
+    chains.iter().flat_map(|c| c.joints.iter().copied()).find(|&j| moves(model, j, link))
+}
+
 impl HeadChain {
     /// The camera frame in the base frame for joint positions `q` (every joint of the model).
     fn camera(&self, model: &RobotModel, q: &[f64]) -> Isometry3<f64> {
@@ -182,52 +271,6 @@ impl HeadChain {
             return Vector3::zeros();
         }
         pointing_error(&axis, &(to_target / norm))
-    }
-
-    /// Positions of the chain's joints (in its order) that point the camera's optical axis at
-    /// `target` (base frame), within the joints' limits, starting from `q` (every joint's
-    /// position; the joints outside the chain stay where they are). The best reachable
-    /// pointing when the target is out of reach.
-    pub(crate) fn solve(&self, model: &RobotModel, q: &[f64], target: &Point3<f64>) -> Vec<f64> {
-        const ITERATIONS: usize = 40;
-        const STEP_RAD: f64 = 1e-6;
-        const DAMPING: f64 = 0.05;
-        const TOLERANCE_RAD: f64 = 1e-5;
-        let mut x = q.to_vec();
-        for &j in &self.joints {
-            x[j] = model.joints()[j].clamp(x[j]);
-        }
-        let n = self.joints.len();
-        for _ in 0..ITERATIONS {
-            let e = self.error(model, &x, target);
-            if e.norm() < TOLERANCE_RAD {
-                break;
-            }
-            let mut jacobian = DMatrix::<f64>::zeros(3, n);
-            for (col, &j) in self.joints.iter().enumerate() {
-                let saved = x[j];
-                x[j] = saved + STEP_RAD;
-                let moved = self.error(model, &x, target);
-                x[j] = saved;
-                jacobian.set_column(col, &((moved - e) / STEP_RAD));
-            }
-            // dq = -J^T (J J^T + lambda^2 I)^-1 e
-            let jjt = &jacobian * jacobian.transpose() + DMatrix::<f64>::identity(3, 3) * (DAMPING * DAMPING);
-            let Some(inverse) = jjt.try_inverse() else { break };
-            let step: DVector<f64> = -(jacobian.transpose() * (inverse * DVector::from_column_slice(e.as_slice())));
-            let mut moved = 0.0_f64;
-            for (col, &j) in self.joints.iter().enumerate() {
-                // At most a quarter turn an iteration: far targets converge without overshoot.
-                let delta = step[col].clamp(-std::f64::consts::FRAC_PI_4, std::f64::consts::FRAC_PI_4);
-                let next = model.joints()[j].clamp(x[j] + delta);
-                moved = moved.max((next - x[j]).abs());
-                x[j] = next;
-            }
-            if moved < 1e-9 {
-                break;
-            }
-        }
-        self.joints.iter().map(|&j| x[j]).collect()
     }
 
     /// The angle between the camera's optical axis and the direction to `target` (base

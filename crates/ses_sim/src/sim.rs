@@ -322,6 +322,19 @@ impl Simulation {
                 .map_err(|source| SimError::Robot { field: "robot.ses_frame".into(), source })?;
             chains = crate::gaze::chains(sim_robot.model(), &spec.head, &spec.spm)
                 .map_err(|(field, message)| SimError::World { field, message })?;
+            if spec.head.controller != HeadController::Fixed
+                && let Ok(ses_link) = sim_robot.model().link_index(&spec.ses_frame)
+                && let Some(j) = crate::gaze::moved_by_chains(&chains, sim_robot.model(), ses_link)
+            {
+                return Err(SimError::World {
+                    field: "robot.ses_frame".into(),
+                    message: format!(
+                        "link `{}` is turned by the head joint `{}`: the SES frame must not move with the head it steers (put it on a link before the head's joints, or set [robot.head] controller = \"fixed\")",
+                        spec.ses_frame,
+                        sim_robot.model().joints()[j].name
+                    ),
+                });
+            }
             for (i, script) in spec.script.iter().enumerate() {
                 sim_robot
                     .joint_position(&script.joint)
@@ -466,13 +479,15 @@ impl Simulation {
         let Some(broken) = self.robot.take() else { return };
         let model = broken.model().clone();
         let mode = broken.mode();
+        let world_from_base = broken.world_from_base();
         let targets: Vec<(String, f64)> = model
             .joints()
             .iter()
             .filter_map(|j| broken.joint_target(&j.name).ok().map(|t| (j.name.clone(), t)))
             .collect();
         broken.remove_from(&mut self.world);
-        let options = SimRobotOptions { mode, ..SimRobotOptions::default() };
+        // Put back where it stood ([robot.pose]), not at the world's origin.
+        let options = SimRobotOptions { mode, world_from_base, ..SimRobotOptions::default() };
         if let Ok(mut robot) = SimRobot::new(model, &mut self.world, &options) {
             for (name, target) in targets {
                 if target.is_finite() {
@@ -806,6 +821,9 @@ impl Simulation {
         let el = quantise((el + el_noise).clamp(-90.0, 90.0), spm.resolution_deg).clamp(-90.0, 90.0);
         let measured = ses_core::frames::known_range(ses_from_sensor, &Point3::from(unit_from_az_el(az, el) * range));
         let (az_ses, el_ses) = az_el_from_unit(&measured.coords);
+        // The range of the point the event stands for, from the SES frame's origin (as its
+        // direction is), not from the sensor.
+        let range = measured.coords.norm();
         let mut tags = spm.spec.tags.clone();
         let mut identifier = None;
         let mut source_name = None;
@@ -892,20 +910,19 @@ impl Simulation {
                 }
             }
         }
-        for chain in chains {
-            let solution = chain.solve(robot.model(), &q, &target);
-            // A deadband: sub-degree changes (a focus whose events' ranges vary) would keep a
-            // dynamic robot awake, re-solving its whole multibody every step.
-            let unchanged =
-                chain.names.iter().zip(&solution).all(|(name, &goal)| {
-                    robot.joint_target(name).is_ok_and(|now| (now - goal).abs() < HEAD_DEADBAND_RAD)
-                });
-            if unchanged {
-                continue;
-            }
-            for (name, &goal) in chain.names.iter().zip(&solution) {
-                let _ = robot.set_joint_target(name, goal);
-            }
+        let solution = crate::gaze::solve(chains, robot.model(), &q, &target);
+        let goals: Vec<(String, f64)> =
+            solution.iter().map(|&(j, goal)| (robot.model().joints()[j].name.clone(), goal)).collect();
+        // A deadband: sub-degree changes (a focus whose events' ranges vary) would keep a
+        // dynamic robot awake, re-solving its whole multibody every step.
+        let unchanged = goals
+            .iter()
+            .all(|(name, goal)| robot.joint_target(name).is_ok_and(|now| (now - goal).abs() < HEAD_DEADBAND_RAD));
+        if unchanged {
+            return;
+        }
+        for (name, goal) in &goals {
+            let _ = robot.set_joint_target(name, *goal);
         }
     }
 

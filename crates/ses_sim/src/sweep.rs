@@ -136,8 +136,13 @@ impl Grid {
         let mut points: usize = 1;
         for (key, values) in grid {
             let toml::Value::Array(values) = values else {
+                // `binding.t_b = [...]` unquoted is a table `binding` holding `t_b`.
+                let hint = match values.as_table().and_then(|t| t.keys().next()) {
+                    Some(inner) => format!(" (a dotted field is one quoted key: \"{key}.{inner}\" = [...])"),
+                    None => String::new(),
+                };
                 return Err(invalid(format!(
-                    "grid.\"{key}\" is not a list (found {}): expected a list of values",
+                    "grid.\"{key}\" is not a list (found {}): expected a list of values{hint}",
                     values.type_str()
                 )));
             };
@@ -282,6 +287,7 @@ mod tests {
         let err = |text: &str| Grid::parse(text, Path::new("g.toml")).expect_err(text).to_string();
         assert!(err("a = [1]").contains("unknown key `a`") || err("a = [1]").contains("no [grid]"));
         assert!(err("[grid]\na = 1\n").contains("grid.\"a\" is not a list (found integer)"));
+        assert!(err("[grid]\nbinding.t_b = [1.0]\n").contains("\"binding.t_b\" = [...]"), "unquoted dotted key");
         assert!(err("[grid]\na = []\n").contains("is empty"));
         assert!(err("[grid]\na = [1\n").starts_with("g.toml: "));
         assert!(err("[grid]\na = [1]\n[other]\n").contains("unknown key `other`"));

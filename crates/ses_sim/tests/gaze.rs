@@ -320,3 +320,86 @@ controller = "fixed"
         assert!(up.z > 0.999, "{mode}: the SES frame's z is {up:?} in the world");
     }
 }
+
+/// Two eyes on one neck and waist: the chains share joints and are solved together, so each
+/// camera points at the focus (solved one by one, the second would undo the first's waist).
+/// The joints may be listed in any order, and the chain order does not matter.
+#[test]
+fn chains_that_share_joints_are_solved_together() {
+    let dir = tempfile::tempdir().unwrap();
+    let inertial =
+        r#"<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    let urdf = format!(
+        r#"<?xml version="1.0"?>
+<robot name="two_eyes">
+  <link name="pelvis">{inertial}</link>
+  <link name="torso">{inertial}</link>
+  <joint name="waist" type="revolute"><parent link="pelvis"/><child link="torso"/><origin xyz="0 0 0.2"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="50" velocity="2"/></joint>
+  <link name="head">{inertial}</link>
+  <joint name="neck" type="revolute"><parent link="torso"/><child link="head"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 -1 0"/><limit lower="-0.6" upper="0.6" effort="50" velocity="2"/></joint>
+  <link name="l_eye">{inertial}</link>
+  <joint name="l_eye_pan" type="revolute"><parent link="head"/><child link="l_eye"/><origin xyz="0.08 0.05 0.05"/>
+    <axis xyz="0 0 1"/><limit lower="-0.5" upper="0.5" effort="5" velocity="4"/></joint>
+  <link name="r_eye">{inertial}</link>
+  <joint name="r_eye_pan" type="revolute"><parent link="head"/><child link="r_eye"/><origin xyz="0.08 -0.05 0.05"/>
+    <axis xyz="0 0 1"/><limit lower="-0.5" upper="0.5" effort="5" velocity="4"/></joint>
+</robot>
+"#
+    );
+    std::fs::write(dir.path().join("two_eyes.urdf"), urdf).unwrap();
+    let text = r#"
+[scenario]
+name = "two-eyes"
+duration = 10.0
+[robot]
+urdf = "two_eyes.urdf"
+ses_frame = "pelvis"
+[[robot.head.chain]]
+joints = ["l_eye_pan", "neck", "waist"]
+camera = "l_eye"
+[[robot.head.chain]]
+joints = ["waist", "neck", "r_eye_pan"]
+camera = "r_eye"
+"#;
+    let mut sim = Simulation::new(&scenario(text, dir.path()), 1).unwrap();
+    let mut t = 0.0;
+    for (az, el, range) in [(60.0, 15.0, 1.5), (-40.0, -10.0, 3.0)] {
+        sim.on_focus_at(Some(&focus(az, el)), Some(range));
+        t = run_for(&mut sim, t, 3.0);
+        let target = Point3::from(unit_from_az_el(az, el) * range);
+        let errors = sim.gaze_error_deg(&target);
+        assert_eq!(errors.len(), 2);
+        for (eye, error) in errors.iter().enumerate() {
+            assert!(*error < 1.0, "eye {eye} points {error:.2} deg off ({az}, {el}, {range} m)");
+        }
+    }
+}
+
+/// Set-ups the controller cannot work with are refused at load, by field: joints that are not
+/// one chain, a camera frame given without its camera link, an SES frame the head turns.
+#[test]
+fn head_set_ups_that_cannot_aim_are_refused() {
+    let base = "[scenario]\nname = \"bad\"\nduration = 1.0\n[robot]\nurdf = \"robots/isac.urdf\"\n";
+    for (extra, wanted) in [
+        ("[[robot.head.chain]]\njoints = [\"l_pan\", \"r_tilt\"]\n", "not on one chain"),
+        (
+            "[[robot.head.chain]]\njoints = [\"l_pan\", \"l_tilt\"]\noptical_axis = \"z\"\n",
+            "robot.head.chain[0].camera",
+        ),
+        ("ses_frame = \"l_camera_link\"\n[robot.head]\npan = [\"l_pan\"]\ntilt = [\"l_tilt\"]\n", "robot.ses_frame"),
+        ("[robot.head]\npan = [\"l_pan\"]\ntilt = [\"nope\"]\n", "robot.head.tilt[0]"),
+    ] {
+        let text = format!("{base}{extra}");
+        let err = Simulation::new(&scenario(&text, &repo()), 1).err().unwrap().to_string();
+        assert!(err.contains(wanted), "{extra}: {err}");
+    }
+    // A chain listed from the camera inwards aims as well as one listed outwards.
+    let text = format!("{base}[[robot.head.chain]]\njoints = [\"l_tilt\", \"l_pan\"]\ncamera = \"l_camera_link\"\n");
+    let mut sim = Simulation::new(&scenario(&text, &repo()), 1).unwrap();
+    sim.on_focus_at(Some(&focus(30.0, 10.0)), None);
+    run_for(&mut sim, 0.0, 3.0);
+    let error = sim.gaze_error_deg(&Point3::from(unit_from_az_el(30.0, 10.0) * 1000.0))[0];
+    assert!(error < 1.0, "reversed chain points {error:.2} deg off");
+}

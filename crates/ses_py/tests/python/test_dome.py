@@ -58,3 +58,9 @@ def test_bad_arguments_raise():
         dome.nearest([1.0, 2.0], [0.0])
     with pytest.raises(eg.UsageError, match="direction 1"):
         dome.nearest([1.0, float("nan")], [0.0, 0.0])
+
+
+def test_elevations_beyond_the_poles_clamp_alike():
+    dome = eg.Dome(8)
+    assert list(dome.nearest([0.0, 30.0], [100.0, -95.0])) == [dome.nearest(0.0, 100.0), dome.nearest(30.0, -95.0)]
+    assert dome.nearest(0.0, 100.0) == dome.nearest(0.0, 90.0)

@@ -75,6 +75,15 @@ def test_an_agent_acts_inside_a_run(scenario_path):
     assert lines.of_kind("task")[-1]["name"] == "find beacon"
 
 
+def test_an_agents_event_outside_the_run_is_refused(scenario_path):
+    run = eg.Run(scenario_path("two-events.toml"))
+    run.step_until(1.0)
+    for t in (float("inf"), float("nan"), 1e6):
+        with pytest.raises(eg.UsageError, match="within the run"):
+            run.post({"t": t, "spm": "agent", "sensor": "virtual", "az": 0.0})
+    assert run.now == 1.0, "nothing ran ahead"
+
+
 def test_scenarios_load_change_and_pickle(scenario_path, repo):
     import pickle
 

@@ -185,7 +185,8 @@ fn in_hand_position(base: &Scenario) -> Result<[f64; 3], ReportError> {
         .find(|(name, _)| name == "r_palm_proximity_link")
         .map(|(_, pose)| pose)
         .ok_or_else(|| ReportError::Setup("isac.urdf has no r_palm_proximity_link".into()))?;
-    let p = palm * Point3::new(0.05, 0.0, 0.0);
+    // In the world, where sources are placed (link poses are in the SES frame).
+    let p = sim.world_from_ses() * palm * Point3::new(0.05, 0.0, 0.0);
     Ok([p.x, p.y, p.z])
 }
 
