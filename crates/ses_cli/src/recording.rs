@@ -167,6 +167,9 @@ impl Recording {
             }
             self.warnings = visuals.warnings;
         }
+        if let Some((link, link_from_ses)) = sim.ses_frame_mount() {
+            self.recorder.log_ses_frame(link, &link_from_ses).map_err(err)?;
+        }
         for (name, link, link_from_sensor, fov, range) in sim.sensor_mounts() {
             self.recorder.log_sensor_mount(&name, link, &link_from_sensor, fov, range.min(2.0)).map_err(err)?;
         }

@@ -112,6 +112,7 @@ fn a_mesh_robots_recording_holds_its_meshes_and_moving_joints() {
     assert!(rows(head) > 1, "the neck yaw link moves: {} rows", rows(head));
     let leg = "robot/base_link/PELVIS_S/L_HIP_P_S/L_HIP_R_S/L_HIP_Y_S/L_KNEE_S";
     assert_eq!(rows(leg), 1, "a still joint is written once");
+    assert!(entities.contains_key("robot/base_link/ses_frame"), "the SES frame sits on its link");
     let sensor = entities.keys().find(|k| k.ends_with("/lcamera/sensors/face_detection"));
     assert!(sensor.is_some_and(|k| k.starts_with(head)), "the camera's detector sits on its link: {sensor:?}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -42,6 +42,8 @@ pub const VISUAL: &str = "visual";
 pub const COLLISION: &str = "collision";
 /// Path part under a link for the sensors mounted on it.
 pub const SENSORS: &str = "sensors";
+/// Path part under the SES frame's link for the SES frame's axes.
+pub const SES_FRAME: &str = "ses_frame";
 
 fn colour_of(rgba: Option<[f32; 4]>) -> rerun::Color {
     match rgba {
@@ -200,6 +202,24 @@ impl Recorder {
                 self.log_row(path, &[&transform as &dyn AsComponents, &mesh], true)
             }
         }
+    }
+
+    /// The SES frame's place on the robot, static at `<link>/ses_frame`: its axes (x forward,
+    /// y left, z up), placed by `link_from_ses` in link `link`, so a click on it says which
+    /// link carries the SES (the recording's world is that frame).
+    ///
+    /// # Errors
+    /// [`RecordError::Log`] when rerun refuses the row.
+    pub fn log_ses_frame(&mut self, link: usize, link_from_ses: &Isometry3<f64>) -> Result<(), RecordError> {
+        self.take_pending()?;
+        let Some(mut parts) = self.robot_paths.get(link).map(EntityPath::to_vec) else { return Ok(()) };
+        parts.push(EntityPathPart::new(SES_FRAME));
+        let Some(transform) = transform_of(link_from_ses) else {
+            self.stats.skipped_invalid += 1;
+            return Ok(());
+        };
+        let axes = TransformAxes3D::new(2.0 * SENSOR_AXIS_LENGTH);
+        self.log_row(&EntityPath::new(parts), &[&transform as &dyn AsComponents, &axes], true)
     }
 
     /// Frames the default blueprint's world view on a scene in the sphere at `centre` with

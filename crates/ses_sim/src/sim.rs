@@ -1062,6 +1062,14 @@ impl Simulation {
         self.robot.as_ref().map(|r| r.model().visuals())
     }
 
+    /// Where the SES frame is on the robot: its link's index (model order) and its frame in
+    /// that link; `None` without a robot.
+    #[must_use]
+    pub fn ses_frame_mount(&self) -> Option<(usize, Isometry3<f64>)> {
+        let link = self.robot.as_ref()?.model().link_index(&self.ses_frame).ok()?;
+        Some((link, self.link_from_ses))
+    }
+
     /// Every SPM's mount: its name, the index of its link (model order), its frame in the
     /// link, its full field-of-view angle (deg) and range (m).
     #[must_use]
