@@ -188,12 +188,14 @@ impl Default for SesOptions {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TemporalBinder {
-    /// The seed's k-th difference algorithm (Fig. 9).
+    /// The seed's k-th difference algorithm (Fig. 9) (default: spec 6 makes another binder
+    /// the default only once it measurably beats this one on the seed's own experiments).
+    #[default]
     Dissertation,
     /// The project's binder: latency-corrected detection times split into groups wherever
     /// consecutive times are further apart than their SPMs' latency jitter allows (capped by
-    /// `t_b`), and the group carrying most of the focus's salience wins (default).
-    #[default]
+    /// `t_b`), and the group carrying most of the focus's salience wins. It does not yet beat
+    /// the seed's binder on temporal binding, and binds nothing in the Lang experiment.
     Gated,
     /// No temporal step: every spatially bound event is bound.
     None,
@@ -227,7 +229,7 @@ pub struct AgeRule {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct BindingOptions {
-    /// Which temporal binder runs (default: "gated").
+    /// Which temporal binder runs (default: "dissertation", the seed's).
     pub temporal: TemporalBinder,
     /// Temporal binding threshold `T_B` in seconds (default: 3.0).
     pub t_b: f64,
@@ -247,7 +249,7 @@ pub struct BindingOptions {
 impl Default for BindingOptions {
     fn default() -> Self {
         Self {
-            temporal: TemporalBinder::Gated,
+            temporal: TemporalBinder::Dissertation,
             t_b: 3.0,
             min_share: 0.0,
             default_jitter: 0.1,
