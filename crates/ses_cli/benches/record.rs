@@ -1,7 +1,9 @@
 //! What `--rrd` costs (issue 4: at most twice the run without it): the 60-s demo run
 //! headlessly, without and with its Rerun recording, in the same process, so the ratio of
 //! the medians is the figure to report; and the same for a mesh robot (JVRC-1, 43 visual
-//! meshes, 60 s, when `bash robots/third-party/install.sh` has installed it).
+//! meshes, when `bash robots/third-party/install.sh` has installed it): its own scenario (two
+//! SPMs, a speaker: a run three times cheaper than the demo's), and the demo's world (the
+//! demo's sources, tasks and nine SPMs, mounted on JVRC-1's links) with JVRC-1 as the robot.
 //!
 //! `cargo bench -p ses_cli --bench record`
 
@@ -32,11 +34,41 @@ fn sixty_seconds(file: &str) -> Option<Scenario> {
     Some(s)
 }
 
+/// The demo's world with JVRC-1 in ISAC's place: the same SPMs, on JVRC-1's links (the IR
+/// sensors on its pelvis, turned as ISAC's face; the cameras' modules on its optical frames).
+fn demo_world_with_jvrc1() -> Option<Scenario> {
+    let mut demo = sixty_seconds("demo.toml")?;
+    let jvrc = sixty_seconds("robots/jvrc1.toml")?;
+    let mut robot = jvrc.robot.clone()?;
+    robot.urdf = jvrc.resolve(&robot.urdf);
+    robot.search_path = robot.search_path.iter().map(|p| jvrc.resolve(p)).collect();
+    robot.spm = demo.robot.as_ref()?.spm.clone();
+    for spm in &mut robot.spm {
+        let (link, rpy) = match spm.link.as_str() {
+            "ir_left60_link" => ("base_link", [0.0, 0.0, 60.0]),
+            "ir_left30_link" => ("base_link", [0.0, 0.0, 30.0]),
+            "ir_center_link" => ("base_link", [0.0, 0.0, 0.0]),
+            "ir_right30_link" => ("base_link", [0.0, 0.0, -30.0]),
+            "ir_right60_link" => ("base_link", [0.0, 0.0, -60.0]),
+            "l_camera_link" => ("lcamera", [0.0, -90.0, 0.0]),
+            "r_camera_link" => ("rcamera", [0.0, -90.0, 0.0]),
+            _ => ("base_link", spm.rpy),
+        };
+        spm.link = link.to_owned();
+        spm.rpy = rpy;
+    }
+    demo.robot = Some(robot);
+    Some(demo)
+}
+
 fn benches(c: &mut Criterion) {
     for (name, file) in [("demo_60s", "demo.toml"), ("jvrc1_meshes_60s", "robots/jvrc1.toml")] {
         if let Some(s) = sixty_seconds(file) {
             bench(c, name, &s);
         }
+    }
+    if let Some(s) = demo_world_with_jvrc1() {
+        bench(c, "demo_world_jvrc1_meshes_60s", &s);
     }
 }
 
