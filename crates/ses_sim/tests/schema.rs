@@ -11,7 +11,12 @@ use ses_sim::scenario::{Scenario, json_schema};
 fn scenario_files() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut files = Vec::new();
-    for dir in [root.join("scenarios"), root.join("scenarios/experiments"), root.join("tests/golden")] {
+    for dir in [
+        root.join("scenarios"),
+        root.join("scenarios/experiments"),
+        root.join("scenarios/robots"),
+        root.join("tests/golden"),
+    ] {
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "toml") {
