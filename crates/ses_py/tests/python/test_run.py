@@ -1,5 +1,6 @@
 import json
 import threading
+import time
 
 import pytest
 
@@ -133,6 +134,9 @@ def test_two_threads_run_two_scenarios_at_once(scenario_path):
     thread = threading.Thread(target=worker)
     thread.start()
     started.wait()
+    # Sleeping releases the GIL, so the worker enters its run; if the run held the GIL, this
+    # thread could not wake until the whole long run was over, and would find it finished.
+    time.sleep(0.2)
     short_results = [eg.run(short, seed=1).jsonl for _ in range(3)]
     long_still_running = thread.is_alive()
     thread.join()
