@@ -64,6 +64,8 @@ pub const FOCUS_ARROW_LENGTH: f64 = 1.35;
 /// Simulated seconds between rows of the live event points at most, when no scan writes them:
 /// re-logging every live point at every registration cost a sixth of a recorded run.
 pub const EVENT_ROWS_EVERY_SECS: f64 = 0.1;
+/// Shortest time between two rows of one event-count series, seconds.
+pub const COUNT_ROWS_EVERY_SECS: f64 = 0.5;
 /// Length of the axes drawn at each sensor's frame, metres.
 pub const SENSOR_AXIS_LENGTH: f32 = 0.15;
 /// Radius of the binding's line strip.
@@ -280,6 +282,8 @@ pub struct Recorder {
     last_binding: Option<Vec<EventId>>,
     named_series: BTreeSet<String>,
     last_counts: BTreeMap<String, u64>,
+    /// Per count series: the time of its last row, and a newer count not yet written.
+    count_rows: BTreeMap<String, (f64, Option<u64>, EntityPath)>,
     frusta: BTreeMap<String, (f64, f64)>,
     /// Entity path of each robot link ([`Recorder::set_robot`]).
     robot_paths: Vec<EntityPath>,
@@ -368,6 +372,7 @@ impl Recorder {
             last_binding: None,
             named_series: BTreeSet::new(),
             last_counts: BTreeMap::new(),
+            count_rows: BTreeMap::new(),
             frusta: BTreeMap::new(),
             robot_paths: Vec::new(),
             robot_transforms: Vec::new(),
@@ -713,7 +718,10 @@ impl Recorder {
     }
 
     /// One point of each modality's event-count series, `plots/events/<modality>`, for the
-    /// modalities whose count changed since the last call.
+    /// modalities whose count changed since the last call, at most one every
+    /// [`COUNT_ROWS_EVERY_SECS`] per series (a newer count waits for the next call after that,
+    /// and the last one is written by [`Recorder::finish`]): a count changes with every event,
+    /// and a row per change cost as much as the rest of a scan's rows.
     ///
     /// # Errors
     /// [`RecordError::Log`] when rerun refuses a row.
@@ -730,8 +738,16 @@ impl Recorder {
             }
             // A count only changes when an event arrives: a row then, not every scan.
             if self.last_counts.get(&key) != Some(count) {
-                self.log_row(&path, &Scalars::single(*count as f64), false)?;
-                self.last_counts.insert(key, *count);
+                let (written_at, pending, _) =
+                    self.count_rows.entry(key.clone()).or_insert((f64::NEG_INFINITY, None, path.clone()));
+                if self.time_secs - *written_at >= COUNT_ROWS_EVERY_SECS {
+                    *written_at = self.time_secs;
+                    *pending = None;
+                    self.log_row(&path, &Scalars::single(*count as f64), false)?;
+                    self.last_counts.insert(key, *count);
+                } else {
+                    *pending = Some(*count);
+                }
             }
         }
         Ok(())
@@ -834,6 +850,12 @@ impl Recorder {
     pub fn finish(mut self) -> Result<PathBuf, RecordError> {
         self.take_pending()?;
         self.flush_events()?;
+        // The counts that changed since their last row, at the last time set.
+        let pending: Vec<(EntityPath, u64)> =
+            self.count_rows.values().filter_map(|(_, p, path)| p.map(|c| (path.clone(), c))).collect();
+        for (path, count) in pending {
+            self.log_row(&path, &Scalars::single(count as f64), false)?;
+        }
         if let Some(stream) = self.stream.take() {
             stream.flush_blocking().map_err(|source| RecordError::Flush { path: self.temp_file.clone(), source })?;
             drop(stream);
@@ -904,5 +926,18 @@ mod tests {
         assert!(transform_of(&pose).is_some());
         pose.translation.vector.x = f64::NAN;
         assert!(transform_of(&pose).is_none());
+    }
+
+    #[test]
+    fn a_count_series_gets_at_most_two_rows_a_second() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let mut rec = Recorder::create(&dir.path().join("counts.rrd"), "ses_test").expect("a recorder");
+        for step in 0..20u64 {
+            rec.set_time(step as f64 * 0.1);
+            rec.log_counts(&[("ir".to_owned(), step + 1)]).expect("a row");
+        }
+        // Changed at each of 20 scans over 1.9 s: rows at 0, 0.5, 1.0 and 1.5 s only.
+        assert_eq!(rec.stats().rows_of("plots/events/ir"), 4);
+        rec.finish().expect("the recording closes");
     }
 }
