@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use ses_core::{EventId, Scan, Ses};
-use ses_rerun::{LinkShape, RecordError, Recorder, RobotLink, VisualShape};
+use ses_rerun::{LinkShape, RecordError, Recorder, RobotLink, VisualShape, moved};
 use ses_sim::robot::VisualGeometry;
 use ses_sim::runner::{Observer, ObserverError};
 use ses_sim::sim::{ShapeKind, Simulation};
@@ -18,18 +18,6 @@ pub struct Recording {
     robot_logged: bool,
     /// What was last logged of each source: rows are written only when it moved.
     last_poses: BTreeMap<String, Isometry3<f64>>,
-    /// What the robot's visuals could not draw, for the caller to report once.
-    warnings: Vec<String>,
-}
-
-/// Moves smaller than this (metres, or radians of rotation) are not logged again.
-const POSE_TOLERANCE: f64 = 1e-4;
-
-fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
-    last.is_none_or(|last| {
-        (last.translation.vector - now.translation.vector).norm() > POSE_TOLERANCE
-            || last.rotation.angle_to(&now.rotation) > POSE_TOLERANCE
-    })
 }
 
 fn err(e: RecordError) -> ObserverError {
@@ -40,13 +28,7 @@ impl Recording {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         let recorder = Recorder::create(path, "ses_testbed")?;
-        Ok(Self {
-            recorder,
-            per_modality: BTreeMap::new(),
-            robot_logged: false,
-            last_poses: BTreeMap::new(),
-            warnings: Vec::new(),
-        })
+        Ok(Self { recorder, per_modality: BTreeMap::new(), robot_logged: false, last_poses: BTreeMap::new() })
     }
 
     /// Closes the recording and moves it into place.
@@ -87,12 +69,6 @@ impl Recording {
         self.recorder.log_counts(&counts).map_err(err)
     }
 
-    /// What the recording could not draw of the robot (visual meshes that could not be read).
-    #[must_use]
-    pub fn warnings(&self) -> &[String] {
-        &self.warnings
-    }
-
     /// Logs the robot once: its link tree, the URDF's visual geometry (meshes and primitives,
     /// static), its collision shapes (a layer of their own) and its sensors' mounts.
     fn log_robot(&mut self, sim: &Simulation) -> Result<(), ObserverError> {
@@ -102,32 +78,16 @@ impl Recording {
         if let Some(visuals) = sim.robot_visuals() {
             let mut per_link = vec![0usize; links.len()];
             for visual in &visuals.visuals {
-                let shape = match &visual.geometry {
-                    VisualGeometry::Box { half_extents } => Some(LinkShape::Box { half_extents: *half_extents }),
-                    VisualGeometry::Sphere { radius } => Some(LinkShape::Sphere { radius: *radius }),
-                    VisualGeometry::Cylinder { radius, half_length } => {
-                        Some(LinkShape::Cylinder { radius: *radius, half_length: *half_length })
-                    }
-                    VisualGeometry::Capsule { radius, half_length } => {
-                        Some(LinkShape::Capsule { radius: *radius, half_length: *half_length })
-                    }
-                    VisualGeometry::Meshes(_) => None,
-                };
                 let link = visual.link;
-                match (&visual.geometry, shape) {
-                    (_, Some(shape)) => {
+                match &visual.geometry {
+                    VisualGeometry::Primitive(kind) => {
                         let index = next(&mut per_link, link);
+                        let shape = VisualShape::Shape(link_shape(*kind));
                         self.recorder
-                            .log_link_visual(
-                                link,
-                                index,
-                                &visual.link_from_visual,
-                                VisualShape::Shape(shape),
-                                visual.rgba,
-                            )
+                            .log_link_visual(link, index, &visual.link_from_visual, shape, visual.rgba)
                             .map_err(err)?;
                     }
-                    (VisualGeometry::Meshes(meshes), None) => {
+                    VisualGeometry::Meshes(meshes) => {
                         for mesh in meshes {
                             let index = next(&mut per_link, link);
                             let shape = VisualShape::Mesh {
@@ -142,7 +102,6 @@ impl Recording {
                                 .map_err(err)?;
                         }
                     }
-                    _ => {}
                 }
             }
             // A link the URDF draws with nothing is drawn by its collision shapes.
@@ -150,12 +109,7 @@ impl Recording {
             let names = sim.link_names().iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
             for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
                 let Some(index) = names.iter().position(|n| *n == link) else { continue };
-                let shape = match kind {
-                    ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
-                    ShapeKind::Sphere { radius } => LinkShape::Sphere { radius },
-                    ShapeKind::Cylinder { radius, half_length } => LinkShape::Cylinder { radius, half_length },
-                    ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
-                };
+                let shape = link_shape(kind);
                 let shape_index = name.rsplit('#').next().and_then(|i| i.parse().ok()).unwrap_or(0);
                 self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
                 if !drawn[index] {
@@ -165,7 +119,10 @@ impl Recording {
                         .map_err(err)?;
                 }
             }
-            self.warnings = visuals.warnings;
+            // What could not be drawn goes to the recording's own log.
+            for warning in &visuals.warnings {
+                self.recorder.log_text("WARN", warning).map_err(err)?;
+            }
         }
         if let Some((link, link_from_ses)) = sim.ses_frame_mount() {
             self.recorder.log_ses_frame(link, &link_from_ses).map_err(err)?;
@@ -200,14 +157,24 @@ impl Recording {
             self.recorder.log_link_transform(link, pose).map_err(err)?;
         }
         for (name, position) in sim.source_positions() {
-            let key = format!("source/{name}");
             let pose = Isometry3::translation(position.x, position.y, position.z);
-            if moved(self.last_poses.get(&key), &pose) {
+            if moved(self.last_poses.get(name), &pose) {
                 self.recorder.log_source(name, [position.x, position.y, position.z]).map_err(err)?;
-                self.last_poses.insert(key, pose);
+                self.last_poses.insert(name.to_owned(), pose);
             }
         }
         Ok(())
+    }
+}
+
+/// The recorder's primitive for the simulation's (the same four shapes, the recorder knowing
+/// nothing of the simulation).
+fn link_shape(kind: ShapeKind) -> LinkShape {
+    match kind {
+        ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
+        ShapeKind::Sphere { radius } => LinkShape::Sphere { radius },
+        ShapeKind::Cylinder { radius, half_length } => LinkShape::Cylinder { radius, half_length },
+        ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
     }
 }
 

@@ -887,10 +887,12 @@ impl Drop for Recorder {
 
 /// `Transform3D` of a pose, `None` when a number is not finite.
 /// Smallest change of a pose, metres or radians, that is written again.
-const POSE_TOLERANCE: f64 = 1e-4;
+pub const POSE_TOLERANCE: f64 = 1e-4;
 
-/// Whether `now` differs from `last` (or there is none) by more than [`POSE_TOLERANCE`].
-fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
+/// Whether `now` differs from `last` (or there is none) by more than [`POSE_TOLERANCE`]: a
+/// pose that moved less is not worth a row.
+#[must_use]
+pub fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
     last.is_none_or(|last| {
         (last.translation.vector - now.translation.vector).norm() > POSE_TOLERANCE
             || last.rotation.angle_to(&now.rotation) > POSE_TOLERANCE

@@ -40,34 +40,7 @@ pub enum SimError {
     },
 }
 
-/// A drawable primitive (see [`Simulation::robot_shapes`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ShapeKind {
-    /// A box with these half extents, metres.
-    Box {
-        /// Half extents along x, y, z.
-        half_extents: [f64; 3],
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, metres.
-        radius: f64,
-    },
-    /// A cylinder along z.
-    Cylinder {
-        /// Radius, metres.
-        radius: f64,
-        /// Half its length, metres.
-        half_length: f64,
-    },
-    /// A capsule along z.
-    Capsule {
-        /// Radius, metres.
-        radius: f64,
-        /// Half the length of its cylindrical part, metres.
-        half_length: f64,
-    },
-}
+pub use crate::robot::ShapeKind;
 
 /// Head targets closer than this to the current ones are left alone (0.5 deg).
 const HEAD_DEADBAND_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;

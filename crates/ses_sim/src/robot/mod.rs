@@ -19,4 +19,4 @@ pub use model::{
     ShapeSource,
 };
 pub use sim::{RobotMode, SimRobot, SimRobotOptions};
-pub use visual::{LinkVisual, VisualGeometry, VisualMesh, Visuals};
+pub use visual::{LinkVisual, ShapeKind, VisualGeometry, VisualMesh, Visuals};

@@ -22,12 +22,13 @@ pub struct VisualMesh {
     pub rgba: Option<[f32; 4]>,
 }
 
-/// What a visual draws.
-#[derive(Debug, Clone, PartialEq)]
-pub enum VisualGeometry {
+/// A drawable primitive: a link's visual or collision shape (see
+/// [`crate::sim::Simulation::robot_shapes`]); axial shapes lie along z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShapeKind {
     /// A box with these half extents, metres.
     Box {
-        /// Half extents along x, y and z.
+        /// Half extents along x, y, z.
         half_extents: [f64; 3],
     },
     /// A sphere.
@@ -35,20 +36,27 @@ pub enum VisualGeometry {
         /// Radius, metres.
         radius: f64,
     },
-    /// A cylinder along the visual's z axis.
+    /// A cylinder along z.
     Cylinder {
         /// Radius, metres.
         radius: f64,
-        /// Half the length, metres.
+        /// Half its length, metres.
         half_length: f64,
     },
-    /// A capsule along the visual's z axis (cylinder part of `2 half_length`).
+    /// A capsule along z.
     Capsule {
         /// Radius, metres.
         radius: f64,
-        /// Half the cylinder part's length, metres.
+        /// Half the length of its cylindrical part, metres.
         half_length: f64,
     },
+}
+
+/// What a visual draws.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VisualGeometry {
+    /// A box, sphere, cylinder or capsule.
+    Primitive(ShapeKind),
     /// The meshes of one mesh file.
     Meshes(Vec<VisualMesh>),
 }
@@ -138,15 +146,15 @@ impl RobotModel {
                     .as_ref()
                     .and_then(|m| m.color.as_ref().map(rgba_of).or_else(|| named.get(m.name.as_str()).copied()));
                 let geometry = match &visual.geometry {
-                    Geometry::Box { size } => {
-                        VisualGeometry::Box { half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] }
-                    }
-                    Geometry::Sphere { radius } => VisualGeometry::Sphere { radius: *radius },
+                    Geometry::Box { size } => VisualGeometry::Primitive(ShapeKind::Box {
+                        half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0],
+                    }),
+                    Geometry::Sphere { radius } => VisualGeometry::Primitive(ShapeKind::Sphere { radius: *radius }),
                     Geometry::Cylinder { radius, length } => {
-                        VisualGeometry::Cylinder { radius: *radius, half_length: length / 2.0 }
+                        VisualGeometry::Primitive(ShapeKind::Cylinder { radius: *radius, half_length: length / 2.0 })
                     }
                     Geometry::Capsule { radius, length } => {
-                        VisualGeometry::Capsule { radius: *radius, half_length: length / 2.0 }
+                        VisualGeometry::Primitive(ShapeKind::Capsule { radius: *radius, half_length: length / 2.0 })
                     }
                     Geometry::Mesh { filename, scale } => {
                         // The loader has already put the resolved path in place of the URI
