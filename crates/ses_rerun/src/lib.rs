@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 use rerun::{
     AnnotationContext, Arrows3D, AsComponents, Color, EntityPath, LineStrips3D, Mesh3D, Points3D, Quaternion, Scalars,
-    SeriesLines, TextLog, Transform3D, TransformAxes3D, ViewCoordinates,
+    SeriesLines, TextLog, Transform3D, ViewCoordinates,
 };
 use ses_core::{Event, EventId, NodeId, Scan, Ses};
 use ses_dome::Dome;
@@ -751,76 +751,6 @@ impl Recorder {
             }
         }
         Ok(())
-    }
-
-    /// The robot's link poses in the world frame, one `Transform3D` at `robot/<link>` each.
-    /// Poses with a non-finite number are skipped (and counted).
-    ///
-    /// # Errors
-    /// [`RecordError::Log`] when rerun refuses a row.
-    pub fn log_link_poses(&mut self, poses: &[(String, Isometry3<f64>)]) -> Result<(), RecordError> {
-        self.take_pending()?;
-        for (link, pose) in poses {
-            let Some(transform) = transform_of(pose) else {
-                self.stats.skipped_invalid += 1;
-                continue;
-            };
-            self.log_row(&paths::link(link), &transform, false)?;
-        }
-        Ok(())
-    }
-
-    /// A link's shape, static at `robot/<link>`, drawn in the link's frame (so it follows the
-    /// link's poses). Call once per link. An invalid shape is skipped (and counted).
-    ///
-    /// # Errors
-    /// [`RecordError::Log`] when rerun refuses the row.
-    pub fn log_link_geometry(&mut self, link: &str, shape: LinkShape) -> Result<(), RecordError> {
-        self.take_pending()?;
-        if !shape.is_valid() {
-            self.stats.skipped_invalid += 1;
-            return Ok(());
-        }
-        let row = shape.archetype(rgb(LINK_COLOUR));
-        self.log_row(&paths::link(link), row.as_ref(), true)
-    }
-
-    /// A sensor's pose in the world frame (`Transform3D` at `world/sensors/<name>`, each call)
-    /// and the outline of its field of view (see [`frustum_strips`]) with its frame's axes
-    /// (static, logged again only when `fov_deg` or `range_m` change). The sensor looks along
-    /// its local x axis.
-    /// Non-finite input is skipped (and counted).
-    ///
-    /// # Errors
-    /// [`RecordError::Log`] when rerun refuses a row.
-    pub fn log_sensor_frustum(
-        &mut self,
-        name: &str,
-        pose: &Isometry3<f64>,
-        fov_deg: f64,
-        range_m: f64,
-    ) -> Result<(), RecordError> {
-        self.take_pending()?;
-        let Some(transform) = transform_of(pose) else {
-            self.stats.skipped_invalid += 1;
-            return Ok(());
-        };
-        if !fov_deg.is_finite() || !range_m.is_finite() || range_m < 0.0 {
-            self.stats.skipped_invalid += 1;
-            return Ok(());
-        }
-        let path = paths::sensor(name);
-        if self.frusta.get(name) != Some(&(fov_deg, range_m)) {
-            let outline = LineStrips3D::new(frustum_strips(fov_deg, range_m))
-                .with_colors([rgb(FRUSTUM_COLOUR)])
-                .with_radii([0.003])
-                .with_labels([name]);
-            // The sensor's frame, drawn as axes (x red along the line of sight).
-            let axes = TransformAxes3D::new(SENSOR_AXIS_LENGTH);
-            self.log_row(&path, &[&outline as &dyn AsComponents, &axes], true)?;
-            self.frusta.insert(name.to_owned(), (fov_deg, range_m));
-        }
-        self.log_row(&path, &transform, false)
     }
 
     /// A ground-truth source's position in the world frame, a labelled point at

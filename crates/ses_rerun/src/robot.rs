@@ -8,6 +8,7 @@
 use nalgebra::Isometry3;
 use rerun::{AsComponents, EntityPath, EntityPathPart, LineStrips3D, Mesh3D, TransformAxes3D};
 
+use crate::paths;
 use crate::shapes::{LinkShape, frustum_strips};
 use crate::{FRUSTUM_COLOUR, LINK_COLOUR, RecordError, Recorder, SENSOR_AXIS_LENGTH, rgb, transform_of};
 
@@ -280,5 +281,77 @@ impl Recorder {
             LineStrips3D::new(frustum_strips(fov_deg, range_m)).with_colors([rgb(FRUSTUM_COLOUR)]).with_radii([0.003]);
         let axes = TransformAxes3D::new(SENSOR_AXIS_LENGTH);
         self.log_row(&path, &[&transform as &dyn AsComponents, &outline, &axes], true)
+    }
+
+    // The flat layout, for callers without a link tree: poses in the world frame per call.
+
+    /// The robot's link poses in the world frame, one `Transform3D` at `robot/<link>` each.
+    /// Poses with a non-finite number are skipped (and counted).
+    ///
+    /// # Errors
+    /// [`RecordError::Log`] when rerun refuses a row.
+    pub fn log_link_poses(&mut self, poses: &[(String, Isometry3<f64>)]) -> Result<(), RecordError> {
+        self.take_pending()?;
+        for (link, pose) in poses {
+            let Some(transform) = transform_of(pose) else {
+                self.stats.skipped_invalid += 1;
+                continue;
+            };
+            self.log_row(&paths::link(link), &transform, false)?;
+        }
+        Ok(())
+    }
+
+    /// A link's shape, static at `robot/<link>`, drawn in the link's frame (so it follows the
+    /// link's poses). Call once per link. An invalid shape is skipped (and counted).
+    ///
+    /// # Errors
+    /// [`RecordError::Log`] when rerun refuses the row.
+    pub fn log_link_geometry(&mut self, link: &str, shape: LinkShape) -> Result<(), RecordError> {
+        self.take_pending()?;
+        if !shape.is_valid() {
+            self.stats.skipped_invalid += 1;
+            return Ok(());
+        }
+        let row = shape.archetype(rgb(LINK_COLOUR));
+        self.log_row(&paths::link(link), row.as_ref(), true)
+    }
+
+    /// A sensor's pose in the world frame (`Transform3D` at `world/sensors/<name>`, each call)
+    /// and the outline of its field of view (see [`frustum_strips`]) with its frame's axes
+    /// (static, logged again only when `fov_deg` or `range_m` change). The sensor looks along
+    /// its local x axis.
+    /// Non-finite input is skipped (and counted).
+    ///
+    /// # Errors
+    /// [`RecordError::Log`] when rerun refuses a row.
+    pub fn log_sensor_frustum(
+        &mut self,
+        name: &str,
+        pose: &Isometry3<f64>,
+        fov_deg: f64,
+        range_m: f64,
+    ) -> Result<(), RecordError> {
+        self.take_pending()?;
+        let Some(transform) = transform_of(pose) else {
+            self.stats.skipped_invalid += 1;
+            return Ok(());
+        };
+        if !fov_deg.is_finite() || !range_m.is_finite() || range_m < 0.0 {
+            self.stats.skipped_invalid += 1;
+            return Ok(());
+        }
+        let path = paths::sensor(name);
+        if self.frusta.get(name) != Some(&(fov_deg, range_m)) {
+            let outline = LineStrips3D::new(frustum_strips(fov_deg, range_m))
+                .with_colors([rgb(FRUSTUM_COLOUR)])
+                .with_radii([0.003])
+                .with_labels([name]);
+            // The sensor's frame, drawn as axes (x red along the line of sight).
+            let axes = TransformAxes3D::new(SENSOR_AXIS_LENGTH);
+            self.log_row(&path, &[&outline as &dyn AsComponents, &axes], true)?;
+            self.frusta.insert(name.to_owned(), (fov_deg, range_m));
+        }
+        self.log_row(&path, &transform, false)
     }
 }
