@@ -143,6 +143,10 @@ pub fn send_blueprint(
 
     let blueprint_id = bp.store_info().map(|info| info.store_id);
     let msgs = storage.take();
+    // The memory sink holds the storage, which holds the stream: without this the pair keeps
+    // each other (and the stream's two threads) alive after the function returns.
+    bp.disconnect();
+    drop(storage);
     if let Some(blueprint_id) = blueprint_id {
         stream.send_blueprint(msgs, BlueprintActivationCommand { blueprint_id, make_active: true, make_default: true });
     }
