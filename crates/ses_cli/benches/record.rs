@@ -11,11 +11,15 @@
 
 use std::hint::black_box;
 use std::path::Path;
+use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ses_cli::recording::Recording;
 use ses_sim::runner::{self, NoObserver};
 use ses_sim::scenario::Scenario;
+
+/// Pairs (without, with) timed in turn after criterion's groups.
+const PAIRS: usize = 21;
 
 fn sixty_seconds(file: &str) -> Option<Scenario> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(file);
@@ -94,6 +98,27 @@ fn bench(c: &mut Criterion, name: &str, s: &Scenario) {
     group.finish();
     let size = std::fs::metadata(&rrd).map_or(0, |m| m.len());
     eprintln!("{name} recording: {size} bytes ({:.2} MB per simulated minute)", size as f64 / 1e6);
+    // Criterion measures one function after the other, so a machine whose speed drifts moves
+    // the ratio of its medians; pairs taken in turn do not: the figure to report.
+    let mut ratios: Vec<f64> = (0..PAIRS)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(runner::run(&s, seed, None, std::io::sink(), &mut NoObserver).expect("the run succeeds"));
+            let without = start.elapsed().as_secs_f64();
+            let start = Instant::now();
+            let mut recording = Recording::create(&rrd).expect("a recording");
+            black_box(runner::run(&s, seed, None, std::io::sink(), &mut recording).expect("the run succeeds"));
+            recording.finish().expect("the recording closes");
+            start.elapsed().as_secs_f64() / without
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "{name}: with/without --rrd over {PAIRS} pairs taken in turn: median {:.2} (min {:.2}, max {:.2})",
+        ratios[PAIRS / 2],
+        ratios[0],
+        ratios[PAIRS - 1]
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -18,6 +18,8 @@ pub struct Recording {
     robot_logged: bool,
     /// What was last logged of each source: rows are written only when it moved.
     last_poses: BTreeMap<String, Isometry3<f64>>,
+    /// Whether the robot's collision shapes are logged (a layer of their own).
+    collision: bool,
 }
 
 fn err(e: RecordError) -> ObserverError {
@@ -28,7 +30,22 @@ impl Recording {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         let recorder = Recorder::create(path, "ses_testbed")?;
-        Ok(Self { recorder, per_modality: BTreeMap::new(), robot_logged: false, last_poses: BTreeMap::new() })
+        Ok(Self {
+            recorder,
+            per_modality: BTreeMap::new(),
+            robot_logged: false,
+            last_poses: BTreeMap::new(),
+            collision: false,
+        })
+    }
+
+    /// Also logs the robot's collision shapes, as a layer of their own that the default view
+    /// leaves out (`ses run --rrd-collision`). Off by default: the collision shapes of most
+    /// robots repeat their visuals, and each is an entity the file and the viewer pay for.
+    #[must_use]
+    pub fn with_collision(mut self, collision: bool) -> Self {
+        self.collision = collision;
+        self
     }
 
     /// Closes the recording and moves it into place.
@@ -70,7 +87,8 @@ impl Recording {
     }
 
     /// Logs the robot once: its link tree, the URDF's visual geometry (meshes and primitives,
-    /// static), its collision shapes (a layer of their own) and its sensors' mounts.
+    /// static), its collision shapes (a layer of their own, when asked for) and its sensors'
+    /// mounts.
     fn log_robot(&mut self, sim: &Simulation) -> Result<(), ObserverError> {
         let links: Vec<RobotLink> =
             sim.robot_links().into_iter().map(|(name, parent)| RobotLink { name, parent }).collect();
@@ -111,7 +129,9 @@ impl Recording {
                 let Some(index) = names.iter().position(|n| *n == link) else { continue };
                 let shape = link_shape(kind);
                 let shape_index = name.rsplit('#').next().and_then(|i| i.parse().ok()).unwrap_or(0);
-                self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
+                if self.collision {
+                    self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
+                }
                 if !drawn[index] {
                     let visual = next(&mut per_link, index);
                     self.recorder

@@ -28,6 +28,9 @@ pub struct RunArgs {
     /// Write a Rerun recording of the run here (open it with `rerun FILE`).
     #[arg(long)]
     rrd: Option<PathBuf>,
+    /// Also record the robot's collision shapes, as a layer the default view hides.
+    #[arg(long, requires = "rrd")]
+    rrd_collision: bool,
     /// Write the SES database (the seed's tables in SQLite) here, as the run goes: one
     /// transaction per scan, so a run that is killed leaves every scan committed before.
     #[arg(long)]
@@ -218,7 +221,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         bar
     });
     let recording = match &args.rrd {
-        Some(path) => Some(Recording::create(path).map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?),
+        Some(path) => Some(
+            Recording::create(path)
+                .map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?
+                .with_collision(args.rrd_collision),
+        ),
         None => None,
     };
     let db = match &args.db {

@@ -56,6 +56,10 @@ fn a_scenario_recording_reads_back_with_rows_matching_the_stream() {
         entities.as_object().expect("entities").keys().any(|k| k.starts_with("robot/")),
         "robot links are recorded"
     );
+    assert!(
+        !entities.as_object().expect("entities").keys().any(|k| k.contains("/collision/")),
+        "collision shapes only when asked for"
+    );
     let focus_changes = text.lines().filter(|l| l.contains("\"kind\":\"foa\"") && !l.contains("\"node\":null")).count();
     let focus_rows = entities["ses/focus"]["rows"].as_u64().expect("focus rows") as usize;
     assert!(focus_rows >= focus_changes, "every focus change is logged: {focus_rows} rows, {focus_changes} changes");
@@ -116,4 +120,44 @@ fn a_mesh_robots_recording_holds_its_meshes_and_moving_joints() {
     let sensor = entities.keys().find(|k| k.ends_with("/lcamera/sensors/face_detection"));
     assert!(sensor.is_some_and(|k| k.starts_with(head)), "the camera's detector sits on its link: {sensor:?}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rrd_collision_adds_the_collision_layer() {
+    let Some(python) = reader() else {
+        eprintln!("READ-BACK SKIPPED: SES_RERUN_PYTHON is not set (bash crates/ses_rerun/install-readback.sh)");
+        return;
+    };
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let rrd = dir.path().join("run.rrd");
+    let run = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/demo.toml").to_str().expect("UTF-8 path"), "--quiet"])
+        .args(["--rrd", rrd.to_str().expect("UTF-8 path"), "--rrd-collision"])
+        .output()
+        .expect("ses runs");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let read = Command::new(&python)
+        .arg(root.join("crates/ses_rerun/tests/readback.py"))
+        .arg(&rrd)
+        .output()
+        .expect("the reader runs");
+    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON from the reader");
+    let collision = report["entities"]
+        .as_object()
+        .expect("entities")
+        .keys()
+        .filter(|k| k.starts_with("robot/") && k.contains("/collision/"))
+        .count();
+    // ISAC: every link has one primitive collision shape, the base two.
+    assert!(collision > 20, "{collision} collision entities");
+
+    // Without --rrd the flag is refused, naming what it needs.
+    let alone = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/demo.toml").to_str().expect("UTF-8 path"), "--rrd-collision"])
+        .output()
+        .expect("ses runs");
+    assert_eq!(alone.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&alone.stderr).contains("--rrd"));
 }

@@ -32,6 +32,7 @@
 
 mod blueprint;
 mod colour;
+mod columns;
 pub mod paths;
 mod robot;
 mod shapes;
@@ -41,13 +42,14 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use rerun::{
-    AnnotationContext, Arrows3D, AsComponents, Color, EntityPath, LineStrips3D, Mesh3D, Points3D, Quaternion, Scalars,
+    AnnotationContext, Arrows3D, AsComponents, Color, EntityPath, LineStrips3D, Mesh3D, Points3D, Quaternion,
     SeriesLines, TextLog, Transform3D, ViewCoordinates,
 };
 use ses_core::{Event, EventId, NodeId, Scan, Ses};
 use ses_dome::Dome;
 
 pub use blueprint::{WorldView, send_blueprint, send_default_blueprint};
+pub use columns::COLUMN_ROWS_EVERY_SECS;
 pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
 pub use shapes::{LinkShape, frustum_strips};
 
@@ -64,8 +66,6 @@ pub const FOCUS_ARROW_LENGTH: f64 = 1.35;
 /// Simulated seconds between rows of the live event points at most, when no scan writes them:
 /// re-logging every live point at every registration cost a sixth of a recorded run.
 pub const EVENT_ROWS_EVERY_SECS: f64 = 0.1;
-/// Shortest time between two rows of one event-count series, seconds.
-pub const COUNT_ROWS_EVERY_SECS: f64 = 0.5;
 /// Length of the axes drawn at each sensor's frame, metres.
 pub const SENSOR_AXIS_LENGTH: f32 = 0.15;
 /// Radius of the binding's line strip.
@@ -282,8 +282,14 @@ pub struct Recorder {
     last_binding: Option<Vec<EventId>>,
     named_series: BTreeSet<String>,
     last_counts: BTreeMap<String, u64>,
-    /// Per count series: the time of its last row, and a newer count not yet written.
-    count_rows: BTreeMap<String, (f64, Option<u64>, EntityPath)>,
+    /// The frequent rows kept back, sent as columns.
+    columns: columns::Columns,
+    /// Whether the event points' static radius was logged.
+    event_radius_logged: bool,
+    /// Sources whose static label, radius and colour were logged.
+    sources_styled: BTreeSet<String>,
+    /// The world view of the blueprint [`Recorder::finish`] sends ([`Recorder::frame_world`]).
+    world_view: Option<WorldView>,
     frusta: BTreeMap<String, (f64, f64)>,
     /// Entity path of each robot link ([`Recorder::set_robot`]).
     robot_paths: Vec<EntityPath>,
@@ -372,7 +378,10 @@ impl Recorder {
             last_binding: None,
             named_series: BTreeSet::new(),
             last_counts: BTreeMap::new(),
-            count_rows: BTreeMap::new(),
+            columns: columns::Columns::default(),
+            event_radius_logged: false,
+            world_view: None,
+            sources_styled: BTreeSet::new(),
             frusta: BTreeMap::new(),
             robot_paths: Vec::new(),
             robot_transforms: Vec::new(),
@@ -415,6 +424,19 @@ impl Recorder {
         Ok(())
     }
 
+    /// Counts a row kept back in [`columns::Columns`].
+    fn count_row(&mut self, path: &EntityPath) {
+        *self.stats.rows.entry(paths::key(path)).or_default() += 1;
+    }
+
+    /// Sends the rows kept back.
+    fn send_columns(&mut self) -> Result<(), RecordError> {
+        let Some(stream) = &self.stream else { return Ok(()) };
+        self.columns
+            .send(stream, self.time_secs)
+            .map_err(|(path, source)| RecordError::Log { entity: paths::key(&path), source })
+    }
+
     fn log_at(&mut self, path: &str, row: &dyn AsComponents) -> Result<(), RecordError> {
         self.log_row(&EntityPath::from(path), row, false)
     }
@@ -428,22 +450,24 @@ impl Recorder {
         if !self.events_dirty {
             return Ok(());
         }
-        let positions: Vec<[f32; 3]> = self.live.values().map(|e| e.position).collect();
-        let class_ids: Vec<u16> = self.live.values().map(|e| e.class).collect();
-        let count = positions.len() as u64;
-        let points = Points3D::new(positions).with_class_ids(class_ids).with_radii([0.012]);
         let path = EntityPath::from(paths::EVENTS);
+        if !self.event_radius_logged {
+            self.log_row(&path, &Points3D::update_fields().with_radii([0.012]), true)?;
+            self.event_radius_logged = true;
+        }
         if self.classes_dirty {
+            // Static, and a superset of every earlier one: class ids never change meaning.
             let context = AnnotationContext::new(
                 self.class_descriptions
                     .iter()
                     .map(|(id, label, c)| (*id, label.as_str(), rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2]))),
             );
-            self.log_row(&path, &[&points as &dyn AsComponents, &context], false)?;
+            self.log_row(&path, &context, true)?;
             self.classes_dirty = false;
-        } else {
-            self.log_row(&path, &points, false)?;
         }
+        let count = self.live.len() as u64;
+        self.columns.push_points(&path, self.time_secs, self.live.values().map(|e| (e.position, e.class)));
+        self.count_row(&path);
         self.stats.event_points += count;
         self.events_dirty = false;
         self.events_written_at = self.time_secs;
@@ -468,8 +492,8 @@ impl Recorder {
     // ----- the API ------------------------------------------------------------------------
 
     /// Logs the dome as static meshes of the unit sphere ([`paths::DOME`] and one per layer,
-    /// sharing its geometry), the root's view coordinates (x forward, y left, z up) and the
-    /// [`send_default_blueprint`]. Call once; a second call with a dome of the same frequency does
+    /// sharing its geometry) and the root's view coordinates (x forward, y left, z up); the
+    /// blueprint ([`send_blueprint`]) follows at [`Recorder::finish`]. Call once; a second call with a dome of the same frequency does
     /// nothing, one with another dome replaces the geometry. [`Recorder::log_scan`] calls it
     /// with the SES's dome if nothing was logged yet.
     ///
@@ -491,10 +515,6 @@ impl Recorder {
         for layer in Layer::ALL {
             self.log_row(&EntityPath::from(layer.path()), &mesh, true)?;
         }
-        if let Some(stream) = &self.stream {
-            send_default_blueprint(stream, self.application_id.clone())
-                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
-        }
         self.dome_units = Some(units);
         self.dome_frequency = dome.frequency().get();
         self.last_colours = Default::default();
@@ -504,7 +524,8 @@ impl Recorder {
     /// Sets the time of the rows that follow, on [`TIMELINE`], in seconds. Event changes
     /// pending at the old time are written first when the last row of event points is at
     /// least [`EVENT_ROWS_EVERY_SECS`] old (every scan writes them too, so with scans at that
-    /// rate or faster the points change once per scan). A non-finite time is ignored (and
+    /// rate or faster the points change once per scan); the rows kept back are sent when
+    /// [`COLUMN_ROWS_EVERY_SECS`] have passed since the last send. A non-finite time is ignored (and
     /// counted in [`RecordStats::skipped_invalid`]); an error writing the pending events is
     /// returned by the next call that can fail.
     pub fn set_time(&mut self, t_secs: f64) {
@@ -514,6 +535,11 @@ impl Recorder {
         }
         if t_secs - self.events_written_at >= EVENT_ROWS_EVERY_SECS
             && let Err(e) = self.flush_events()
+        {
+            self.pending_error.get_or_insert(e);
+        }
+        if self.columns.due(t_secs)
+            && let Err(e) = self.send_columns()
         {
             self.pending_error.get_or_insert(e);
         }
@@ -569,7 +595,9 @@ impl Recorder {
                 scratch.extend(values.iter().map(|&x| colour::ramp_table(colour::saturate(x, SALIENCE_HALF))));
             }
             if self.last_colours[i] != scratch {
-                self.log_at(layer.path(), &Mesh3D::update_fields().with_vertex_colors(scratch.iter().copied()))?;
+                let path = EntityPath::from(layer.path());
+                self.columns.push_colours(&path, self.time_secs, &scratch);
+                self.count_row(&path);
                 std::mem::swap(&mut self.last_colours[i], &mut scratch);
             }
         }
@@ -583,8 +611,13 @@ impl Recorder {
             self.log_row(&EntityPath::from(paths::FOCUS_SALIENCE), &names, true)?;
         }
         let salience = scan.focus.as_ref().map_or(0.0, |f| f.salience);
-        self.log_at(paths::FOCUS_SALIENCE, &Scalars::single(salience))?;
+        let path = EntityPath::from(paths::FOCUS_SALIENCE);
+        self.columns.push_scalar(&path, self.time_secs, salience);
+        self.count_row(&path);
         self.stats.scans += 1;
+        if self.columns.due(self.time_secs) {
+            self.send_columns()?;
+        }
         Ok(())
     }
 
@@ -718,10 +751,8 @@ impl Recorder {
     }
 
     /// One point of each modality's event-count series, `plots/events/<modality>`, for the
-    /// modalities whose count changed since the last call, at most one every
-    /// [`COUNT_ROWS_EVERY_SECS`] per series (a newer count waits for the next call after that,
-    /// and the last one is written by [`Recorder::finish`]): a count changes with every event,
-    /// and a row per change cost as much as the rest of a scan's rows.
+    /// modalities whose count changed since the last call (kept back and sent as columns,
+    /// [`COLUMN_ROWS_EVERY_SECS`]).
     ///
     /// # Errors
     /// [`RecordError::Log`] when rerun refuses a row.
@@ -738,16 +769,9 @@ impl Recorder {
             }
             // A count only changes when an event arrives: a row then, not every scan.
             if self.last_counts.get(&key) != Some(count) {
-                let (written_at, pending, _) =
-                    self.count_rows.entry(key.clone()).or_insert((f64::NEG_INFINITY, None, path.clone()));
-                if self.time_secs - *written_at >= COUNT_ROWS_EVERY_SECS {
-                    *written_at = self.time_secs;
-                    *pending = None;
-                    self.log_row(&path, &Scalars::single(*count as f64), false)?;
-                    self.last_counts.insert(key, *count);
-                } else {
-                    *pending = Some(*count);
-                }
+                self.columns.push_scalar(&path, self.time_secs, *count as f64);
+                self.count_row(&path);
+                self.last_counts.insert(key, *count);
             }
         }
         Ok(())
@@ -766,8 +790,15 @@ impl Recorder {
             return Ok(());
         }
         let p = [position[0] as f32, position[1] as f32, position[2] as f32];
-        let point = Points3D::new([p]).with_labels([name]).with_radii([0.04]).with_colors([rgb(SOURCE_COLOUR)]);
-        self.log_row(&paths::source(name), &point, false)
+        let path = paths::source(name);
+        if self.sources_styled.insert(name.to_owned()) {
+            let style =
+                Points3D::update_fields().with_labels([name]).with_radii([0.04]).with_colors([rgb(SOURCE_COLOUR)]);
+            self.log_row(&path, &style, true)?;
+        }
+        self.columns.push_point(&path, self.time_secs, p);
+        self.count_row(&path);
+        Ok(())
     }
 
     /// Writes pending events, flushes, drops the stream (rerun writes the footer then) and
@@ -780,13 +811,12 @@ impl Recorder {
     pub fn finish(mut self) -> Result<PathBuf, RecordError> {
         self.take_pending()?;
         self.flush_events()?;
-        // The counts that changed since their last row, at the last time set.
-        let pending: Vec<(EntityPath, u64)> =
-            self.count_rows.values().filter_map(|(_, p, path)| p.map(|c| (path.clone(), c))).collect();
-        for (path, count) in pending {
-            self.log_row(&path, &Scalars::single(count as f64), false)?;
-        }
+        self.send_columns()?;
         if let Some(stream) = self.stream.take() {
+            // Once, at the end: each blueprint is a few dozen chunks of its own.
+            let view = self.world_view.take().unwrap_or_default();
+            send_blueprint(&stream, self.application_id.clone(), &view)
+                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
             stream.flush_blocking().map_err(|source| RecordError::Flush { path: self.temp_file.clone(), source })?;
             drop(stream);
         }
@@ -861,15 +891,14 @@ mod tests {
     }
 
     #[test]
-    fn a_count_series_gets_at_most_two_rows_a_second() {
+    fn a_count_series_gets_a_row_only_when_the_count_changes() {
         let dir = tempfile::tempdir().expect("a temporary folder");
         let mut rec = Recorder::create(&dir.path().join("counts.rrd"), "ses_test").expect("a recorder");
         for step in 0..20u64 {
             rec.set_time(step as f64 * 0.1);
-            rec.log_counts(&[("ir".to_owned(), step + 1)]).expect("a row");
+            rec.log_counts(&[("ir".to_owned(), step / 2)]).expect("a row");
         }
-        // Changed at each of 20 scans over 1.9 s: rows at 0, 0.5, 1.0 and 1.5 s only.
-        assert_eq!(rec.stats().rows_of("plots/events/ir"), 4);
+        assert_eq!(rec.stats().rows_of("plots/events/ir"), 10);
         rec.finish().expect("the recording closes");
     }
 }

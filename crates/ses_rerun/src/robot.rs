@@ -244,11 +244,7 @@ impl Recorder {
                 crate::paths::key(&EntityPath::new(parts))
             })
             .collect();
-        let view = crate::WorldView::framing(centre, radius, excluded);
-        if let Some(stream) = &self.stream {
-            crate::send_blueprint(stream, self.application_id.clone(), &view)
-                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
-        }
+        self.world_view = Some(crate::WorldView::framing(centre, radius, excluded));
         Ok(())
     }
 

@@ -360,7 +360,7 @@ fn the_recording_reads_back() {
     assert_eq!(logged.stats.events_logged, logged.posted);
     assert_eq!(logged.stats.events_purged, logged.purged);
     assert_eq!(logged.posted - logged.purged, logged.live_at_end as u64);
-    assert!(instances(events, "AnnotationContext:context") >= 1, "labels and colours of the events");
+    assert!(instances(events, "AnnotationContext:context (static)") >= 1, "labels and colours of the events");
     assert_eq!(
         events["last"]["Points3D:positions"].as_u64(),
         Some(logged.live_at_end as u64),
