@@ -500,3 +500,82 @@ fn an_access_control_rule_denying_event_puts_is_honoured() {
     assert!(lines.iter().any(|l| l.contains(r#""kind":"task""#)), "the task got through: {lines:#?}");
     assert!(!lines.iter().any(|l| l.contains(r#""kind":"event""#)), "no event: {lines:#?}");
 }
+
+/// The SPM process of [`an_spm_killed_mid_stream_is_reported_gone_and_the_service_goes_on`]:
+/// this test binary run again with `SES_SERVE_TEST_SPM_PORT` set. It declares a liveliness
+/// token and puts events until it is killed. Run as an ordinary test it returns at once.
+#[test]
+fn vanishing_spm_process() {
+    let Ok(port) = std::env::var("SES_SERVE_TEST_SPM_PORT") else { return };
+    let mut config = zenoh::Config::default();
+    config.insert_json5("mode", r#""client""#).unwrap();
+    config.insert_json5("connect/endpoints", &format!(r#"["tcp/127.0.0.1:{port}"]"#)).unwrap();
+    config.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let session = zenoh::open(config).wait().unwrap();
+    let _token = session.liveliness().declare_token("ses/vanish/spm/doomed_camera").wait().unwrap();
+    for i in 0_u64.. {
+        let payload = format!(r#"{{"sensor": "visual", "az": {}, "el": 5.0}}"#, (i % 90) as f64);
+        session.put("ses/vanish/event/doomed_camera", payload.into_bytes()).wait().unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// A child process killed (SIGKILL) when dropped, if it still runs: a failing test leaves
+/// nothing behind.
+struct Killed(Child);
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        self.0.kill().ok();
+        self.0.wait().ok();
+    }
+}
+
+/// An SPM process killed with SIGKILL in the middle of its stream (no goodbye, its TCP
+/// connection cut by the kernel): the service reports it gone with an `spm` line, every
+/// event it had received is in the SES, and it goes on serving other clients.
+#[test]
+fn an_spm_killed_mid_stream_is_reported_gone_and_the_service_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let served = dir.path().join("vanish.jsonl");
+    let server = Server::start(&["--name", "vanish", "--out", served.to_str().unwrap()]);
+    let session = server.session();
+    let out = session.declare_subscriber("ses/vanish/out/**").wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let mut spm = Killed(
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "vanishing_spm_process", "--nocapture"])
+            .env("SES_SERVE_TEST_SPM_PORT", server.port.to_string())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let appeared = wait_for(&out, &["spm"], 1);
+    assert_eq!((appeared[0]["name"].as_str(), appeared[0]["alive"].as_bool()), (Some("doomed_camera"), Some(true)));
+    wait_for(&out, &["event"], 50);
+    spm.0.kill().unwrap();
+    spm.0.wait().unwrap();
+    let gone = wait_for(&out, &["spm"], 1);
+    assert_eq!((gone[0]["name"].as_str(), gone[0]["alive"].as_bool()), (Some("doomed_camera"), Some(false)));
+
+    // Another client is still served: its event is registered, and the focus query answers.
+    session.put("ses/vanish/event/ir", br#"{"sensor": "ir", "az": -120.0}"#.to_vec()).wait().unwrap();
+    let after = wait_for(&out, &["event"], 1);
+    assert!(after.iter().any(|e| e["spm"] == "ir"), "{after:?}");
+    let replies = session.get("ses/vanish/focus").timeout(Duration::from_secs(5)).wait().unwrap();
+    assert!(replies.recv().is_ok_and(|r| r.result().is_ok()), "the focus query is answered");
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+
+    // Each of the dead SPM's events that reached the service is a whole line of the stream.
+    let lines = stream_lines(&served);
+    let theirs: Vec<serde_json::Value> = lines
+        .iter()
+        .filter(|l| l.contains(r#""kind":"event""#) && l.contains("doomed_camera"))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(theirs.len() >= 50, "{} events of the killed SPM", theirs.len());
+    assert!(theirs.iter().all(|e| e["sensor"] == "visual" && e["az"].as_f64().is_some()));
+    assert!(lines.iter().any(|l| l.contains(r#""kind":"summary""#)), "the service ended with its summary");
+}

@@ -1,7 +1,7 @@
 //! `ses serve --clock events` fed by one Zenoh publisher over loopback, beside Zenoh's own
 //! put-to-subscriber transport in the same run (issue 18): the time to take in 10,000 events
 //! (each registered, its line published), and the put-to-`event`-line latency at a low rate
-//! (p50, p99, printed). The service runs in this process on a free loopback port, multicast
+//! and at 10,000 events a second (p50, p99, printed). The service runs in this process on a free loopback port, multicast
 //! scouting off in every session.
 
 #![allow(missing_docs, clippy::unwrap_used)]
@@ -127,8 +127,80 @@ fn benches(c: &mut Criterion) {
         latencies[latencies.len() / 2],
         latencies[latencies.len() * 99 / 100]
     );
+    drop(lines);
+    latency_at_rate(&publisher, &listener, &mut clock);
     stop.store(true, Ordering::Relaxed);
     server.join().unwrap();
+}
+
+/// Latency under load: 20,000 events put at 10,000 a second (each on a fixed schedule), the
+/// time from each one's scheduled put to its `event` line, and the rate achieved.
+fn latency_at_rate(publisher: &zenoh::Session, listener: &zenoh::Session, clock: &mut f64) {
+    const COUNT: usize = 20_000;
+    const PERIOD: Duration = Duration::from_micros(100);
+    let base = *clock + 1.0;
+    let received: Arc<std::sync::Mutex<Vec<Option<Instant>>>> = Arc::new(std::sync::Mutex::new(vec![None; COUNT]));
+    let lines = {
+        let received = Arc::clone(&received);
+        listener
+            .declare_subscriber("ses/bench/out/event")
+            .callback(move |sample| {
+                let now = Instant::now();
+                let Ok(line) = serde_json::from_slice::<serde_json::Value>(&sample.payload().to_bytes()) else {
+                    return;
+                };
+                let Some(t) = line["t"].as_f64() else { return };
+                let i = ((t - base) / PERIOD.as_secs_f64()).round();
+                if (0.0..COUNT as f64).contains(&i) {
+                    received.lock().unwrap()[i as usize] = Some(now);
+                }
+            })
+            .wait()
+            .unwrap()
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let started = Instant::now();
+    let mut scheduled = Vec::with_capacity(COUNT);
+    for i in 0..COUNT {
+        let at = started + PERIOD * i as u32;
+        if let Some(wait) = at.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let t = base + i as f64 * PERIOD.as_secs_f64();
+        publisher
+            .put("ses/bench/event/ir", event(i as u32, t))
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .unwrap();
+        scheduled.push(at);
+    }
+    let sent_in = started.elapsed();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while received.lock().unwrap().iter().any(Option::is_none) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(lines);
+    *clock = base + COUNT as f64 * PERIOD.as_secs_f64();
+    let got = received.lock().unwrap();
+    let mut latencies: Vec<f64> = got
+        .iter()
+        .zip(&scheduled)
+        .filter_map(|(r, s)| r.map(|r| r.saturating_duration_since(*s).as_secs_f64() * 1e6))
+        .collect();
+    latencies.sort_by(f64::total_cmp);
+    let n = latencies.len();
+    if n == 0 {
+        println!("at 10,000 events/s: no event line arrived");
+        return;
+    }
+    println!(
+        "put to event line at 10,000 events/s ({COUNT} events, put in {:.2} s, {n} lines arrived): \
+         p50 {:.0} us, p99 {:.0} us, max {:.0} us",
+        sent_in.as_secs_f64(),
+        latencies[n / 2],
+        latencies[n * 99 / 100],
+        latencies[n - 1]
+    );
 }
 
 criterion_group!(serve, benches);
