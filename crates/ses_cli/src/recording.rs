@@ -29,7 +29,12 @@ fn err(e: RecordError) -> ObserverError {
 impl Recording {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
-        let recorder = Recorder::create(path, "ses_testbed")?;
+        Self::open(Some(path), None)
+    }
+
+    /// Starts a recording to a file, to a running Rerun viewer (its gRPC proxy URL), or both.
+    pub fn open(path: Option<&Path>, live: Option<&str>) -> Result<Self, RecordError> {
+        let recorder = Recorder::open(path, live, "ses_testbed")?;
         Ok(Self {
             recorder,
             per_modality: BTreeMap::new(),
@@ -48,8 +53,8 @@ impl Recording {
         self
     }
 
-    /// Closes the recording and moves it into place.
-    pub fn finish(self) -> Result<PathBuf, RecordError> {
+    /// Closes the recording and moves its file into place (`None`: a viewer only).
+    pub fn finish(self) -> Result<Option<PathBuf>, RecordError> {
         self.recorder.finish()
     }
 

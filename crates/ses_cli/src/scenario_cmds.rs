@@ -29,8 +29,12 @@ pub struct RunArgs {
     #[arg(long)]
     rrd: Option<PathBuf>,
     /// Also record the robot's collision shapes, as a layer the default view hides.
-    #[arg(long, requires = "rrd")]
+    #[arg(long)]
     rrd_collision: bool,
+    /// Stream the run to a running Rerun viewer as it goes (Rerun's gRPC proxy URL; without
+    /// a value the default of a viewer started with `rerun`). With `--rrd` too, both get it.
+    #[arg(long, num_args = 0..=1, default_missing_value = crate::serve::DEFAULT_VIEWER, value_name = "URL")]
+    rerun_connect: Option<String>,
     /// Write the SES database (the seed's tables in SQLite) here, as the run goes: one
     /// transaction per scan, so a run that is killed leaves every scan committed before.
     #[arg(long)]
@@ -46,7 +50,7 @@ pub struct RunArgs {
     quiet: bool,
     /// Run under the invariant checker (twice, to compare the streams) and report what broke,
     /// instead of writing outputs.
-    #[arg(long, conflicts_with_all = ["out", "rrd", "record_events", "db"])]
+    #[arg(long, conflicts_with_all = ["out", "rrd", "rerun_connect", "record_events", "db"])]
     check: bool,
 }
 
@@ -220,13 +224,21 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         bar.set_message(scenario.scenario.name.clone());
         bar
     });
-    let recording = match &args.rrd {
-        Some(path) => Some(
-            Recording::create(path)
-                .map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?
+    if args.rrd_collision && args.rrd.is_none() && args.rerun_connect.is_none() {
+        return Err(Failure::BadInput(anyhow!("--rrd-collision needs --rrd or --rerun-connect")));
+    }
+    let recording = match (&args.rrd, &args.rerun_connect) {
+        (None, None) => None,
+        (path, live) => Some(
+            Recording::open(path.as_deref(), live.as_deref())
+                .map_err(|e| {
+                    Failure::BadInput(match path {
+                        Some(p) => anyhow!("{}: {e}", p.display()),
+                        None => anyhow!(e),
+                    })
+                })?
                 .with_collision(args.rrd_collision),
         ),
-        None => None,
     };
     let db = match &args.db {
         Some(path) => Some(

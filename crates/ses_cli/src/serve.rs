@@ -19,6 +19,9 @@ pub enum ClockArg {
 }
 
 /// Arguments of `ses serve`.
+/// Where `--rerun-connect` streams without a value: a viewer started with `rerun`.
+pub const DEFAULT_VIEWER: &str = "rerun+http://127.0.0.1:9876/proxy";
+
 #[derive(Debug, clap::Args)]
 pub struct ServeArgs {
     /// The robot's name: the key space is `ses/<name>/...`.
@@ -46,6 +49,11 @@ pub struct ServeArgs {
     /// Record the service's SES as a Rerun recording here (as `ses run --rrd` does).
     #[arg(long)]
     rrd: Option<PathBuf>,
+    /// Stream the service's SES to a running Rerun viewer as it goes (Rerun's gRPC proxy
+    /// URL; without a value the default of a viewer started with `rerun`). With `--rrd`
+    /// too, both get it.
+    #[arg(long, num_args = 0..=1, default_missing_value = DEFAULT_VIEWER, value_name = "URL")]
+    rerun_connect: Option<String>,
     /// Also write the results stream here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -104,12 +112,14 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
             errln!("ses serve: ready, robot `{name}` on {} (key space ses/{name}/...)", listen.join(", "));
         }
     };
-    let mut recording = match &args.rrd {
-        Some(path) => Some(
-            ses_cli::recording::Recording::create(path)
-                .map_err(|e| Failure::BadInput(anyhow!("{}: {e}", path.display())))?,
-        ),
-        None => None,
+    let mut recording = match (&args.rrd, &args.rerun_connect) {
+        (None, None) => None,
+        (path, live) => Some(ses_cli::recording::Recording::open(path.as_deref(), live.as_deref()).map_err(|e| {
+            Failure::BadInput(match path {
+                Some(p) => anyhow!("{}: {e}", p.display()),
+                None => anyhow!(e),
+            })
+        })?),
     };
     let observer: &mut dyn ses_sim::runner::Observer = match &mut recording {
         Some(recording) => recording,

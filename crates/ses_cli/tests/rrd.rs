@@ -161,3 +161,28 @@ fn rrd_collision_adds_the_collision_layer() {
     assert_eq!(alone.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&alone.stderr).contains("--rrd"));
 }
+
+#[test]
+fn rerun_connect_to_no_viewer_is_refused_at_once_naming_the_address() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // A loopback port nothing listens on.
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let started = std::time::Instant::now();
+    let run = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/two-events.toml").to_str().expect("UTF-8 path"), "--quiet"])
+        .args(["--rerun-connect", &url])
+        .output()
+        .expect("ses runs");
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains(&url) && stderr.contains("no viewer"), "{stderr}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(20), "refused at once, not after a hang");
+    let bad = Command::new(env!("CARGO_BIN_EXE_ses"))
+        .args(["run", root.join("scenarios/two-events.toml").to_str().expect("UTF-8 path"), "--quiet"])
+        .args(["--rerun-connect", "127.0.0.1:9876"])
+        .output()
+        .expect("ses runs");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("rerun+http://"), "the error shows the form of an address");
+}

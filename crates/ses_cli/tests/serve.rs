@@ -435,6 +435,84 @@ fn the_service_records_a_rerun_file_when_asked() {
     assert!(bytes.len() > 1000 && bytes.starts_with(b"RRF"), "{} bytes", bytes.len());
 }
 
+/// `--rerun-connect` streams the service's SES to a running Rerun viewer: here Rerun's own
+/// server, bound to loopback, saving what it receives (`rerun --save`), read back after the
+/// service stopped. Needs the `rerun` of `SES_RERUN_PYTHON`'s venv
+/// (`bash crates/ses_rerun/install-readback.sh`); without it the test says it skipped.
+#[test]
+fn rerun_connect_streams_the_ses_to_a_running_viewer() {
+    let Some(python) = std::env::var_os("SES_RERUN_PYTHON").map(PathBuf::from) else {
+        eprintln!("skipped: SES_RERUN_PYTHON is not set (bash crates/ses_rerun/install-readback.sh)");
+        return;
+    };
+    // The viewer binary itself: the venv's `rerun` script runs it as a child, which killing
+    // the script would leave behind.
+    let found = Command::new(&python)
+        .args(["-c", "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))"])
+        .output()
+        .unwrap();
+    assert!(found.status.success(), "{}", String::from_utf8_lossy(&found.stderr));
+    let rerun = PathBuf::from(String::from_utf8(found.stdout).unwrap().trim());
+    assert!(rerun.exists(), "{}", rerun.display());
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("viewer.rrd");
+    let port = free_port();
+    let _viewer = Killed(
+        Command::new(&rerun)
+            .args(["--bind", "127.0.0.1", "--port", &port.to_string(), "--save", saved.to_str().unwrap()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(Instant::now() < deadline, "rerun never listened on {port}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let server = Server::start(&["--clock", "events", "--name", "live", "--rerun-connect", &url]);
+    let session = server.session();
+    for (i, az) in [10.0, 12.0, -80.0].iter().enumerate() {
+        let payload = format!(r#"{{"sensor": "ir", "az": {az}, "t": {}.5}}"#, i + 1);
+        session
+            .put("ses/live/event/ir", payload.into_bytes())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .unwrap();
+    }
+    session.put("ses/live/clock", br#"{"t": 6.0}"#.to_vec()).wait().unwrap();
+    let replies = session.get("ses/live/focus").timeout(Duration::from_secs(10)).wait().unwrap();
+    assert!(replies.recv().unwrap().result().is_ok());
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+
+    // What the viewer received: the dome, the three events' points, the focus.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ses_rerun/tests/readback.py");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let report = loop {
+        let read = Command::new(&python).arg(&script).arg(&saved).output().unwrap();
+        if read.status.success() {
+            let report: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+            if report["entities"]["ses/events"]["rows"].as_u64().is_some_and(|n| n > 0)
+                && report["entities"].get("ses/focus").is_some()
+            {
+                break report;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the viewer never had the events: {}",
+            String::from_utf8_lossy(&read.stderr)
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let events = &report["entities"]["ses/events"];
+    assert_eq!(events["last"]["Points3D:positions"].as_u64(), Some(3), "{events}");
+    assert!(report["entities"].get("ses/dome").is_some());
+    assert!(report["blueprints"].as_u64().is_some_and(|n| n >= 1), "the viewer got a layout");
+}
+
 /// A Zenoh config with an access-control rule that denies incoming puts on the event keys is
 /// honoured: an event put there never reaches the SES, while other keys still work.
 #[test]

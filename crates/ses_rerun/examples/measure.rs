@@ -101,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let layers_ms = s.elapsed().as_secs_f64() * 10.0;
     let stats = rec.stats().clone();
     let s = Instant::now();
-    let path = rec.finish()?;
+    let path = rec.finish()?.ok_or("a recording to a file has a path")?;
     let finish = s.elapsed();
     let bytes = std::fs::metadata(&path)?.len();
 

@@ -22,8 +22,8 @@ use rerun::{Color, EntityPath, Mesh3D, Points3D, RecordingStream, Scalars, Seria
 use crate::TIMELINE;
 
 /// Rows of the frequent entities are sent as columns once this much simulated time has
-/// passed since the last send (and by `Recorder::finish`). A viewer following the file, or a
-/// live stream, sees them up to this late.
+/// passed since the last send (and by `Recorder::finish`), when recording to a file only. A
+/// recorder that also streams to a viewer sends them at every scan.
 pub const COLUMN_ROWS_EVERY_SECS: f64 = 5.0;
 
 /// Rows of one scalar series.
@@ -52,19 +52,26 @@ struct PointRows {
 }
 
 /// The rows kept back, per entity.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct Columns {
     scalars: BTreeMap<EntityPath, ScalarRows>,
     colours: BTreeMap<EntityPath, ColourRows>,
     points: BTreeMap<EntityPath, PointRows>,
     /// Simulated time of the last send.
     sent_at: Option<f64>,
+    /// Simulated seconds between sends.
+    every: f64,
 }
 
 /// What failed while sending: the entity and rerun's error.
 pub(crate) type SendError = (EntityPath, rerun::RecordingStreamError);
 
 impl Columns {
+    /// Rows sent every `every` simulated seconds (0: at each scan).
+    pub(crate) fn every(every: f64) -> Self {
+        Self { scalars: BTreeMap::new(), colours: BTreeMap::new(), points: BTreeMap::new(), sent_at: None, every }
+    }
+
     pub(crate) fn push_scalar(&mut self, path: &EntityPath, t: f64, value: f64) {
         let rows = self.scalars.entry(path.clone()).or_default();
         rows.times.push(t);
@@ -99,7 +106,7 @@ impl Columns {
 
     /// Whether the rows are due at simulated time `t`.
     pub(crate) fn due(&self, t: f64) -> bool {
-        self.sent_at.is_none_or(|sent| t - sent >= COLUMN_ROWS_EVERY_SECS)
+        self.sent_at.is_none_or(|sent| t - sent >= self.every)
     }
 
     /// Sends every row kept back, one chunk per entity, and notes `t` as the time of the send.

@@ -53,6 +53,11 @@ pub use columns::COLUMN_ROWS_EVERY_SECS;
 pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
 pub use shapes::{LinkShape, frustum_strips};
 
+/// How long [`Recorder::open`] tries to reach a viewer before refusing its address.
+const LIVE_CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(2);
+/// How long [`Recorder::finish`] waits for a viewer to take the last rows.
+const LIVE_FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
+
 /// The time line every temporal row is logged on: simulated time in seconds.
 pub const TIMELINE: &str = "sim_time";
 
@@ -94,6 +99,17 @@ pub enum RecordError {
     /// The application id is empty.
     #[error("the application id of a recording must not be empty")]
     ApplicationId,
+    /// A viewer's address that is not a Rerun gRPC proxy URL.
+    #[error("cannot stream to {url}: {reason} (a viewer's address looks like rerun+http://127.0.0.1:9876/proxy)")]
+    Url {
+        /// The address given.
+        url: String,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// Neither a file nor a viewer to record to.
+    #[error("a recording needs a file or a viewer to go to")]
+    NoSink,
     /// Rerun could not open its file sink.
     #[error("cannot create recording {}: {source}", path.display())]
     Create {
@@ -257,11 +273,15 @@ pub struct Recorder {
     stream: Option<rerun::RecordingStream>,
     /// The recording's application, which its blueprint shares.
     application_id: rerun::ApplicationId,
-    target: PathBuf,
+    /// Where `finish` leaves the file (`None`: live only).
+    target: Option<PathBuf>,
     /// The file being written, removed when the recorder is dropped unfinished.
     temp: Option<tempfile::TempPath>,
     /// Its path (kept for errors and [`Recorder::temp_path`] once `temp` is persisted).
-    temp_file: PathBuf,
+    temp_file: Option<PathBuf>,
+    /// Whether rows also stream to a viewer ([`Recorder::open`]): the blueprint is sent at
+    /// once and the columns at every scan.
+    streaming: bool,
     /// An error from `set_time`'s flush, returned by the next fallible call.
     pending_error: Option<RecordError>,
     /// Node directions of the logged dome.
@@ -318,49 +338,72 @@ impl Recorder {
     /// exist, [`RecordError::NotAFile`] when `path` is a folder, [`RecordError::ApplicationId`]
     /// for an empty id, [`RecordError::Create`] when rerun cannot open the file.
     pub fn create(path: &Path, application_id: &str) -> Result<Self, RecordError> {
-        let Some(file_name) = path.file_name() else {
-            return Err(RecordError::NotAFile { path: path.to_owned() });
-        };
-        if path.is_dir() {
-            return Err(RecordError::NotAFile { path: path.to_owned() });
-        }
-        let folder = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-            _ => PathBuf::from("."),
-        };
-        if !folder.is_dir() {
-            return Err(RecordError::MissingFolder { path: path.to_owned(), folder });
-        }
-        let mut builder = tempfile::Builder::new();
-        // The permissions of a file made the ordinary way (0o666 less the umask), not
-        // tempfile's owner-only default: the recording is the user's output.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        let temp = builder
-            .prefix(&format!(".{}.", file_name.to_string_lossy()))
-            .suffix(".part")
-            .tempfile_in(&folder)
-            .map_err(|source| RecordError::Io {
-                action: "create the temporary recording in",
-                path: folder.clone(),
-                source,
-            })?
-            .into_temp_path();
-        // `enabled(true)`: the caller asked for a file, whatever RERUN=off says.
+        Self::open(Some(path), None, application_id)
+    }
+
+    /// Starts a recording to a file (as [`Recorder::create`]), to a running Rerun viewer or
+    /// server at `live` (its gRPC proxy URL, `rerun+http://127.0.0.1:9876/proxy` for a viewer
+    /// started with `rerun`), or to both. With a viewer the blueprint is sent at once and the
+    /// rows of each scan go out with the scan, so the viewer follows the run.
+    ///
+    /// # Errors
+    /// Those of [`Recorder::create`]; [`RecordError::Url`] when `live` is not a proxy URL;
+    /// [`RecordError::NoSink`] when neither is given.
+    pub fn open(file: Option<&Path>, live: Option<&str>, application_id: &str) -> Result<Self, RecordError> {
+        // `enabled(true)`: the caller asked for a recording, whatever RERUN=off says.
         let app = rerun::ApplicationId::try_new(application_id).map_err(|_| RecordError::ApplicationId)?;
-        let stream = rerun::RecordingStreamBuilder::new(app.clone())
-            .enabled(true)
-            .save(&*temp)
-            .map_err(|source| RecordError::Create { path: temp.to_path_buf(), source })?;
+        let builder = rerun::RecordingStreamBuilder::new(app.clone()).enabled(true);
+        let grpc = match live {
+            Some(url) => match url.parse::<rerun::external::re_uri::RedapUri>() {
+                Ok(rerun::external::re_uri::RedapUri::Proxy(uri)) => {
+                    // Rerun's client waits for ever for a viewer that is not there (its queue
+                    // fills and the flush at the end never returns): look first.
+                    let address = (uri.origin.host.to_string(), uri.origin.port);
+                    let reachable = std::net::ToSocketAddrs::to_socket_addrs(&address).is_ok_and(|mut addrs| {
+                        addrs.any(|a| std::net::TcpStream::connect_timeout(&a, LIVE_CONNECT_TIMEOUT).is_ok())
+                    });
+                    if !reachable {
+                        return Err(RecordError::Url {
+                            url: url.to_owned(),
+                            reason: "no viewer answers there (start one with `rerun`, or check the port)".into(),
+                        });
+                    }
+                    Some(rerun::sink::GrpcSink::new(uri))
+                }
+                Ok(_) => return Err(RecordError::Url { url: url.to_owned(), reason: "not a proxy URL".into() }),
+                Err(e) => return Err(RecordError::Url { url: url.to_owned(), reason: e.to_string() }),
+            },
+            None => None,
+        };
+        let (stream, temp) = match (file, grpc) {
+            (None, None) => return Err(RecordError::NoSink),
+            (None, Some(grpc)) => {
+                let stream = builder
+                    .set_sinks((grpc,))
+                    .map_err(|source| RecordError::Create { path: PathBuf::from(live.unwrap_or_default()), source })?;
+                (stream, None)
+            }
+            (Some(path), grpc) => {
+                let temp = temp_beside(path)?;
+                let stream = match grpc {
+                    None => builder.save(&*temp),
+                    Some(grpc) => rerun::sink::FileSink::new(&*temp)
+                        .map_err(rerun::RecordingStreamError::from)
+                        .and_then(|file| builder.set_sinks((file, grpc))),
+                }
+                .map_err(|source| RecordError::Create { path: temp.to_path_buf(), source })?;
+                (stream, Some(temp))
+            }
+        };
+        let streaming = live.is_some();
         Ok(Self {
             stream: Some(stream),
             application_id: app,
-            target: path.to_owned(),
-            temp_file: temp.to_path_buf(),
-            temp: Some(temp),
+            target: file.map(Path::to_owned),
+            temp_file: temp.as_ref().map(|t| t.to_path_buf()),
+            temp,
+            streaming,
+            columns: columns::Columns::every(if streaming { 0.0 } else { COLUMN_ROWS_EVERY_SECS }),
             pending_error: None,
             dome_units: None,
             dome_frequency: 0,
@@ -378,7 +421,6 @@ impl Recorder {
             last_binding: None,
             named_series: BTreeSet::new(),
             last_counts: BTreeMap::new(),
-            columns: columns::Columns::default(),
             event_radius_logged: false,
             world_view: None,
             sources_styled: BTreeSet::new(),
@@ -389,16 +431,16 @@ impl Recorder {
         })
     }
 
-    /// The path [`Recorder::finish`] will leave the recording at.
+    /// The path [`Recorder::finish`] will leave the recording at (`None`: a viewer only).
     #[must_use]
-    pub fn target(&self) -> &Path {
-        &self.target
+    pub fn target(&self) -> Option<&Path> {
+        self.target.as_deref()
     }
 
-    /// The temporary file being written.
+    /// The temporary file being written (`None`: a viewer only).
     #[must_use]
-    pub fn temp_path(&self) -> &Path {
-        &self.temp_file
+    pub fn temp_path(&self) -> Option<&Path> {
+        self.temp_file.as_deref()
     }
 
     /// What has been logged so far.
@@ -514,6 +556,13 @@ impl Recorder {
             .with_vertex_normals(units.iter().copied());
         for layer in Layer::ALL {
             self.log_row(&EntityPath::from(layer.path()), &mesh, true)?;
+        }
+        if self.streaming
+            && let Some(stream) = &self.stream
+        {
+            // A viewer gets its layout now (a file's comes at `finish`, framed).
+            send_default_blueprint(stream, self.application_id.clone())
+                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
         }
         self.dome_units = Some(units);
         self.dome_frequency = dome.frequency().get();
@@ -808,32 +857,40 @@ impl Recorder {
     /// A pending or logging error, [`RecordError::Flush`] when the rows could not be
     /// written, [`RecordError::Io`] when the file is missing or cannot be renamed. The
     /// temporary file is removed on every error.
-    pub fn finish(mut self) -> Result<PathBuf, RecordError> {
+    pub fn finish(mut self) -> Result<Option<PathBuf>, RecordError> {
         self.take_pending()?;
         self.flush_events()?;
         self.send_columns()?;
+        let flush_path = || self.temp_file.clone().or_else(|| self.target.clone()).unwrap_or_default();
         if let Some(stream) = self.stream.take() {
-            // Once, at the end: each blueprint is a few dozen chunks of its own.
-            let view = self.world_view.take().unwrap_or_default();
-            send_blueprint(&stream, self.application_id.clone(), &view)
-                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
-            stream.flush_blocking().map_err(|source| RecordError::Flush { path: self.temp_file.clone(), source })?;
+            if !self.streaming {
+                // Once, at the end: each blueprint is a few dozen chunks of its own.
+                let view = self.world_view.take().unwrap_or_default();
+                send_blueprint(&stream, self.application_id.clone(), &view)
+                    .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
+            }
+            let flushed =
+                if self.streaming { stream.flush_with_timeout(LIVE_FLUSH_TIMEOUT) } else { stream.flush_blocking() };
+            flushed.map_err(|source| RecordError::Flush { path: flush_path(), source })?;
             drop(stream);
         }
-        std::fs::metadata(&self.temp_file).map_err(|source| RecordError::Io {
+        let (Some(target), Some(temp_file)) = (self.target.clone(), self.temp_file.clone()) else {
+            return Ok(None);
+        };
+        std::fs::metadata(&temp_file).map_err(|source| RecordError::Io {
             action: "find the recording written to",
-            path: self.temp_file.clone(),
+            path: temp_file.clone(),
             source,
         })?;
         if let Some(temp) = self.temp.take() {
             // On failure the temporary file comes back and is removed with it.
-            temp.persist(&self.target).map_err(|e| RecordError::Io {
+            temp.persist(&target).map_err(|e| RecordError::Io {
                 action: "rename the finished recording to",
-                path: self.target.clone(),
+                path: target.clone(),
                 source: e.error,
             })?;
         }
-        Ok(self.target.clone())
+        Ok(Some(target))
     }
 }
 
@@ -870,6 +927,38 @@ fn transform_of(pose: &Isometry3<f64>) -> Option<Transform3D> {
         [t.x as f32, t.y as f32, t.z as f32],
         Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
     ))
+}
+
+/// A temporary file beside `path` (`.<name>.<random>.part`), for a recording that
+/// `finish` renames into place.
+fn temp_beside(path: &Path) -> Result<tempfile::TempPath, RecordError> {
+    let Some(file_name) = path.file_name() else {
+        return Err(RecordError::NotAFile { path: path.to_owned() });
+    };
+    if path.is_dir() {
+        return Err(RecordError::NotAFile { path: path.to_owned() });
+    }
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    if !folder.is_dir() {
+        return Err(RecordError::MissingFolder { path: path.to_owned(), folder });
+    }
+    let mut builder = tempfile::Builder::new();
+    // The permissions of a file made the ordinary way (0o666 less the umask), not
+    // tempfile's owner-only default: the recording is the user's output.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    builder
+        .prefix(&format!(".{}.", file_name.to_string_lossy()))
+        .suffix(".part")
+        .tempfile_in(&folder)
+        .map_err(|source| RecordError::Io { action: "create the temporary recording in", path: folder.clone(), source })
+        .map(tempfile::NamedTempFile::into_temp_path)
 }
 
 #[cfg(test)]

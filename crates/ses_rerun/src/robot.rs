@@ -224,11 +224,12 @@ impl Recorder {
     }
 
     /// Frames the default blueprint's world view on a scene in the sphere at `centre` with
-    /// `radius` (SES frame), and leaves the robot's collision layer out of it: the blueprint
-    /// is sent again, replacing the one [`Recorder::log_dome`] sent.
+    /// `radius` (SES frame), and leaves the robot's collision layer out of it. A file's
+    /// blueprint is sent once, by [`Recorder::finish`], with the last framing given; a
+    /// viewer's is sent again now.
     ///
     /// # Errors
-    /// [`RecordError::Log`] when rerun refuses the blueprint.
+    /// [`RecordError::Log`] when rerun refuses the blueprint (to a viewer).
     pub fn frame_world(&mut self, centre: [f64; 3], radius: f64) -> Result<(), RecordError> {
         self.take_pending()?;
         if !centre.iter().all(|x| x.is_finite()) || !radius.is_finite() {
@@ -244,7 +245,14 @@ impl Recorder {
                 crate::paths::key(&EntityPath::new(parts))
             })
             .collect();
-        self.world_view = Some(crate::WorldView::framing(centre, radius, excluded));
+        let view = crate::WorldView::framing(centre, radius, excluded);
+        if self.streaming
+            && let Some(stream) = &self.stream
+        {
+            crate::send_blueprint(stream, self.application_id.clone(), &view)
+                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
+        }
+        self.world_view = Some(view);
         Ok(())
     }
 

@@ -123,12 +123,12 @@ fn finish_leaves_the_recording_and_no_temp_file() {
     let dir = scratch("finish");
     let target = dir.join("run.rrd");
     let mut rec = Recorder::create(&target, "ses_rerun_test").unwrap();
-    let temp = rec.temp_path().to_owned();
+    let temp = rec.temp_path().expect("a file recording").to_owned();
     assert!(temp.exists(), "rerun opens the temporary file at once");
     assert!(!target.exists(), "nothing under the target name before finish");
     let logged = record_small_run(&mut rec);
     let path = rec.finish().unwrap();
-    assert_eq!(path, target);
+    assert_eq!(path, Some(target.clone()));
     assert!(target.metadata().unwrap().len() > 0);
     assert!(!temp.exists());
     assert_eq!(files_in(&dir), ["run.rrd"]);
