@@ -26,7 +26,7 @@
 //! let scan = ses.scan(1.0).unwrap();
 //! rec.log_scan(&ses, &scan).unwrap();
 //! rec.log_purge(&ses.take_purged()).unwrap();
-//! let path = rec.finish().unwrap();
+//! let path = rec.finish().unwrap().expect("a file recording has a path");
 //! assert!(path.exists());
 //! ```
 
