@@ -7,6 +7,7 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ses_db::{DbWriter, RunInfo};
@@ -67,7 +68,31 @@ fn pair(c: &mut Criterion, name: &str, scenario: &Scenario) {
     let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
     let minutes = scenario.scenario.duration / 60.0;
     println!("{name}: database {bytes} bytes, {:.0} kB per simulated minute", bytes as f64 / 1024.0 / minutes);
+    // Criterion measures one function after the other, so a machine whose speed drifts moves
+    // the ratio of its medians; pairs taken in turn do not: the figure to report.
+    let mut ratios: Vec<f64> = (0..PAIRS)
+        .map(|_| {
+            let started = Instant::now();
+            runner::run(scenario, 1, None, std::io::sink(), &mut NoObserver).unwrap();
+            let without = started.elapsed().as_secs_f64();
+            let started = Instant::now();
+            let mut writer = DbWriter::create(&path, true, RunInfo::of(scenario, 1)).unwrap();
+            let summary = runner::run(scenario, 1, None, std::io::sink(), &mut writer).unwrap();
+            writer.finish(&summary).unwrap();
+            started.elapsed().as_secs_f64() / without
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    println!(
+        "{name}: with/without the database over {PAIRS} pairs taken in turn: median {:.2} (min {:.2}, max {:.2})",
+        ratios[PAIRS / 2],
+        ratios[0],
+        ratios[PAIRS - 1]
+    );
 }
+
+/// Pairs (without, with) timed in turn after criterion's groups.
+const PAIRS: usize = 21;
 
 fn benches(c: &mut Criterion) {
     let demo = Scenario::load(&root().join("scenarios/demo.toml")).unwrap();
