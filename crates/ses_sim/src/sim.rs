@@ -311,9 +311,11 @@ impl Simulation {
                     ),
                 });
             }
+            // A joint that a script drives must exist and move: the step sets its targets
+            // and cannot report a refusal, so a fixed one would be ignored at every step.
             for (i, script) in spec.script.iter().enumerate() {
                 sim_robot
-                    .joint_position(&script.joint)
+                    .check_actuated(&script.joint)
                     .map_err(|source| SimError::Robot { field: format!("robot.script[{i}].joint"), source })?;
             }
             for (i, s) in spec.spm.iter().enumerate() {

@@ -403,3 +403,17 @@ fn head_set_ups_that_cannot_aim_are_refused() {
     let error = sim.gaze_error_deg(&Point3::from(unit_from_az_el(30.0, 10.0) * 1000.0))[0];
     assert!(error < 1.0, "reversed chain points {error:.2} deg off");
 }
+
+/// A joint script on a joint that does not exist or cannot move is refused when the
+/// simulation is built, by field; it used to pass and be ignored at every step.
+#[test]
+fn scripts_on_fixed_or_unknown_joints_are_refused_by_field() {
+    for (joint, wanted) in [("l_camera_joint", "is fixed"), ("no_such_joint", "no_such_joint")] {
+        let text = format!(
+            "[scenario]\nname = \"bad\"\nduration = 1.0\n[robot]\nurdf = \"robots/isac.urdf\"\n\
+             [[robot.script]]\njoint = \"{joint}\"\npoints = [{{ at = 0.0, position = 10.0 }}]\n"
+        );
+        let err = Simulation::new(&scenario(&text, &repo()), 1).err().unwrap().to_string();
+        assert!(err.contains("robot.script[0].joint") && err.contains(wanted), "{joint}: {err}");
+    }
+}

@@ -333,6 +333,14 @@ impl SimRobot {
         Ok(index)
     }
 
+    /// Whether `name` is a joint that can be commanded.
+    ///
+    /// # Errors
+    /// [`RobotError::UnknownJoint`], [`RobotError::FixedJoint`].
+    pub fn check_actuated(&self, name: &str) -> Result<(), RobotError> {
+        self.actuated_joint(name).map(|_| ())
+    }
+
     /// Commands a joint to a position (rad or m), clamped into its limits. The joint moves
     /// there at no more than its velocity limit over the following steps.
     ///
