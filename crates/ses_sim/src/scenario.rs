@@ -300,15 +300,23 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError::Invalid`] with line, column and field.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e| {
+        let syntax = |e: toml::de::Error, field: String| {
             let (line, column) = e.span().map_or((1, 1), |span| line_column(text, span.start));
+            let field = if field.is_empty() || field == "." { String::new() } else { format!("{field}: ") };
             ScenarioError::Invalid {
                 path: path.to_owned(),
                 line,
                 column,
-                field: String::new(),
+                field,
                 message: with_suggestion(e.message().trim_end()),
             }
+        };
+        // Through serde_path_to_error, so that a wrong type names its field as validation
+        // errors do (`ses.scan_hz: invalid type ...`), not only its line and column.
+        let deserializer = toml::Deserializer::parse(text).map_err(|e| syntax(e, String::new()))?;
+        let raw: RawScenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let field = e.path().to_string();
+            syntax(e.into_inner(), field)
         })?;
         let scenario = Self {
             path: path.to_owned(),
@@ -751,13 +759,18 @@ age_limit = 30.0
         // The frequency is a validated type: refused as it is read, at its line.
         let e = err(&SMALLEST.replace("frequency = 14", "frequency = 0"));
         assert!(e.to_string().starts_with("s.toml:8:13:"), "{e}");
-        assert!(e.to_string().contains("frequency 0 is out of range: expected 1..=256"), "{e}");
+        assert!(e.to_string().contains("ses.frequency: dome frequency 0 is out of range: expected 1..=256"), "{e}");
+        // A wrong type names its field too, in a table and in an array of tables.
+        let e = err(&SMALLEST.replace("max_edges = 2", "max_edges = \"two\""));
+        assert!(e.to_string().starts_with("s.toml:9:13: ses.max_edges: invalid type: string \"two\""), "{e}");
+        let e = err(&SMALLEST.replace("az = 20.0", "az = \"north\""));
+        assert!(e.to_string().contains("event[0].az: invalid type"), "{e}");
     }
 
     #[test]
     fn a_misspelt_field_suggests_the_nearest_valid_name() {
         let e = err(&SMALLEST.replace("frequency = 14", "frequncy = 14"));
-        assert!(e.to_string().starts_with("s.toml:8:1: unknown field `frequncy`"), "{e}");
+        assert!(e.to_string().starts_with("s.toml:8:1: ses.frequncy: unknown field `frequncy`"), "{e}");
         assert!(e.to_string().ends_with("did you mean `frequency`?"), "{e}");
         let e = err(&SMALLEST.replace("frequency = 14", "zzz = 14"));
         assert!(!e.to_string().contains("did you mean"), "nothing is near `zzz`: {e}");
