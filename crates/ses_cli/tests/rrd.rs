@@ -11,6 +11,14 @@ fn reader() -> Option<PathBuf> {
     python.exists().then_some(python)
 }
 
+/// What rerun-sdk's reader (`crates/ses_rerun/tests/readback.py`) finds in `rrd`.
+fn read_back(python: &Path, rrd: &Path) -> serde_json::Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ses_rerun/tests/readback.py");
+    let read = Command::new(python).arg(script).arg(rrd).output().expect("the reader runs");
+    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
+    serde_json::from_slice(&read.stdout).expect("JSON from the reader")
+}
+
 #[test]
 fn a_scenario_recording_reads_back_with_rows_matching_the_stream() {
     let dir = std::env::temp_dir().join(format!("ses-rrd-test-{}", std::process::id()));
@@ -40,10 +48,7 @@ fn a_scenario_recording_reads_back_with_rows_matching_the_stream() {
         eprintln!("READ-BACK SKIPPED: SES_RERUN_PYTHON is not set (bash crates/ses_rerun/install-readback.sh)");
         return;
     };
-    let script = root.join("crates/ses_rerun/tests/readback.py");
-    let read = Command::new(&python).arg(&script).arg(&rrd).output().expect("the reader runs");
-    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON from the reader");
+    let report = read_back(&python, &rrd);
     let entities = &report["entities"];
     let text = std::fs::read_to_string(&out).expect("the stream");
     let summary: serde_json::Value = serde_json::from_str(text.lines().last().expect("a summary line")).expect("JSON");
@@ -93,13 +98,7 @@ fn a_mesh_robots_recording_holds_its_meshes_and_moving_joints() {
         .output()
         .expect("ses runs");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let read = Command::new(&python)
-        .arg(root.join("crates/ses_rerun/tests/readback.py"))
-        .arg(&rrd)
-        .output()
-        .expect("the reader runs");
-    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON from the reader");
+    let report = read_back(&python, &rrd);
     let entities = report["entities"].as_object().expect("entities");
     let meshes: Vec<(&String, u64)> = entities
         .iter()
@@ -137,13 +136,7 @@ fn rrd_collision_adds_the_collision_layer() {
         .output()
         .expect("ses runs");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let read = Command::new(&python)
-        .arg(root.join("crates/ses_rerun/tests/readback.py"))
-        .arg(&rrd)
-        .output()
-        .expect("the reader runs");
-    assert!(read.status.success(), "{}", String::from_utf8_lossy(&read.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&read.stdout).expect("JSON from the reader");
+    let report = read_back(&python, &rrd);
     let collision = report["entities"]
         .as_object()
         .expect("entities")

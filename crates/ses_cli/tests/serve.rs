@@ -412,25 +412,31 @@ fn after_sigkill_a_restart_on_the_same_journal_has_the_live_events_back() {
 }
 
 /// `--rrd` records the service's SES as `ses run --rrd` does.
+/// Puts three events (at 1.5, 2.5 and 3.5 s) and a clock at 6 s into the service of
+/// `robot`, waits for its focus query to answer (so all were taken in), and stops it.
+fn three_events_then_stop(server: Server, robot: &str) {
+    let session = server.session();
+    for (i, az) in [10.0, 12.0, -80.0].iter().enumerate() {
+        let payload = format!(r#"{{"sensor": "ir", "az": {az}, "t": {}.5}}"#, i + 1);
+        session
+            .put(format!("ses/{robot}/event/ir"), payload.into_bytes())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .wait()
+            .unwrap();
+    }
+    session.put(format!("ses/{robot}/clock"), br#"{"t": 6.0}"#.to_vec()).wait().unwrap();
+    let replies = session.get(format!("ses/{robot}/focus")).timeout(Duration::from_secs(10)).wait().unwrap();
+    assert!(replies.recv().unwrap().result().is_ok());
+    session.close().wait().unwrap();
+    assert!(server.stop().success());
+}
+
 #[test]
 fn the_service_records_a_rerun_file_when_asked() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("served.rrd");
     let server = Server::start(&["--clock", "events", "--name", "rec", "--rrd", rrd.to_str().unwrap()]);
-    let session = server.session();
-    for (i, az) in [10.0, 12.0, -80.0].iter().enumerate() {
-        let payload = format!(r#"{{"sensor": "ir", "az": {az}, "t": {}.5}}"#, i + 1);
-        session
-            .put("ses/rec/event/ir", payload.into_bytes())
-            .congestion_control(zenoh::qos::CongestionControl::Block)
-            .wait()
-            .unwrap();
-    }
-    session.put("ses/rec/clock", br#"{"t": 6.0}"#.to_vec()).wait().unwrap();
-    let replies = session.get("ses/rec/focus").timeout(Duration::from_secs(10)).wait().unwrap();
-    assert!(replies.recv().unwrap().result().is_ok());
-    session.close().wait().unwrap();
-    assert!(server.stop().success());
+    three_events_then_stop(server, "rec");
     let bytes = std::fs::read(&rrd).unwrap();
     assert!(bytes.len() > 1000 && bytes.starts_with(b"RRF"), "{} bytes", bytes.len());
 }
@@ -472,20 +478,7 @@ fn rerun_connect_streams_the_ses_to_a_running_viewer() {
     }
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let server = Server::start(&["--clock", "events", "--name", "live", "--rerun-connect", &url]);
-    let session = server.session();
-    for (i, az) in [10.0, 12.0, -80.0].iter().enumerate() {
-        let payload = format!(r#"{{"sensor": "ir", "az": {az}, "t": {}.5}}"#, i + 1);
-        session
-            .put("ses/live/event/ir", payload.into_bytes())
-            .congestion_control(zenoh::qos::CongestionControl::Block)
-            .wait()
-            .unwrap();
-    }
-    session.put("ses/live/clock", br#"{"t": 6.0}"#.to_vec()).wait().unwrap();
-    let replies = session.get("ses/live/focus").timeout(Duration::from_secs(10)).wait().unwrap();
-    assert!(replies.recv().unwrap().result().is_ok());
-    session.close().wait().unwrap();
-    assert!(server.stop().success());
+    three_events_then_stop(server, "live");
 
     // What the viewer received: the dome, the three events' points, the focus.
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ses_rerun/tests/readback.py");

@@ -33,9 +33,11 @@
 mod blueprint;
 mod colour;
 mod columns;
+mod error;
 pub mod paths;
 mod robot;
 mod shapes;
+mod sink;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -50,13 +52,9 @@ use ses_dome::Dome;
 
 pub use blueprint::{WorldView, send_blueprint, send_default_blueprint};
 pub use columns::COLUMN_ROWS_EVERY_SECS;
+pub use error::RecordError;
 pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
 pub use shapes::{LinkShape, frustum_strips};
-
-/// How long [`Recorder::open`] tries to reach a viewer before refusing its address.
-const LIVE_CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(2);
-/// How long [`Recorder::finish`] waits for a viewer to take the last rows.
-const LIVE_FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
 
 /// The time line every temporal row is logged on: simulated time in seconds.
 pub const TIMELINE: &str = "sim_time";
@@ -78,85 +76,6 @@ pub const BINDING_RADIUS: f64 = 1.05;
 /// Salience (and incidence, and task relevance) drawn at the middle of the colour ramp: the
 /// map is `x / (x + SALIENCE_HALF)`, fixed so colours compare across time.
 pub const SALIENCE_HALF: f64 = 1.0;
-
-/// Why a recording could not be made.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    /// The folder the recording should go into does not exist (rerun would not create it).
-    #[error("cannot create recording {}: folder {} does not exist", path.display(), folder.display())]
-    MissingFolder {
-        /// The requested recording.
-        path: PathBuf,
-        /// Its missing folder.
-        folder: PathBuf,
-    },
-    /// The requested path names a folder, or has no file name.
-    #[error("cannot create recording {}: expected a file name, found a folder", path.display())]
-    NotAFile {
-        /// The requested recording.
-        path: PathBuf,
-    },
-    /// The application id is empty.
-    #[error("the application id of a recording must not be empty")]
-    ApplicationId,
-    /// A viewer's address that is not a Rerun gRPC proxy URL.
-    #[error("cannot stream to {url}: {reason} (a viewer's address looks like rerun+http://127.0.0.1:9876/proxy)")]
-    Url {
-        /// The address given.
-        url: String,
-        /// Why it was refused.
-        reason: String,
-    },
-    /// Neither a file nor a viewer to record to.
-    #[error("a recording needs a file or a viewer to go to")]
-    NoSink,
-    /// Rerun could not open its file sink.
-    #[error("cannot create recording {}: {source}", path.display())]
-    Create {
-        /// The file rerun was asked to write.
-        path: PathBuf,
-        /// Rerun's error.
-        #[source]
-        source: rerun::RecordingStreamError,
-    },
-    /// Rerun refused a row.
-    #[error("cannot log to entity {entity}: {source}")]
-    Log {
-        /// The entity path (or `blueprint`).
-        entity: String,
-        /// Rerun's error.
-        #[source]
-        source: rerun::RecordingStreamError,
-    },
-    /// The rows could not be written to the file.
-    #[error("cannot write recording {}: {source}", path.display())]
-    Flush {
-        /// The file being written.
-        path: PathBuf,
-        /// Rerun's error.
-        #[source]
-        source: rerun::sink::SinkFlushError,
-    },
-    /// A file operation failed.
-    #[error("cannot {action} {}: {source}", path.display())]
-    Io {
-        /// What was being done, e.g. "rename the finished recording to".
-        action: &'static str,
-        /// The file.
-        path: PathBuf,
-        /// The system's error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A scan came from an SES whose dome is not the one logged.
-    #[error("the dome logged has {logged} nodes but the SES's has {ses}: log the SES's own dome")]
-    DomeMismatch {
-        /// Nodes of the dome logged by `log_dome`.
-        logged: usize,
-        /// Nodes of the SES's dome.
-        ses: usize,
-    },
-}
 
 /// What a recorder has logged so far: rows per entity, as the read-back counts them.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -352,49 +271,7 @@ impl Recorder {
     pub fn open(file: Option<&Path>, live: Option<&str>, application_id: &str) -> Result<Self, RecordError> {
         // `enabled(true)`: the caller asked for a recording, whatever RERUN=off says.
         let app = rerun::ApplicationId::try_new(application_id).map_err(|_| RecordError::ApplicationId)?;
-        let builder = rerun::RecordingStreamBuilder::new(app.clone()).enabled(true);
-        let grpc = match live {
-            Some(url) => match url.parse::<rerun::external::re_uri::RedapUri>() {
-                Ok(rerun::external::re_uri::RedapUri::Proxy(uri)) => {
-                    // Rerun's client waits for ever for a viewer that is not there (its queue
-                    // fills and the flush at the end never returns): look first.
-                    let address = (uri.origin.host.to_string(), uri.origin.port);
-                    let reachable = std::net::ToSocketAddrs::to_socket_addrs(&address).is_ok_and(|mut addrs| {
-                        addrs.any(|a| std::net::TcpStream::connect_timeout(&a, LIVE_CONNECT_TIMEOUT).is_ok())
-                    });
-                    if !reachable {
-                        return Err(RecordError::Url {
-                            url: url.to_owned(),
-                            reason: "no viewer answers there (start one with `rerun`, or check the port)".into(),
-                        });
-                    }
-                    Some(rerun::sink::GrpcSink::new(uri))
-                }
-                Ok(_) => return Err(RecordError::Url { url: url.to_owned(), reason: "not a proxy URL".into() }),
-                Err(e) => return Err(RecordError::Url { url: url.to_owned(), reason: e.to_string() }),
-            },
-            None => None,
-        };
-        let (stream, temp) = match (file, grpc) {
-            (None, None) => return Err(RecordError::NoSink),
-            (None, Some(grpc)) => {
-                let stream = builder
-                    .set_sinks((grpc,))
-                    .map_err(|source| RecordError::Create { path: PathBuf::from(live.unwrap_or_default()), source })?;
-                (stream, None)
-            }
-            (Some(path), grpc) => {
-                let temp = temp_beside(path)?;
-                let stream = match grpc {
-                    None => builder.save(&*temp),
-                    Some(grpc) => rerun::sink::FileSink::new(&*temp)
-                        .map_err(rerun::RecordingStreamError::from)
-                        .and_then(|file| builder.set_sinks((file, grpc))),
-                }
-                .map_err(|source| RecordError::Create { path: temp.to_path_buf(), source })?;
-                (stream, Some(temp))
-            }
-        };
+        let (stream, temp) = sink::open_stream(&app, file, live)?;
         let streaming = live.is_some();
         Ok(Self {
             stream: Some(stream),
@@ -561,8 +438,7 @@ impl Recorder {
             && let Some(stream) = &self.stream
         {
             // A viewer gets its layout now (a file's comes at `finish`, framed).
-            send_default_blueprint(stream, self.application_id.clone())
-                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
+            blueprint_to(stream, &self.application_id, &WorldView::default())?;
         }
         self.dome_units = Some(units);
         self.dome_frequency = dome.frequency().get();
@@ -866,11 +742,13 @@ impl Recorder {
             if !self.streaming {
                 // Once, at the end: each blueprint is a few dozen chunks of its own.
                 let view = self.world_view.take().unwrap_or_default();
-                send_blueprint(&stream, self.application_id.clone(), &view)
-                    .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
+                blueprint_to(&stream, &self.application_id, &view)?;
             }
-            let flushed =
-                if self.streaming { stream.flush_with_timeout(LIVE_FLUSH_TIMEOUT) } else { stream.flush_blocking() };
+            let flushed = if self.streaming {
+                stream.flush_with_timeout(sink::LIVE_FLUSH_TIMEOUT)
+            } else {
+                stream.flush_blocking()
+            };
             flushed.map_err(|source| RecordError::Flush { path: flush_path(), source })?;
             drop(stream);
         }
@@ -902,7 +780,15 @@ impl Drop for Recorder {
     }
 }
 
-/// `Transform3D` of a pose, `None` when a number is not finite.
+/// Sends the blueprint with `view` into `stream`.
+fn blueprint_to(
+    stream: &rerun::RecordingStream,
+    app: &rerun::ApplicationId,
+    view: &WorldView,
+) -> Result<(), RecordError> {
+    send_blueprint(stream, app.clone(), view).map_err(|source| RecordError::Log { entity: "blueprint".into(), source })
+}
+
 /// Smallest change of a pose, metres or radians, that is written again.
 pub const POSE_TOLERANCE: f64 = 1e-4;
 
@@ -916,6 +802,7 @@ pub fn moved(last: Option<&Isometry3<f64>>, now: &Isometry3<f64>) -> bool {
     })
 }
 
+/// `Transform3D` of a pose, `None` when a number is not finite.
 fn transform_of(pose: &Isometry3<f64>) -> Option<Transform3D> {
     let t = pose.translation.vector;
     let q = pose.rotation.quaternion();
@@ -927,38 +814,6 @@ fn transform_of(pose: &Isometry3<f64>) -> Option<Transform3D> {
         [t.x as f32, t.y as f32, t.z as f32],
         Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
     ))
-}
-
-/// A temporary file beside `path` (`.<name>.<random>.part`), for a recording that
-/// `finish` renames into place.
-fn temp_beside(path: &Path) -> Result<tempfile::TempPath, RecordError> {
-    let Some(file_name) = path.file_name() else {
-        return Err(RecordError::NotAFile { path: path.to_owned() });
-    };
-    if path.is_dir() {
-        return Err(RecordError::NotAFile { path: path.to_owned() });
-    }
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    if !folder.is_dir() {
-        return Err(RecordError::MissingFolder { path: path.to_owned(), folder });
-    }
-    let mut builder = tempfile::Builder::new();
-    // The permissions of a file made the ordinary way (0o666 less the umask), not
-    // tempfile's owner-only default: the recording is the user's output.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    builder
-        .prefix(&format!(".{}.", file_name.to_string_lossy()))
-        .suffix(".part")
-        .tempfile_in(&folder)
-        .map_err(|source| RecordError::Io { action: "create the temporary recording in", path: folder.clone(), source })
-        .map(tempfile::NamedTempFile::into_temp_path)
 }
 
 #[cfg(test)]

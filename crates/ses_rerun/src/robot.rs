@@ -249,8 +249,7 @@ impl Recorder {
         if self.streaming
             && let Some(stream) = &self.stream
         {
-            crate::send_blueprint(stream, self.application_id.clone(), &view)
-                .map_err(|source| RecordError::Log { entity: "blueprint".into(), source })?;
+            crate::blueprint_to(stream, &self.application_id, &view)?;
         }
         self.world_view = Some(view);
         Ok(())

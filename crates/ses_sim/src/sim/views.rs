@@ -73,15 +73,8 @@ impl Simulation {
     #[must_use]
     pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
         let Some(robot) = &self.robot else { return Vec::new() };
-        let ses_from_base = self.ses_from_base();
-        robot
-            .model()
-            .links()
-            .iter()
-            .filter_map(|l| {
-                robot.frame_pose(&l.name, &Isometry3::identity()).ok().map(|p| (l.name.clone(), ses_from_base * p))
-            })
-            .collect()
+        let links = robot.model().links();
+        links.iter().zip(self.link_poses_in_order()).filter_map(|(l, pose)| pose.map(|p| (l.name.clone(), p))).collect()
     }
 
     /// The robot's base (root link) frame in the SES frame now.
