@@ -393,43 +393,68 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
 }
 
 fn habituation_section(out: &mut String, h: &habituation::HabituationResult) {
-    out.push_str(
-        "## 4. Habituation (Fig. 13)\n\n\
-         A hand waving in front of the simulated ISAC's IR sensors for 10 s (10 samples a second); one run per \
-         b_H with the same events. The seed's figure shows salience falling faster as b_H grows.\n\n\
-         | b_H | mean salience at the hand, last 8 s | mean H of the events after 1 s | events | pre-filter resets |\n\
-         |---|---|---|---|---|\n",
-    );
-    for s in &h.series {
-        let _ = writeln!(
-            out,
-            "| {} | {:.2} | {:.3} | {} | {} |",
-            s.b_h.map_or_else(|| "off".into(), |b| format!("{b}")),
-            s.mean_salience,
-            s.mean_h,
-            s.events,
-            s.resets
-        );
-    }
-    let falling = h
-        .series
-        .iter()
-        .filter(|s| s.b_h.is_some())
-        .collect::<Vec<_>>()
-        .windows(2)
-        .all(|w| w[1].mean_salience < w[0].mean_salience);
-    let fresh = h.series.first().map_or(0.0, |s| s.resets as f64 / s.events.max(1) as f64);
     let _ = write!(
         out,
-        "\nSalience {} with b_H. It does not fall to nothing: the IR module's 15-deg quantisation and noise move \
-         the hand's reading to a neighbouring node now and then, and every change of node resets the \
-         pre-filter's count S (spec 5), so {:.0}% of the events come in fresh (H = 1).",
-        if falling { "falls steadily" } else { "does not fall steadily" },
-        100.0 * fresh
+        "## 4. Habituation (Fig. 13)\n\n\
+         A hand waving in front of the simulated ISAC's IR sensors for 10 s (10 samples a second), {} trials \
+         (each its own seed, so its own sensor bias for the hand), one run per b_H with the same events. The seed's \
+         figure shows one habitual IR event's salience, I * H with H = exp(-b_H S), falling over time, faster as \
+         b_H grows, and gone by the next pass above b_H = 1. Ours is measured at the hand's newest event: the \
+         pre-filter in the loop counts S, and a reading that moves to another node resets it.\n\n\
+         | b_H | newest event's H after 0.5 s | after 1 s | over the last 5 s | below {} after | mean H after 1 s | \
+         pre-filter resets | trials without a reset |\n\
+         |---|---|---|---|---|---|---|---|\n",
+        h.trials,
+        habituation::HABITUATED
     );
-    out.push_str(
-        " The seed's figure has no such resets; a still hand read by a steadier sensor would approach it.\n\n\
+    let at = |s: &habituation::Series, t: f64| format!("{:.3}", s.at(t));
+    for s in &h.series {
+        let rated = s.b_h.is_some();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.3} | {} | {:.3} | {} | {} |",
+            s.b_h.map_or_else(|| "off".into(), |b| format!("{b}")),
+            at(s, 0.5),
+            at(s, 1.0),
+            s.late_h,
+            s.habituated_after.map_or_else(|| "never".into(), |t| format!("{t:.1} s")),
+            s.mean_h,
+            if rated { format!("{} of {} events", s.resets, s.events) } else { "-".into() },
+            if rated { format!("{} of {}", s.trials_without_reset, h.trials) } else { "-".into() },
+        );
+    }
+    let rated: Vec<&habituation::Series> = h.rated().collect();
+    let fresh = rated.first().map_or(0.0, |s| s.resets as f64 / s.events.max(1) as f64);
+    let clean = rated.first().map_or(0, |s| s.trials_without_reset);
+    let fast: Vec<String> = rated
+        .iter()
+        .filter(|s| s.habituated_after.is_some_and(|t| t <= 0.25))
+        .map(|s| format!("{}", s.b_h.unwrap_or(0.0)))
+        .collect();
+    let _ = write!(
+        out,
+        "\n**{}** {} With b_H {} the newest event is below {} of a fresh one's salience within two repeats \
+         (0.2 s at 10 samples a second), which is the seed's \"completely habituated by the next pass\". \
+         {:.0}% of the events came in fresh (H = 1) because the hand's 15-deg reading moved to a neighbouring node \
+         (the hand waves ±5 deg, a third of the IR module's 15-deg bin, so unless its bias puts it near a bin's \
+         centre some readings fall in the next bin); {} of {} trials had no such reset. Each reset starts the \
+         count again, which is why the curves for small b_H climb back (at 0.25 the median never falls below \
+         the threshold) and why the seed's clean decay to zero is not what we see at every rate: the seed's hand \
+         was read at one node. The right panel, which sums every live event as the focus does, shows what the \
+         resets add.\n\n\
          ![habituation](habituation.png)\n\n",
+        if h.trend_holds() { "Reproduced (trend)." } else { "Not reproduced." },
+        if h.trend_holds() {
+            "With every rate the habitual event's salience falls over time, and the larger b_H, the faster; with \
+             habituation off it stays at 1."
+        } else {
+            "The habitual event's salience does not fall with every rate, or not faster with a larger b_H (table)."
+        },
+        if fast.is_empty() { "none".to_owned() } else { fast.join(", ") },
+        habituation::HABITUATED,
+        100.0 * fresh,
+        clean,
+        h.trials,
     );
 }
 

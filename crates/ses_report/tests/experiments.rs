@@ -14,7 +14,7 @@ fn options(trials: Trials) -> ReportOptions {
 }
 
 fn few() -> ReportOptions {
-    options(Trials { spatial: 40, temporal: 30, task_relevance: 10, variants: 20 })
+    options(Trials { spatial: 40, temporal: 30, task_relevance: 20, variants: 20 })
 }
 
 fn dome() -> Arc<Dome> {
@@ -105,16 +105,34 @@ fn the_task_relevance_boundary_grows_with_the_number_of_other_events() {
 }
 
 #[test]
-fn salience_falls_faster_with_a_larger_habituation_rate() {
+fn a_habitual_events_salience_falls_with_time_and_faster_with_a_larger_rate() {
     let r = habituation::run(&few(), &dome()).unwrap();
-    let rated: Vec<&habituation::Series> = r.series.iter().filter(|s| s.b_h.is_some()).collect();
+    let rated: Vec<&habituation::Series> = r.rated().collect();
     assert_eq!(rated.len(), habituation::RATES.len());
-    for w in rated.windows(2) {
-        assert!(w[1].mean_salience < w[0].mean_salience, "b_H {:?} vs {:?}", w[1].b_h, w[0].b_h);
-        assert!(w[1].mean_h < w[0].mean_h);
+    assert!(
+        r.trend_holds(),
+        "{:?}",
+        r.series.iter().map(|s| (s.b_h, s.late_h, s.habituated_after)).collect::<Vec<_>>()
+    );
+    for s in &rated {
+        // The first event is fresh; a second later the newest is below it.
+        assert_eq!(s.newest[0].1, 1.0, "{:?}", s.b_h);
+        assert!(s.at(1.0) < 0.7, "b_H {:?}: {}", s.b_h, s.at(1.0));
     }
+    for w in rated.windows(2) {
+        assert!(w[1].mean_h < w[0].mean_h, "b_H {:?} vs {:?}", w[1].b_h, w[0].b_h);
+        assert!(w[1].at(0.5) < w[0].at(0.5), "b_H {:?} vs {:?}", w[1].b_h, w[0].b_h);
+    }
+    // The seed: above b_H = 1 the event is gone by the next pass; at 0.25 it is not.
+    let after = |b: f64| rated.iter().find(|s| s.b_h == Some(b)).and_then(|s| s.habituated_after);
+    // Samples come every 0.1 s, give or take the latency's jitter: two repeats, then one.
+    assert!(after(2.0).is_some_and(|t| t <= 0.25), "{:?}", after(2.0));
+    assert!(after(4.0).is_some_and(|t| t <= 0.15), "{:?}", after(4.0));
+    assert!(after(0.25).is_none_or(|t| t > 0.5), "{:?}", after(0.25));
     let off = r.series.iter().find(|s| s.b_h.is_none()).unwrap();
-    assert!(rated.iter().all(|s| s.mean_salience < off.mean_salience));
+    assert!(off.newest.iter().all(|p| p.1 == 1.0), "with habituation off every event is fresh");
+    // The hand is read at one node most of the time: resets are a minority of the events.
+    assert!(2 * rated[0].resets < rated[0].events, "{} of {}", rated[0].resets, rated[0].events);
 }
 
 #[test]

@@ -7,10 +7,12 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use ses_core::{BindingOptions, Event, EventInput, SesOptions};
 
+mod noise;
 mod overrides;
 mod robot;
 mod source;
 
+pub use noise::NoiseSpec;
 pub use robot::{
     Detects, FaultSpec, GazePoint, GazeSpec, HeadChainSpec, HeadController, HeadSpec, JointPoint, JointScript,
     OpticalAxis, PoseSpec, RobotModeSpec, RobotSpec, SpmSpec, Storm,
@@ -443,9 +445,11 @@ impl Scenario {
                 if !finite3(&spm.offset) || !finite3(&spm.rpy) {
                     return bad(field("offset"), "expected finite numbers".into());
                 }
-                let checks: [(&str, Option<f64>, bool); 10] = [
+                if let Some((name, value)) = spm.noise.invalid() {
+                    return bad(field(&format!("noise.{name}")), format!("is {value}: out of range"));
+                }
+                let checks: [(&str, Option<f64>, bool); 9] = [
                     ("resolution", spm.resolution, spm.resolution.is_none_or(|x| x.is_finite() && x >= 0.0)),
-                    ("noise", spm.noise, spm.noise.is_none_or(|x| x.is_finite() && x >= 0.0)),
                     ("bias", Some(spm.bias), spm.bias.is_finite()),
                     ("latency", spm.latency, spm.latency.is_none_or(|x| x.is_finite() && x >= 0.0)),
                     ("jitter", Some(spm.jitter), spm.jitter.is_finite() && spm.jitter >= 0.0),

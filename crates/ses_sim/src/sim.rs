@@ -43,6 +43,7 @@ pub enum SimError {
 pub use crate::robot::ShapeKind;
 
 mod head;
+mod noise;
 mod views;
 
 /// Head targets closer than this to the current ones are left alone (0.5 deg).
@@ -81,7 +82,7 @@ struct SpmState {
     link_from_sensor: Isometry3<f64>,
     exclude: Vec<ColliderHandle>,
     resolution_deg: f64,
-    noise: Option<Normal<f64>>,
+    noise: noise::ErrorModel,
     latency_secs: f64,
     age_limit_secs: f64,
     one_d: bool,
@@ -144,7 +145,7 @@ pub struct Simulation {
 
 /// A stream seed for one named part of the run, so that adding an SPM does not change what
 /// the others draw (FNV-1a of the name, mixed with the run's seed).
-fn stream_seed(seed: u64, name: &str) -> u64 {
+pub(crate) fn stream_seed(seed: u64, name: &str) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in name.bytes() {
         h ^= u64::from(b);
@@ -327,8 +328,7 @@ impl Simulation {
                         .joint_position(joint)
                         .map_err(|source| SimError::Robot { field: format!("robot.spm[{i}].joints"), source })?;
                 }
-                let (resolution, latency, age_limit, noise) = s.detects.defaults();
-                let noise_deg = s.noise.unwrap_or(noise);
+                let (resolution, latency, age_limit) = s.detects.defaults();
                 spms.push(SpmState {
                     rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
                     fault_rng: StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
@@ -338,7 +338,7 @@ impl Simulation {
                     link_from_sensor: iso_from(&s.offset, &s.rpy),
                     exclude,
                     resolution_deg: s.resolution.unwrap_or(resolution),
-                    noise: (noise_deg > 0.0).then(|| Normal::new(0.0, noise_deg).ok()).flatten(),
+                    noise: noise::ErrorModel::new(&s.noise, s.detects, seed, &s.name),
                     latency_secs: s.latency.unwrap_or(latency),
                     age_limit_secs: s.age_limit.unwrap_or(age_limit),
                     one_d: s.one_d.unwrap_or(s.detects == Detects::Sound),
@@ -679,9 +679,10 @@ impl Simulation {
             .map(|(k, _)| k);
         let spm = &mut self.spms[i];
         let (az, el) = az_el_from_unit(&mount);
-        let noise = spm.noise;
-        let az = quantise(az + spm.spec.bias + noise.map_or(0.0, |n| n.sample(&mut spm.rng)), spm.resolution_deg);
-        let el = quantise(el + noise.map_or(0.0, |n| n.sample(&mut spm.rng)), spm.resolution_deg).clamp(-90.0, 90.0);
+        let named = source.map(|k| (k, self.sources[k].spec.name.as_str()));
+        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, named, t);
+        let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
+        let el = quantise(el + el_noise, spm.resolution_deg).clamp(-90.0, 90.0);
         let mut input = EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az, Some(el));
         let word = match spm.spec.detects {
             Detects::ArmStopped => "arm_stopped",
@@ -792,9 +793,8 @@ impl Simulation {
         let range = in_sensor.coords.norm();
         let (az, el) = az_el_from_unit(&in_sensor.coords);
         let spm = &mut self.spms[i];
-        let noise = spm.noise;
-        let az_noise = noise.map_or(0.0, |n| n.sample(&mut spm.rng));
-        let el_noise = noise.map_or(0.0, |n| n.sample(&mut spm.rng));
+        let named = source.map(|k| (k, self.sources[k].spec.name.as_str()));
+        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, named, t);
         let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
         let el = quantise((el + el_noise).clamp(-90.0, 90.0), spm.resolution_deg).clamp(-90.0, 90.0);
         let measured = ses_core::frames::known_range(ses_from_sensor, &Point3::from(unit_from_az_el(az, el) * range));

@@ -1,7 +1,14 @@
 //! Experiment 4, habituation (seed Fig. 13): a hand waving at a constant rate in front of the
 //! simulated ISAC's infrared sensors, run once per habituation rate b_H (and once with
-//! habituation off), recording the salience at the focus of attention (the hand's area: it is
-//! the only source) at every scan and the habituation `H` of every event.
+//! habituation off) in each of several trials (each trial its own seed, so its own per-source
+//! sensor bias; the same events for every rate).
+//!
+//! The seed's figure shows "the decay of salience for a habitual IR event": the salience each
+//! new registration of the hand's event brings, I * H with H = exp(-b_H S) (eq 4.7), over
+//! time. That is what [`Series::newest`] holds: at every 0.1 s, the H of the hand's newest
+//! event (its activation at its own node, where the incidence is 1), the median over trials.
+//! It is measured, not computed from the formula: the pre-filter in the loop decides S, and a
+//! reading that moves to another node resets it.
 
 use std::sync::Arc;
 
@@ -10,68 +17,183 @@ use ses_core::Dome;
 
 use crate::record::record;
 use crate::stats::mean;
-use crate::{ReportError, ReportOptions, load_scenario, trial_seed};
+use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
 /// The rates compared.
 pub const RATES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 
-/// One run.
+/// The sampling step of the curves, seconds.
+pub const STEP_SECS: f64 = 0.1;
+
+/// An event whose salience is below this share of a fresh one's counts as habituated.
+pub const HABITUATED: f64 = 0.1;
+
+/// One rate over all trials.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Series {
     /// b_H, or `None` for habituation off.
     pub b_h: Option<f64>,
-    /// (time, salience at the focus) at every scan.
-    pub salience: Vec<(f64, f64)>,
-    /// (posting time, H) of every event.
-    pub habituation: Vec<(f64, f64)>,
-    /// Mean salience at the focus over the last 8 s.
-    pub mean_salience: f64,
-    /// Mean H of the events posted after the first second.
+    /// (time since the hand's first event, median over trials of the newest event's H) every
+    /// [`STEP_SECS`]: the habitual event's salience, as in the seed's figure.
+    pub newest: Vec<(f64, f64)>,
+    /// (time, salience at the focus) at every scan of the first trial: every live event of
+    /// the hand summed, old ones included.
+    pub focus_salience: Vec<(f64, f64)>,
+    /// Mean H of the events posted more than 1 s after the first, over all trials.
     pub mean_h: f64,
-    /// Events posted.
+    /// Median over trials of the time from the hand's first event to its first event with
+    /// H below [`HABITUATED`]; `None` when most trials never got there.
+    pub habituated_after: Option<f64>,
+    /// Median over trials of the newest event's H over the last 5 s of the run.
+    pub late_h: f64,
+    /// Events posted, all trials.
     pub events: usize,
-    /// Times the pre-filter's count was reset (an event with H = 1 after the first).
+    /// Times the pre-filter's count was reset (an event with H = 1 after the first), all trials.
     pub resets: usize,
+    /// Trials in which no event after the first was reset.
+    pub trials_without_reset: usize,
 }
 
 /// Experiment 4's result.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct HabituationResult {
+    /// Trials run per rate.
+    pub trials: usize,
     /// One series per rate, then habituation off.
     pub series: Vec<Series>,
 }
 
-/// Runs experiment 4.
+impl HabituationResult {
+    /// The series with a rate, in the order of [`RATES`].
+    pub fn rated(&self) -> impl Iterator<Item = &Series> {
+        self.series.iter().filter(|s| s.b_h.is_some())
+    }
+
+    /// Whether the seed's trend holds: with every rate the habitual event's salience falls
+    /// over time (the newest event's median H 1 s after the first is below 1, and so is it
+    /// over the last 5 s), faster as b_H grows (strictly lower after 0.5 s and on the mean H
+    /// after 1 s), and with habituation off it stays at 1.
+    #[must_use]
+    pub fn trend_holds(&self) -> bool {
+        let rated: Vec<&Series> = self.rated().collect();
+        let falls = rated.iter().all(|s| s.at(1.0) < 1.0 && s.late_h < 1.0);
+        let faster = rated.windows(2).all(|w| w[1].mean_h < w[0].mean_h && w[1].at(0.5) < w[0].at(0.5));
+        let off_stays = self.series.iter().filter(|s| s.b_h.is_none()).all(|s| s.late_h >= 1.0 - 1e-9);
+        !rated.is_empty() && falls && faster && off_stays
+    }
+}
+
+impl Series {
+    /// The newest event's median H at `t` seconds after the first (the last sample when the
+    /// curve ends earlier).
+    #[must_use]
+    pub fn at(&self, t: f64) -> f64 {
+        self.newest.iter().find(|p| p.0 >= t - 1e-9).or(self.newest.last()).map_or(f64::NAN, |p| p.1)
+    }
+}
+
+/// One trial at one rate: the hand's events (of the module that reported it first) as
+/// (time since the first, H), and the focus salience at every scan.
+struct Run {
+    events: Vec<(f64, f64)>,
+    focus: Vec<(f64, f64)>,
+}
+
+/// Runs experiment 4: `max(variants / 2, 1)` trials.
 ///
 /// # Errors
 /// A scenario or run failure.
 pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<HabituationResult, ReportError> {
     let base = load_scenario("habituation.toml")?;
-    let seed = trial_seed(options.seed, "habituation", 0);
-    let mut series = Vec::new();
-    for b_h in RATES.iter().map(|&b| Some(b)).chain([None]) {
-        let mut s = base.clone();
-        match b_h {
-            Some(b) => s.ses.habituation.b_h = b,
-            None => s.ses.habituation.on = false,
-        }
-        let rec = record(&s, seed, dome)?;
-        let salience: Vec<(f64, f64)> =
-            rec.scans.iter().map(|scan| (scan.t, scan.focus.as_ref().map_or(0.0, |f| f.salience))).collect();
-        let habituation: Vec<(f64, f64)> = rec.events.iter().map(|e| (e.t_posted, e.habituation)).collect();
-        let duration = s.scenario.duration;
-        let late: Vec<f64> = salience.iter().filter(|(t, _)| *t >= duration - 8.0).map(|(_, v)| *v).collect();
-        let after_first: Vec<f64> = habituation.iter().filter(|(t, _)| *t >= 1.0).map(|(_, h)| *h).collect();
-        let resets = habituation.iter().skip(1).filter(|(_, h)| *h >= 1.0).count();
-        series.push(Series {
-            b_h,
-            mean_salience: mean(&late),
-            mean_h: mean(&after_first),
-            events: habituation.len(),
-            resets,
-            salience,
-            habituation,
-        });
+    let trials = (options.trials.variants / 2).max(1);
+    let rates: Vec<Option<f64>> = RATES.iter().map(|&b| Some(b)).chain([None]).collect();
+    let runs: Vec<Vec<Run>> = par_map(trials, options.jobs, |i| {
+        let seed = trial_seed(options.seed, "habituation", i);
+        rates
+            .iter()
+            .map(|b_h| {
+                let mut s = base.clone();
+                match b_h {
+                    Some(b) => s.ses.habituation.b_h = *b,
+                    None => s.ses.habituation.on = false,
+                }
+                let rec = record(&s, seed, dome)?;
+                let first = rec.events.first();
+                let spm = first.map(|e| e.spm.clone());
+                let t0 = first.map_or(0.0, |e| e.t_posted);
+                let events = rec
+                    .events
+                    .iter()
+                    .filter(|e| Some(&e.spm) == spm.as_ref())
+                    .map(|e| (e.t_posted - t0, e.habituation))
+                    .collect();
+                let focus =
+                    rec.scans.iter().map(|scan| (scan.t, scan.focus.as_ref().map_or(0.0, |f| f.salience))).collect();
+                Ok(Run { events, focus })
+            })
+            .collect()
+    })?;
+    let span = base.scenario.duration - 1.0;
+    let series = rates
+        .iter()
+        .enumerate()
+        .map(|(k, &b_h)| {
+            let of_rate: Vec<&Run> = runs.iter().map(|r| &r[k]).collect();
+            summarise(b_h, &of_rate, span)
+        })
+        .collect();
+    Ok(HabituationResult { trials, series })
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
     }
-    Ok(HabituationResult { series })
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 { values[n / 2] } else { f64::midpoint(values[n / 2 - 1], values[n / 2]) }
+}
+
+/// The newest event's H at `t` (0 before the first event).
+fn newest_at(events: &[(f64, f64)], t: f64) -> f64 {
+    let k = events.partition_point(|e| e.0 <= t + 1e-9);
+    if k == 0 { 0.0 } else { events[k - 1].1 }
+}
+
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_precision_loss)]
+fn summarise(b_h: Option<f64>, runs: &[&Run], span: f64) -> Series {
+    let steps = (span / STEP_SECS).round() as usize;
+    let newest = (0..=steps)
+        .map(|i| {
+            let t = i as f64 * STEP_SECS;
+            (t, median(runs.iter().map(|r| newest_at(&r.events, t)).collect()))
+        })
+        .collect();
+    let late_h = median(
+        runs.iter()
+            .flat_map(|r| (0..=50).map(move |i| newest_at(&r.events, span - 5.0 + f64::from(i) * STEP_SECS)))
+            .collect(),
+    );
+    let after_first: Vec<f64> = runs.iter().flat_map(|r| r.events.iter().filter(|e| e.0 >= 1.0).map(|e| e.1)).collect();
+    let times: Vec<Option<f64>> =
+        runs.iter().map(|r| r.events.iter().find(|e| e.1 < HABITUATED).map(|e| e.0)).collect();
+    let reached: Vec<f64> = times.iter().flatten().copied().collect();
+    let habituated_after = (2 * reached.len() > runs.len()).then(|| {
+        // Trials that never got there count as later than any that did.
+        let mut all: Vec<f64> = times.iter().map(|t| t.unwrap_or(f64::INFINITY)).collect();
+        all.sort_by(f64::total_cmp);
+        all[(all.len() - 1) / 2]
+    });
+    let resets_of = |r: &Run| r.events.iter().skip(1).filter(|e| e.1 >= 1.0).count();
+    Series {
+        b_h,
+        newest,
+        focus_salience: runs.first().map(|r| r.focus.clone()).unwrap_or_default(),
+        mean_h: mean(&after_first),
+        habituated_after,
+        late_h,
+        events: runs.iter().map(|r| r.events.len()).sum(),
+        resets: runs.iter().map(|r| resets_of(r)).sum(),
+        trials_without_reset: runs.iter().filter(|r| resets_of(r) == 0).count(),
+    }
 }

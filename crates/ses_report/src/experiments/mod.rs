@@ -9,7 +9,7 @@ use rand::RngExt;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
-use ses_sim::scenario::ReplayEvent;
+use ses_sim::scenario::{Detects, ReplayEvent};
 
 use crate::{ReportError, ReportOptions};
 
@@ -134,9 +134,9 @@ fn quantise(x: f64, step: f64) -> f64 {
 /// A replayed event stream as another trial of the same presentation would give it: each
 /// source moved by up to `offset_deg` and shifted in time by up to `jitter_secs` (every event
 /// of a source alike), and, with `sensor_error`, every event's direction redrawn from its
-/// sensor's error model around the source's direction (infrared and sound: the noise of
-/// `ses_sim`'s defaults, quantised to 15 deg; hand and arm: 2 deg quantised to 5; visual:
-/// 0.5 deg). A source's direction is that of its first two-dimensional event (else its
+/// sensor's error model around the source's direction: `ses_sim`'s defaults, a bias per
+/// source and sensor plus jitter at every event (infrared and sound quantised to 15 deg, hand
+/// and arm to 5 deg, visual not at all). A source's direction is that of its first two-dimensional event (else its
 /// first event).
 pub fn perturb(
     events: &[ReplayEvent],
@@ -161,8 +161,9 @@ pub fn perturb(
         let s = (u(rng, offset_deg), u(rng, offset_deg), u(rng, jitter_secs));
         shift.insert(key.clone(), s);
     }
-    let normal = |sd: f64| Normal::new(0.0, sd).ok();
-    let (ir, sound, hand, visual) = (normal(6.8), normal(8.5), normal(2.0), normal(0.5));
+    // The simulator's default error model (`Detects::noise_defaults`): a bias per source and
+    // sensor, drawn at the source's first event, and jitter at every event.
+    let mut biases: BTreeMap<(String, String), (f64, f64)> = BTreeMap::new();
     let mut out: Vec<ReplayEvent> = events
         .iter()
         .map(|e| {
@@ -172,17 +173,20 @@ pub fn perturb(
             let mut e = e.clone();
             e.t = (e.t + dt).max(0.0);
             if sensor_error {
-                let draw = |d: Option<Normal<f64>>, rng: &mut StdRng| d.map_or(0.0, |d| d.sample(rng));
-                let (model, step) = match e.sensor.as_str() {
-                    "ir" => (ir, 15.0),
-                    "sound" => (sound, 15.0),
-                    "hand" | "arm" => (hand, 5.0),
-                    _ => (visual, 0.0),
+                let (kind, step) = match e.sensor.as_str() {
+                    "ir" => (Detects::Motion, 15.0),
+                    "sound" => (Detects::Sound, 15.0),
+                    "hand" | "arm" => (Detects::Proximity, 5.0),
+                    _ => (Detects::Face, 0.0),
                 };
-                let az = az0 + daz + draw(model, rng);
+                let (jitter, bias_sd) = kind.noise_defaults();
+                let draw = |sd: f64, rng: &mut StdRng| Normal::new(0.0, sd).map_or(0.0, |d| d.sample(rng));
+                let (bias_az, bias_el) =
+                    *biases.entry((key, e.sensor.clone())).or_insert_with(|| (draw(bias_sd, rng), draw(bias_sd, rng)));
+                let az = az0 + daz + bias_az + draw(jitter, rng);
                 e.az = if step > 0.0 { quantise(az, step) } else { az };
                 if e.el.is_some() {
-                    let el = el0 + del + draw(model, rng);
+                    let el = el0 + del + bias_el + draw(jitter, rng);
                     e.el = Some((if step > 0.0 { quantise(el, step) } else { el }).clamp(-90.0, 90.0));
                 }
             } else {

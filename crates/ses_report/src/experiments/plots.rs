@@ -346,12 +346,42 @@ fn task_relevance(root: &Area<'_>, t: &task_relevance::TaskRelevanceResult) -> R
 
 fn habituation(root: &Area<'_>, h: &super::habituation::HabituationResult) -> Result<(), String> {
     let (left, right) = root.split_horizontally(700);
-    let duration = h.series.iter().flat_map(|s| s.salience.last().map(|p| p.0)).fold(1.0, f64::max);
-    let top =
-        h.series.iter().filter(|s| s.b_h.is_some()).flat_map(|s| s.salience.iter().map(|p| p.1)).fold(1.0, f64::max)
-            * 1.1;
+    let span = h.series.iter().flat_map(|s| s.newest.last().map(|p| p.0)).fold(1.0, f64::max);
     let mut chart = ChartBuilder::on(&left)
-        .caption("Habituation (Fig. 13): salience at the waving hand", (FONT, 20))
+        .caption(format!("Fig. 13: a habitual IR event's salience (median of {} trials)", h.trials), (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..span, 0.0..1.08)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("time since the hand's first event (s)")
+        .y_desc("salience of the newest event, I * H")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(e)?;
+    for (i, s) in h.series.iter().enumerate() {
+        let colour = if s.b_h.is_some() { SERIES[i % SERIES.len()] } else { BLACK };
+        let label = s.b_h.map_or_else(|| "habituation off".to_owned(), |b| format!("b_H = {b}"));
+        chart
+            .draw_series(LineSeries::new(s.newest.iter().copied(), colour.stroke_width(2)))
+            .map_err(e)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::MiddleRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 14))
+        .draw()
+        .map_err(e)?;
+    let duration = h.series.iter().flat_map(|s| s.focus_salience.last().map(|p| p.0)).fold(1.0, f64::max);
+    let top = h.rated().flat_map(|s| s.focus_salience.iter().map(|p| p.1)).fold(1.0, f64::max) * 1.1;
+    let mut chart = ChartBuilder::on(&right)
+        .caption("Salience at the focus, every live event summed (trial 1)", (FONT, 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -366,34 +396,7 @@ fn habituation(root: &Area<'_>, h: &super::habituation::HabituationResult) -> Re
         .map_err(e)?;
     for (i, s) in h.series.iter().enumerate().filter(|(_, s)| s.b_h.is_some()) {
         let colour = SERIES[i % SERIES.len()];
-        chart
-            .draw_series(LineSeries::new(s.salience.iter().copied(), colour.stroke_width(2)))
-            .map_err(e)?
-            .label(format!("b_H = {}", s.b_h.unwrap_or(0.0)))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .draw()
-        .map_err(e)?;
-    let mut chart = ChartBuilder::on(&right)
-        .caption("H = exp(-b_H S) of each new infrared event", (FONT, 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.0..duration, 0.0..1.05)
-        .map_err(e)?;
-    chart.configure_mesh().x_desc("time (s)").y_desc("H").label_style((FONT, 14)).draw().map_err(e)?;
-    for (i, s) in h.series.iter().enumerate().filter(|(_, s)| s.b_h.is_some()) {
-        let colour = SERIES[i % SERIES.len()];
-        chart
-            .draw_series(LineSeries::new(s.habituation.iter().copied(), colour.mix(0.8).stroke_width(1)))
-            .map_err(e)?;
-        chart.draw_series(s.habituation.iter().map(|&p| Circle::new(p, 2, colour.filled()))).map_err(e)?;
+        chart.draw_series(LineSeries::new(s.focus_salience.iter().copied(), colour.stroke_width(2))).map_err(e)?;
     }
     Ok(())
 }

@@ -222,7 +222,19 @@ fn robot_section(g: &mut Gen, text: &mut String, urdf: &std::path::Path, duratio
         let _ = writeln!(text, "rate = {}", toml_float(*g.pick(&[2.0, 5.0, 10.0, 30.0])));
         let _ = writeln!(text, "range = {}", toml_float(g.range(0.5, 8.0)));
         if g.chance(0.5) {
-            let _ = writeln!(text, "noise = {}", toml_float(g.range(0.0, 15.0)));
+            if g.chance(0.5) {
+                let _ = writeln!(text, "noise = {}", toml_float(g.range(0.0, 15.0)));
+            } else {
+                let _ = writeln!(
+                    text,
+                    "noise = {{ stddev = {}, bias_mean = {}, bias_stddev = {}, dynamic_bias_stddev = {}, dynamic_bias_correlation_time = {} }}",
+                    toml_float(g.range(0.0, 5.0)),
+                    toml_float(g.range(-5.0, 5.0)),
+                    toml_float(g.range(0.0, 15.0)),
+                    toml_float(g.range(0.0, 5.0)),
+                    toml_float(g.range(0.1, 30.0))
+                );
+            }
         }
         if g.chance(0.3) {
             let _ = writeln!(text, "bias = {}", toml_float(g.range(-10.0, 10.0)));

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use serde::Deserialize;
 
-use super::{Interval, one};
+use super::{Interval, NoiseSpec, one};
 
 /// What a synthetic SPM detects (spec 8, seed Table 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema)]
@@ -39,17 +39,35 @@ pub enum Detects {
 }
 
 impl Detects {
-    /// The seed's numbers for this kind of module (spec 8): resolution (deg), latency (s),
-    /// age limit (s), and noise (deg, chosen so that with the resolution's quantisation the
-    /// mean error magnitude is near ISAC's measured 6.7 deg for IR and 7.9 deg for sound).
+    /// The seed's numbers for this kind of module (spec 8): resolution (deg), latency (s) and
+    /// age limit (s).
     #[must_use]
-    pub fn defaults(self) -> (f64, f64, f64, f64) {
+    pub fn defaults(self) -> (f64, f64, f64) {
         match self {
-            Self::Motion => (15.0, 0.2, 30.0, 6.8),
-            Self::Sound => (15.0, 0.2, 30.0, 8.5),
-            Self::Face => (0.3, 0.8, 60.0, 0.5),
-            Self::Colour | Self::Object => (0.3, 0.5, 60.0, 0.5),
-            Self::Proximity | Self::Touch | Self::ArmStopped | Self::Gripper | Self::Force => (5.0, 0.5, 60.0, 2.0),
+            Self::Motion | Self::Sound => (15.0, 0.2, 30.0),
+            Self::Face => (0.3, 0.8, 60.0),
+            Self::Colour | Self::Object => (0.3, 0.5, 60.0),
+            Self::Proximity | Self::Touch | Self::ArmStopped | Self::Gripper | Self::Force => (5.0, 0.5, 60.0),
+        }
+    }
+
+    /// The default error model of this kind of module: per-reading standard deviation and
+    /// per-source bias standard deviation, degrees.
+    ///
+    /// The total, sqrt(stddev^2 + bias_stddev^2), is 6.8 deg for IR and 8.5 deg for sound:
+    /// with the 15-deg quantisation that gives a mean error magnitude across trials near
+    /// ISAC's measured 6.658 and 7.894 deg (spec 8). Most of it is the bias: a 15-deg module
+    /// reads a still source at one node, as the seed's did, with 1 deg of jitter to move it
+    /// across a node's edge now and then. Cameras: 0.5 deg in all, 0.1 of it jitter; the
+    /// hand's modules: 2 deg, 0.5 of it jitter.
+    #[must_use]
+    pub fn noise_defaults(self) -> (f64, f64) {
+        let split = |total: f64, jitter: f64| (jitter, (total * total - jitter * jitter).sqrt());
+        match self {
+            Self::Motion => split(6.8, 1.0),
+            Self::Sound => split(8.5, 1.0),
+            Self::Face | Self::Colour | Self::Object => split(0.5, 0.1),
+            Self::Proximity | Self::Touch | Self::ArmStopped | Self::Gripper | Self::Force => split(2.0, 0.5),
         }
     }
 
@@ -91,9 +109,14 @@ pub struct SpmSpec {
     pub rpy: [f64; 3],
     /// Angular resolution (quantisation), degrees (default: by kind, spec 8).
     pub resolution: Option<f64>,
-    /// Standard deviation of the angular noise, degrees (default: by kind).
-    pub noise: Option<f64>,
-    /// Bias added to the azimuth, degrees (default: 0).
+    /// The angular error model (`noise = 6.8`, a per-reading standard deviation in degrees as
+    /// in the first releases, or `[robot.spm.noise]` with SDFormat's fields: `stddev`,
+    /// `bias_mean`, `bias_stddev`, `dynamic_bias_stddev`, `dynamic_bias_correlation_time`;
+    /// default: by kind, mostly a bias drawn once per source).
+    #[serde(default)]
+    #[schemars(with = "super::noise::NoiseSchema")]
+    pub noise: NoiseSpec,
+    /// A fixed offset added to the azimuth, degrees (default: 0): a sensor mounted turned.
     #[serde(default)]
     pub bias: f64,
     /// Mean latency, seconds (default: by kind).
