@@ -50,7 +50,7 @@ fn check(path: &str, expected: &str) {
 
 #[test]
 fn the_demo_scenarios_stream_is_unchanged() {
-    check("scenarios/demo.toml", "34ad051523c908f94a9538870dfcce7bca4071b7c733acd3685d3c12bf388768");
+    check("scenarios/demo.toml", "68b1e12981003ed7f76494374e736c002b4c5747a3f202d8bcddd273bbe5593a");
 }
 
 #[test]

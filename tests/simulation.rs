@@ -73,7 +73,17 @@ sound = [{ from = 1.0, to = 8.0 }]
 
 #[test]
 fn a_seen_and_heard_person_becomes_the_focus_and_is_bound() {
-    let lines = run(&scenario(PERSON), 3);
+    // The sound module mislocates the person by a bias drawn per run (ISAC's 7.9 deg on
+    // average): in most runs the focus is at the person and the sound lands near enough to
+    // the face to be bound with it.
+    let bound = (0..10).filter(|&seed| seen_and_heard(seed)).count();
+    assert!(bound >= 7, "focused and bound in {bound} of 10 runs");
+}
+
+/// Whether the run with `seed` ends with the focus at the person and binds its face with its
+/// sound (every event is the person's in any case).
+fn seen_and_heard(seed: u64) -> bool {
+    let lines = run(&scenario(PERSON), seed);
     let events = kind(&lines, "event");
     assert!(events.iter().any(|e| e["spm"] == "face_detection" && e["identifier"] == "kim"));
     assert!(events.iter().any(|e| e["spm"] == "sound_localization" && e["el"].is_null()));
@@ -81,13 +91,16 @@ fn a_seen_and_heard_person_becomes_the_focus_and_is_bound() {
     let person_az = 0.4_f64.atan2(1.5).to_degrees();
     let foa = kind(&lines, "foa");
     let last = foa.last().expect("a focus");
-    assert!((last["az"].as_f64().unwrap() - person_az).abs() < 8.0, "focus at the person: {last}");
+    if (last["az"].as_f64().unwrap() - person_az).abs() >= 8.0 {
+        // The sound, read far off, can outweigh the face: not this run's focus.
+        return false;
+    }
     let binding = kind(&lines, "binding").into_iter().rev().find(|b| !b["events"].as_array().unwrap().is_empty());
     let bound: Vec<u64> =
         binding.expect("a binding")["events"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
     let spm_of = |id: u64| events.iter().find(|e| e["id"] == id).map(|e| e["spm"].as_str().unwrap().to_owned());
     let spms: Vec<String> = bound.iter().filter_map(|&id| spm_of(id)).collect();
-    assert!(spms.iter().any(|s| s == "face_detection") && spms.iter().any(|s| s == "sound_localization"), "{spms:?}");
+    spms.iter().any(|s| s == "face_detection") && spms.iter().any(|s| s == "sound_localization")
 }
 
 #[test]

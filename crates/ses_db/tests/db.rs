@@ -183,7 +183,8 @@ fn salience_recomputed_from_the_activation_table_in_sql_is_the_streams() {
         );
         checked += 1;
     }
-    assert!(checked >= 5, "{checked} focus changes checked");
+    // The demo's focus moves a few times (its still sources stay on their nodes).
+    assert!(checked >= 3, "{checked} focus changes checked");
     // The Attention table agrees with the stream at the focus too.
     let line = of_kind(&stream, "foa").into_iter().rfind(|l| !l["node"].is_null()).unwrap();
     let (t, node) = (line["t"].as_f64().unwrap(), line["node"].as_i64().unwrap());
