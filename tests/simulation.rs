@@ -207,3 +207,47 @@ fn the_head_follows_the_focus() {
     let tilt = sim.joint_position_deg("l_tilt").unwrap();
     assert!((pan - 30.0).abs() < 0.5 && (tilt - 10.0).abs() < 0.5, "pan {pan} tilt {tilt}");
 }
+
+#[test]
+fn a_module_with_an_acquisition_time_reports_a_source_only_after_it_has_stayed_in_view() {
+    let face_times = |acquire: f64| -> Vec<f64> {
+        let mut s = scenario(
+            r#"
+[[source]]
+name = "kim"
+kind = "person"
+face = "kim"
+shape = { type = "sphere", radius = 0.12 }
+position = [1.5, 0.2, 0.1]
+present = { from = 1.0, to = 3.0 }
+
+[[source]]
+name = "lee"
+kind = "person"
+face = "lee"
+shape = { type = "sphere", radius = 0.12 }
+position = [1.5, -0.2, 0.1]
+present = { from = 2.0, to = 7.0 }
+"#,
+        );
+        let robot = s.robot.as_mut().unwrap();
+        robot.spm.iter_mut().filter(|m| m.name == "face_detection").for_each(|m| m.acquire = acquire);
+        let lines = run(&s, 1);
+        let firsts = ["kim", "lee"].map(|who| {
+            kind(&lines, "event")
+                .iter()
+                .filter(|e| e["source"] == who && e["spm"] == "face_detection")
+                .map(|e| e["t_detect"].as_f64().unwrap())
+                .fold(f64::INFINITY, f64::min)
+        });
+        firsts.to_vec()
+    };
+    let at_once = face_times(0.0);
+    assert!(at_once[0] < 1.3 && at_once[1] < 2.3, "seen as they appear: {at_once:?}");
+    let late = face_times(1.5);
+    // Each person is reported 1.5 s after it appears (to the next 5-Hz sample), not before.
+    assert!((2.5..2.8).contains(&late[0]), "{late:?}");
+    assert!((3.5..3.8).contains(&late[1]), "{late:?}");
+    // Kim is in view for 2 s: with 2.5 s to acquire, Kim is never reported.
+    assert!(face_times(2.5)[0].is_infinite());
+}

@@ -244,10 +244,13 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
          Each person's first event per modality is replayed through the whole SES (max_edges 2) with the seed's \
          temporal binder (`dissertation`) and with ours (`gated`: latency-corrected detection times split where \
          consecutive ones differ by more than 3 sigma of the modules' latency jitter, the group with most of the \
-         focus's salience wins). {inc} trials dropped.\n\n\
+         focus's salience wins). Habituation is off (the seed ran Table 6 before it had habituation), and the face \
+         module, which must centre a person with the head before it detects it, reports each person {acq:.0} s after \
+         the person appears (ISAC's head took about 2 s to shift). {inc} trials dropped.\n\n\
          **The seed's criterion** (A's three events bound and none of B's), all trials:\n\n\
          | separation | seed | seed's binder, our trials | Δ | our binder | Δ |\n|---|---|---|---|---|---|\n",
         inc = t.incomplete,
+        acq = t.acquire_secs,
     );
     for (i, row) in t.rows.iter().enumerate() {
         let seed = temporal::SEED_SUCCESS[i];
@@ -326,19 +329,68 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
         list(&premise),
         list(&truth)
     );
-    out.push_str(
-        "\n\n**Why.** The focus is often on B, not A: A's IR and sound events are habituated by the pre-filter \
-         when they land on the node B's did, from the same module, within the 2-s window (gaps under 2 s), and \
-         the 15-deg IR and sound readings of the two persons overlap, so the node of most salience is not \
-         always A's. When the focus is on B our binder binds B's three events, which is right (they are what \
-         made the focus) but fails the seed's criterion; the seed's binder, which looks only at time \
-         differences, often binds A's three events at B's focus, which passes it. That is why on the seed's \
-         criterion over all trials our binder cannot beat the seed's, while under the seed's own premise (focus \
-         on A) and against ground truth it can. Neither binder mixes the persons here: our \
-         simulated modules report one person within about 0.2 s, a gap of 1 s or more apart; on the seed's \
-         ISAC the visual modules waited about 2 s for the head, which spreads one person's events over the gap \
-         and is what made the seed's binder mix them.\n\n\
+    let _ = write!(
+        out,
+        "\n\n**With the head already on each person** (the face module reports a person at once instead of \
+         {:.0} s after it appears), the same placements:\n\n\
+         | separation | seed's criterion: seed's binder | our binder | mixed: seed's binder | our binder | focus on A |\n\
+         |---|---|---|---|---|---|\n",
+        t.acquire_secs
+    );
+    for row in &t.on_target {
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {} | {} | {} | {} | {} |",
+            row.separation_deg,
+            pct(&row.success[0]),
+            pct(&row.success[1]),
+            pct(&row.mixed[0]),
+            pct(&row.mixed[1]),
+            pct(&row.focus_on_a),
+        );
+    }
+    let rate = |rows: &[temporal::Row], f: &dyn Fn(&temporal::Row) -> f64| -> String {
+        rows.iter().map(|r| format!("{:.0}%", 100.0 * f(r))).collect::<Vec<_>>().join(" / ")
+    };
+    let focus_a = rate(&t.rows, &|r| r.focus_on_a.p);
+    let mixed = rate(&t.rows, &|r| r.mixed[0].p);
+    let mixed_on_target = rate(&t.on_target, &|r| r.mixed[0].p);
+    let success = rate(&t.rows, &|r| r.success[0].p);
+    let premise = rate(&t.rows, &|r| r.success_focus_on_a[0].p);
+    let max_on_target_mixed = t.on_target.iter().map(|r| r.mixed[0].p).fold(0.0, f64::max);
+    let _ = write!(
+        out,
+        "\n**{}** With the seed's binder (the default) at 5 / 10 / 15 deg: success {success} (seed 50 / 75 / 100%), \
+         mixed {mixed} (seed 50 / 25 / 0%). ",
+        if t.trend_holds() {
+            "Reproduced (trend): success rises and mixing falls with the separation."
+        } else {
+            "Not reproduced: success does not rise with the separation, or mixing does not fall."
+        }
+    );
+    let _ = write!(
+        out,
+        "The seed assumed the focus was on A (\"Person A was always detected after Person B so that Person A \
+         always had the highest salience\"); here it is on A in {focus_a} of the trials: A's events are newer by \
+         only 1-4 s of a 30-s linear decay, and which person's node holds most salience depends on how close each \
+         one's 15-deg IR and sound readings (ISAC's 7-8 deg errors) land to its face, not on the separation. \
+         Under that premise the seed's binder succeeds in {premise}. "
+    );
+    let _ = write!(
+        out,
+        "Mixing comes from the head: the face module reports each person {:.0} s after it appears, so B's face can \
+         fall among A's events in time, and where B's events also reach A's node (5 and 10 deg, within max_edges 2) \
+         the seed's binder, which looks only at time differences, binds them with A's ({mixed}); with the head \
+         already on each person {}. A's own face, {:.0} s after A's IR and sound with T_B below the gap, is often \
+         left out, which is why success stays low.\n\n\
          ![temporal binding](temporal_binding.png)\n\n",
+        t.acquire_secs,
+        if max_on_target_mixed == 0.0 {
+            "neither binder mixes the persons (0% at every separation)".to_owned()
+        } else {
+            format!("mixing is {mixed_on_target}")
+        },
+        t.acquire_secs,
     );
 }
 

@@ -448,7 +448,8 @@ impl Scenario {
                 if let Some((name, value)) = spm.noise.invalid() {
                     return bad(field(&format!("noise.{name}")), format!("is {value}: out of range"));
                 }
-                let checks: [(&str, Option<f64>, bool); 9] = [
+                let checks: [(&str, Option<f64>, bool); 10] = [
+                    ("acquire", Some(spm.acquire), spm.acquire.is_finite() && spm.acquire >= 0.0),
                     ("resolution", spm.resolution, spm.resolution.is_none_or(|x| x.is_finite() && x >= 0.0)),
                     ("bias", Some(spm.bias), spm.bias.is_finite()),
                     ("latency", spm.latency, spm.latency.is_none_or(|x| x.is_finite() && x >= 0.0)),

@@ -93,6 +93,9 @@ struct SpmState {
     /// A proprioceptive module's state at its last sample (moving, closed, loaded), `None`
     /// before the first.
     active: Option<bool>,
+    /// By source index, since when the source has been detectable without a break (kept
+    /// only for an SPM with an `acquire` time).
+    in_view_since: Vec<Option<f64>>,
 }
 
 /// An input waiting out its latency.
@@ -334,6 +337,7 @@ impl Simulation {
                     fault_rng: StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
                     last_report: None,
                     active: None,
+                    in_view_since: Vec::new(),
                     next_sample: 0.0,
                     link_from_sensor: iso_from(&s.offset, &s.rpy),
                     exclude,
@@ -444,6 +448,9 @@ impl Simulation {
                 }
                 if self.holds_gaze(i, t) {
                     self.sample(i, t);
+                } else {
+                    // Without the head it sees nothing: a target is acquired afresh.
+                    self.spms[i].in_view_since.clear();
                 }
             }
         }
@@ -559,6 +566,7 @@ impl Simulation {
         let sensor_origin = Point3::from(world_from_sensor.translation.vector);
         let axis = world_from_sensor.rotation * Vector3::x();
         let mut detections: Vec<(Vector3<f64>, Option<usize>)> = Vec::new();
+        let mut seen = Vec::new();
         for (s, source) in self.sources.iter().enumerate() {
             if source.object.is_none() || !self.detectable(i, source, t) {
                 continue;
@@ -582,9 +590,20 @@ impl Simulation {
             if spec.detects != Detects::Sound && !self.line_of_sight(i, &sensor_origin, &offset, source) {
                 continue;
             }
+            seen.push(s);
             detections.push((source.position, Some(s)));
         }
         let spm = &mut self.spms[i];
+        if spm.spec.acquire > 0.0 {
+            // A target is reported once it has stayed in view for `acquire` seconds.
+            let since = &mut spm.in_view_since;
+            since.resize(self.sources.len(), None);
+            for (k, slot) in since.iter_mut().enumerate() {
+                *slot = if seen.contains(&k) { Some(slot.unwrap_or(t)) } else { None };
+            }
+            let acquire = spm.spec.acquire;
+            detections.retain(|d| d.1.is_some_and(|k| since[k].is_some_and(|from| t - from >= acquire - 1e-9)));
+        }
         detections.retain(|_| spm.rng.random_bool(spm.spec.detection_probability));
         if spm.spec.false_alarm_rate > 0.0
             && let Ok(poisson) = Poisson::new(spm.spec.false_alarm_rate / spm.spec.rate)

@@ -3,8 +3,10 @@
 //! Persons A and B, each moving, speaking and seen (IR, sound, face), 5, 10 or 15 deg apart;
 //! B appears first, A 1-4 s later. Each trial runs the simulated ISAC to collect each
 //! person's first event per modality, then replays the six through the whole SES (max_edges
-//! 2, T_B below the gap) once with the seed's temporal binder and once with ours. Success:
-//! A's three events bound and none of B's, as the seed counts it.
+//! 2, T_B below the gap, habituation off) once with the seed's temporal binder and once with
+//! ours. Success: A's three events bound and none of B's, as the seed counts it. The face
+//! module reports a person only after its `acquire` time (ISAC's head shift); the same
+//! placements run again with none, to show what that changes.
 
 use std::sync::Arc;
 
@@ -28,6 +30,8 @@ pub const SEPARATIONS_DEG: [f64; 3] = [5.0, 10.0, 15.0];
 pub const SEED_SUCCESS: [f64; 3] = [50.0, 75.0, 100.0];
 /// The seed's rates of trials with falsely bound events (%).
 pub const SEED_FALSELY_BOUND: [f64; 3] = [50.0, 25.0, 0.0];
+/// The module whose events are the persons' visual events.
+pub const FACE_SPM: &str = "face_detection";
 /// The binders compared: the seed's and ours.
 pub const BINDERS: [TemporalBinder; 2] = [TemporalBinder::Dissertation, TemporalBinder::Gated];
 
@@ -104,6 +108,25 @@ pub struct TemporalResult {
     pub incomplete: usize,
     /// Every trial.
     pub trials: Vec<Trial>,
+    /// The face module's acquisition time in these trials (the file's: ISAC's head), seconds.
+    pub acquire_secs: f64,
+    /// Table 6 again on the same placements with the head already on each person (no
+    /// acquisition time): what the hand-over changes.
+    pub on_target: Vec<Row>,
+}
+
+impl TemporalResult {
+    /// Whether the seed's trend holds with the seed's binder (the default): success rises
+    /// with the separation (no lower at each step, higher at 15 than at 5 deg) and mixing
+    /// falls (no higher at each step, lower at 15 than at 5 deg).
+    #[must_use]
+    pub fn trend_holds(&self) -> bool {
+        let success: Vec<f64> = self.rows.iter().map(|r| r.success[0].p).collect();
+        let mixed: Vec<f64> = self.rows.iter().map(|r| r.mixed[0].p).collect();
+        let rises = success.windows(2).all(|w| w[1] >= w[0]) && success.last() > success.first();
+        let falls = mixed.windows(2).all(|w| w[1] <= w[0]) && mixed.last() < mixed.first();
+        rises && falls
+    }
 }
 
 fn collect(base: &Scenario, dome: &Arc<Dome>, seed: u64, sep: f64) -> Result<Option<(Trial, Vec<Event>)>, ReportError> {
@@ -115,9 +138,12 @@ fn collect(base: &Scenario, dome: &Arc<Dome>, seed: u64, sep: f64) -> Result<Opt
     let az_a = az_b + sign * sep;
     let el = rng.random_range(-3.0..3.0);
     let r = rng.random_range(1.2..2.0);
+    // The face module reports a person `acquire` seconds (2 s, ISAC's head) after it
+    // appears, so the run goes on until A's face has been seen.
+    let acquire = face_acquire(base);
     let onset_b = 0.5;
     let onset_a = onset_b + gap;
-    let end = onset_a + 1.5;
+    let end = onset_a + acquire + 1.5;
     let mut s = base.clone();
     s.scenario.duration = end;
     for source in &mut s.sources {
@@ -132,8 +158,13 @@ fn collect(base: &Scenario, dome: &Arc<Dome>, seed: u64, sep: f64) -> Result<Opt
     let rec = record(&s, seed, dome)?;
     let mut events = Vec::new();
     for person in ["person A", "person B"] {
-        for sensor in ["ir", "sound", "visual"] {
-            match rec.events.iter().find(|e| e.sensor == sensor && e.source.as_deref() == Some(person)) {
+        for spm in [Some("ir"), Some("sound"), None] {
+            // IR and sound by sensor (any of the five IR modules); the face by its module.
+            let of_spm = |e: &&Event| match spm {
+                Some(sensor) => e.sensor == sensor,
+                None => e.spm == FACE_SPM,
+            };
+            match rec.events.iter().filter(of_spm).find(|e| e.source.as_deref() == Some(person)) {
                 Some(e) => events.push(e.clone()),
                 None => return Ok(None),
             }
@@ -156,6 +187,9 @@ fn bind(base: &Scenario, dome: &Arc<Dome>, seed: u64, trial: &mut Trial, events:
         let mut s = replay_scenario(base, "temporal-binding-replay", replay.clone(), Vec::new(), 0.0);
         s.binding.temporal = *binder;
         s.binding.t_b = trial.t_b_secs;
+        // The seed ran Table 6 before it had habituation; with it on, A's IR and sound events
+        // are habituated whenever they land on the node B's did within the window.
+        s.ses.habituation.on = false;
         let rec = record(&s, seed, dome)?;
         let Some(scan) = rec.last_scan() else { continue };
         let count = |person: &str| scan.binding.iter().filter(|&&id| rec.source_of(id) == Some(person)).count();
@@ -165,23 +199,59 @@ fn bind(base: &Scenario, dome: &Arc<Dome>, seed: u64, trial: &mut Trial, events:
     Ok(())
 }
 
-/// Runs experiment 2.
+/// Runs experiment 2: the trials with the file's acquisition time, then the same placements
+/// with none.
 ///
 /// # Errors
 /// A scenario or run failure.
 pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, ReportError> {
     let base = load_scenario("temporal-binding.toml")?;
+    let acquire_secs = face_acquire(&base);
+    let (trials, incomplete) = trials_with(options, dome, &base)?;
+    let mut on_target = base.clone();
+    if let Some(robot) = &mut on_target.robot {
+        robot.spm.iter_mut().filter(|s| s.name == FACE_SPM).for_each(|s| s.acquire = 0.0);
+    }
+    let (on_target_trials, _) = trials_with(options, dome, &on_target)?;
+    let by_gap = [(1.0, 2.0), (2.0, 3.0), (3.0, 4.0)]
+        .iter()
+        .map(|&(lo, hi)| {
+            let rates = [0, 1].map(|k| {
+                Rate::of(trials.iter().filter(|t| lo <= t.gap_secs && t.gap_secs < hi).map(|t| t.bound[k].success()))
+            });
+            (format!("{lo:.0}-{hi:.0} s"), rates)
+        })
+        .collect();
+    Ok(TemporalResult {
+        rows: rows(&trials),
+        by_gap,
+        incomplete,
+        trials,
+        acquire_secs,
+        on_target: rows(&on_target_trials),
+    })
+}
+
+fn face_acquire(base: &Scenario) -> f64 {
+    base.robot.as_ref().and_then(|r| r.spm.iter().find(|s| s.name == FACE_SPM)).map_or(0.0, |s| s.acquire)
+}
+
+/// The trials of every separation with `base`, and how many were dropped.
+fn trials_with(options: &ReportOptions, dome: &Arc<Dome>, base: &Scenario) -> Result<(Vec<Trial>, usize), ReportError> {
     let n = options.trials.temporal;
     let outcomes = par_map(3 * n, options.jobs, |i| {
         let sep = SEPARATIONS_DEG[i / n];
         let seed = trial_seed(options.seed, "temporal", i);
-        let Some((mut trial, events)) = collect(&base, dome, seed, sep)? else { return Ok(None) };
-        bind(&base, dome, seed, &mut trial, &events)?;
+        let Some((mut trial, events)) = collect(base, dome, seed, sep)? else { return Ok(None) };
+        bind(base, dome, seed, &mut trial, &events)?;
         Ok(Some(trial))
     })?;
     let incomplete = outcomes.iter().filter(|o| o.is_none()).count();
-    let trials: Vec<Trial> = outcomes.into_iter().flatten().collect();
-    let rows = SEPARATIONS_DEG
+    Ok((outcomes.into_iter().flatten().collect(), incomplete))
+}
+
+fn rows(trials: &[Trial]) -> Vec<Row> {
+    SEPARATIONS_DEG
         .iter()
         .map(|&sep| {
             let of = |f: &dyn Fn(&Trial) -> bool| Rate::of(trials.iter().filter(|t| t.separation_deg == sep).map(f));
@@ -199,15 +269,5 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
                 focus_on_a: of(&|t| t.focus_on_a),
             }
         })
-        .collect();
-    let by_gap = [(1.0, 2.0), (2.0, 3.0), (3.0, 4.0)]
-        .iter()
-        .map(|&(lo, hi)| {
-            let rates = [0, 1].map(|k| {
-                Rate::of(trials.iter().filter(|t| lo <= t.gap_secs && t.gap_secs < hi).map(|t| t.bound[k].success()))
-            });
-            (format!("{lo:.0}-{hi:.0} s"), rates)
-        })
-        .collect();
-    Ok(TemporalResult { rows, by_gap, incomplete, trials })
+        .collect()
 }

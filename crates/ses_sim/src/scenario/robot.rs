@@ -144,6 +144,12 @@ pub struct SpmSpec {
     /// Detects only while it holds the gaze (visual modules; default: false).
     #[serde(default)]
     pub needs_gaze: bool,
+    /// Seconds a source must stay detectable (in view, in range, unhidden, and for a gaze
+    /// module with the head held) before the module reports it: the time a camera takes to
+    /// centre a new target (default: 0). The seed's ISAC took about 2 s to turn its head to a
+    /// visual module's target.
+    #[serde(default)]
+    pub acquire: f64,
     /// Reports azimuth only (default: true for sound, false otherwise).
     pub one_d: Option<bool>,
     /// Extra tags on every event it posts.
