@@ -609,27 +609,29 @@ fn lang_section(out: &mut String, l: &lang::LangResult) {
 }
 
 fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
+    let file = &d.outcome;
+    let file_holds = file.moved_by_sound();
+    let verdict = d.reproduced();
     let _ = write!(
         out,
         "## 7. Against Deniz et al. (Fig. 16)\n\n\
          A person and an object (a coat rack), both seen by the simulated ISAC (face detection, then colour \
-         segmentation, taking turns with the cameras), then the person speaks. Seed: the sound moves the focus \
-         to the person, the visual event closest to it.\n\n\
-         - The file's run: before the sound the focus was on the {before}; it reached the person's face {to} after \
-         the sound's detection.\n\
-         - {n} random placements (20-35 deg apart): focus on the object before the sound in {ob}; of those, the \
-         sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after {t:.2} s \
-         on average where it did (sound read within {nd} deg, two edges, of the face: {near}; further: {far}).\n\n\
-         **Why not always.** The object's colour readings (0.3-deg resolution, 0.5-deg noise) straddle two \
-         nodes in many placements, and each change of node resets the pre-filter's habituation count (spec 5): \
-         on average {fresh:.0}% of the object's colour events came in fresh (H = 1), so after its 4-s turn with \
-         the cameras the object's area holds many times a single event's salience, which the person's face and \
-         a habituating sound cannot outweigh. Where at most a quarter of the object's events came in fresh \
-         (habituation working as the seed's did), the sound moved the focus to the face in {hab}.\n\n\
-         ![Deniz](deniz.png)\n\n",
-        before = d.outcome.before.as_deref().unwrap_or("nothing"),
-        to = opt_secs(d.outcome.to_person_secs),
+         segmentation, taking turns with the cameras), then the person speaks. Seed: with the focus on the object, \
+         the sound moves the focus to the person, the visual event closest to it.\n\n\
+         - The file's run: before the sound the focus was on the {before}; {file_line}.\n\
+         - {n} random placements (20-35 deg apart): the sound moved the focus from the object to the person's face \
+         in {overall} of all of them. The condition (focus on the object before the sound) held in {ob}; of those, \
+         the sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after \
+         {t:.2} s on average where it did; with the sound read within {nd} deg (two edges) of the face {near}, \
+         further {far}.\n\n\
+         **{verdict}**",
+        before = file.before.as_deref().unwrap_or("nothing"),
+        file_line = match file.to_person_secs {
+            Some(t) => format!("it reached the person's face {t:.1} s after the sound's detection"),
+            None => "it never reached the person's face".to_owned(),
+        },
         n = d.variants_object_before.n,
+        overall = pct(&d.variants_moved_overall),
         ob = pct(&d.variants_object_before),
         mv = pct(&d.variants_moved_by_sound),
         mva = pct(&d.variants_moved_by_sound_any),
@@ -637,8 +639,65 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
         near = pct(&d.variants_moved_when_near),
         far = pct(&d.variants_moved_when_far),
         nd = crate::experiments::deniz::NEAR_DEG,
-        fresh = 100.0 * d.mean_object_fresh_share,
+        verdict = if verdict { "Reproduced." } else { "Not reproduced." },
+    );
+    let _ = write!(
+        out,
+        " {} {}",
+        if verdict {
+            "The file's run shows the seed's sequence, and in most placements where the condition held the sound \
+             moved the focus to the person."
+                .to_owned()
+        } else {
+            let mut why = Vec::new();
+            if !file_holds {
+                why.push("the file's run does not show the seed's sequence");
+            }
+            if d.variants_moved_by_sound.p <= 0.5 {
+                why.push("the sound moved the focus in half or fewer of the placements where the condition held");
+            }
+            if d.variants_moved_when_near.p < d.variants_moved_when_far.p {
+                why.push("a sound read near the face moved it less often than one read further away");
+            }
+            let mut text = why.join("; ");
+            if let Some(first) = text.get_mut(0..1) {
+                first.make_ascii_uppercase();
+            }
+            format!("{text}.")
+        },
+        if d.variants_moved_when_near.p >= d.variants_moved_when_far.p {
+            "A sound read near the face moves it more often than one read further away, as it should: the sound's \
+             incidence must reach the face's node."
+        } else {
+            "A sound read near the face moves it less often than one read further away, which binding by \
+             neighbourhood does not explain."
+        },
+    );
+    let before_person: Vec<&crate::experiments::deniz::Outcome> =
+        d.variants.iter().filter(|o| !o.object_before()).collect();
+    let others: Vec<&crate::experiments::deniz::Outcome> = d.variants.iter().filter(|o| o.object_before()).collect();
+    let share = |v: &[&crate::experiments::deniz::Outcome], f: &dyn Fn(&crate::experiments::deniz::Outcome) -> f64| {
+        100.0 * v.iter().map(|o| f(o)).sum::<f64>() / v.len().max(1) as f64
+    };
+    if !before_person.is_empty() {
+        let _ = write!(
+            out,
+            " Where the focus was still on the person when the sound started ({} placements), {:.0}% of the \
+             person's face events had come in fresh (H = 1: a reading that moved to a neighbouring node resets the \
+             pre-filter's count, spec 5), against {:.0}% where the condition held: an unhabituated face keeps its \
+             area ahead of the newer object.",
+            before_person.len(),
+            share(&before_person, &|o| o.face_fresh_share),
+            share(&others, &|o| o.face_fresh_share),
+        );
+    }
+    let _ = write!(
+        out,
+        " Where at most a quarter of the object's events came in fresh, the sound moved the focus to the face in \
+         {hab}; on average {fresh:.0}% of the object's colour events came in fresh.\n\n\
+         ![Deniz](deniz.png)\n\n",
         hab = pct(&d.variants_moved_when_habituated),
+        fresh = 100.0 * d.mean_object_fresh_share,
     );
 }
 

@@ -166,21 +166,25 @@ fn lang_focus_is_on_the_speaker_in_every_interval_with_face_and_sound_bound() {
 }
 
 #[test]
-fn deniz_a_sound_near_the_person_moves_the_focus_to_the_person() {
+fn deniz_a_sound_near_the_person_moves_the_focus_from_the_object_to_the_person() {
     let o = options(Trials { spatial: 1, temporal: 1, task_relevance: 1, variants: 40 });
     let r = deniz::run(&o, &dome()).unwrap();
-    assert!(r.variants_object_before.k >= 5, "{}", r.variants_object_before.percent());
-    assert!(r.variants_moved_by_sound.k > 0, "the sound never moved the focus");
-    // Where the object's readings stayed on one node, so that habituation silenced its
-    // repeats as the seed's did, the sound moves the focus to the person in most variants.
-    let h = &r.variants_moved_when_habituated;
-    assert!(h.n >= 3, "too few habituated variants: {}", h.percent());
+    // The file's run is the seed's sequence: focus on the object, then on the person's face.
+    assert_eq!(r.outcome.before.as_deref(), Some("coat rack"));
+    assert!(r.outcome.to_person_secs.is_some_and(|t| t < 2.0), "{:?}", r.outcome.to_person_secs);
+    // Over all placements, not a chosen subset: the condition holds and the sound moves the
+    // focus in most of them.
+    assert!(r.variants_object_before.p > 0.6, "condition held in {}", r.variants_object_before.percent());
+    assert!(r.variants_moved_overall.p > 0.5, "moved in {} of all", r.variants_moved_overall.percent());
+    assert_eq!(r.variants_moved_overall.n, 40);
+    // A sound read near the face moves the focus at least as often as one read further off.
     assert!(
-        h.p >= 0.7 && h.p > r.variants_moved_by_sound.p,
-        "habituated {} vs all {}",
-        h.percent(),
-        r.variants_moved_by_sound.percent()
+        r.variants_moved_when_near.p >= r.variants_moved_when_far.p,
+        "near {} vs far {}",
+        r.variants_moved_when_near.percent(),
+        r.variants_moved_when_far.percent()
     );
+    assert!(r.reproduced());
 }
 
 #[test]

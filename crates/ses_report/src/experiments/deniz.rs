@@ -39,6 +39,23 @@ pub struct Outcome {
     /// Share of the object's colour events that came in fresh (H = 1: the pre-filter's count
     /// reset, mostly because the reading moved to a neighbouring node).
     pub object_fresh_share: f64,
+    /// The same for the person's face events.
+    pub face_fresh_share: f64,
+}
+
+impl Outcome {
+    /// The seed's condition: before the sound the focus was on the object.
+    #[must_use]
+    pub fn object_before(&self) -> bool {
+        self.before.as_deref().is_some_and(|b| b != "person")
+    }
+
+    /// The seed's claim on this run: the condition held and the sound moved the focus to the
+    /// person's face.
+    #[must_use]
+    pub fn moved_by_sound(&self) -> bool {
+        self.object_before() && self.to_person_secs.is_some()
+    }
 }
 
 impl Outcome {
@@ -67,10 +84,19 @@ impl Outcome {
         let on_person_at_end = rec.scans.last().is_some_and(on_person);
         let az = |spm: &str| rec.events.iter().find(|e| e.spm == spm).map_or(f64::NAN, |e| e.az_deg);
         let sound_error_deg = super::angle_diff_deg(az("sound_localization"), az("face_detection"));
-        let colour: Vec<f64> =
-            rec.events.iter().filter(|e| e.spm == "colour_segmentation").map(|e| e.habituation).collect();
-        let object_fresh_share = colour.iter().filter(|&&h| h >= 0.999).count() as f64 / colour.len().max(1) as f64;
-        Self { before, to_person_secs, to_person_any_secs, on_person_at_end, sound_error_deg, object_fresh_share }
+        let fresh = |spm: &str| {
+            let h: Vec<f64> = rec.events.iter().filter(|e| e.spm == spm).map(|e| e.habituation).collect();
+            h.iter().filter(|&&h| h >= 0.999).count() as f64 / h.len().max(1) as f64
+        };
+        Self {
+            before,
+            to_person_secs,
+            to_person_any_secs,
+            on_person_at_end,
+            sound_error_deg,
+            object_fresh_share: fresh("colour_segmentation"),
+            face_fresh_share: fresh("face_detection"),
+        }
     }
 }
 
@@ -90,6 +116,8 @@ pub struct DenizResult {
     /// Of the variants with the focus on the object before the sound, those in which the
     /// sound moved it to the person.
     pub variants_moved_by_sound: Rate,
+    /// Over all variants: the condition held and the sound moved the focus to the face.
+    pub variants_moved_overall: Rate,
     /// The same, counting a focus on the sound alone (the person's, but away from the face).
     pub variants_moved_by_sound_any: Rate,
     /// Of the variants with the focus on the object before the sound and the sound read within
@@ -106,6 +134,18 @@ pub struct DenizResult {
     pub variants_moved_when_habituated: Rate,
     /// Every variant.
     pub variants: Vec<Outcome>,
+}
+
+impl DenizResult {
+    /// Whether the seed's claim is reproduced: the file's run shows it (the focus on the
+    /// object, then on the person's face after the sound), the sound moved the focus in most
+    /// placements where the condition held, and more often when read near the face.
+    #[must_use]
+    pub fn reproduced(&self) -> bool {
+        self.outcome.moved_by_sound()
+            && self.variants_moved_by_sound.p > 0.5
+            && self.variants_moved_when_near.p >= self.variants_moved_when_far.p
+    }
 }
 
 /// The world of the variant with this seed: the person and the object placed at random.
@@ -144,7 +184,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
         let seed = trial_seed(options.seed, "deniz-variant", i);
         Ok(Outcome::of(&record(&place(&base, seed), seed, dome)?))
     })?;
-    let object_before = |o: &Outcome| o.before.as_deref().is_some_and(|b| b != "person");
+    let object_before = Outcome::object_before;
     let reached: Vec<f64> = variants.iter().filter_map(|o| o.to_person_secs).collect();
     Ok(DenizResult {
         network: Timeline::of(&rec),
@@ -152,6 +192,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
         binding: score::binding(&rec),
         variants_object_before: Rate::of(variants.iter().map(object_before)),
         variants_reached_person: Rate::of(variants.iter().map(|o| o.to_person_secs.is_some())),
+        variants_moved_overall: Rate::of(variants.iter().map(Outcome::moved_by_sound)),
         variants_moved_by_sound: Rate::of(
             variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_secs.is_some()),
         ),
