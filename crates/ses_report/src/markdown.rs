@@ -528,9 +528,9 @@ fn attention_section(out: &mut String, a: &attention::AttentionResult) {
          - Seed, database search: {sdb}\n\
          - Ours, database search: {db}\n\n\
          Over {n} randomised variants (each source moved up to 5 deg and 0.5 s, every event's error redrawn from \
-         its sensor's model): the expected sequence (with or without the rattle's brief capture) {exp}; exactly \
-         the seed's, with the rattle taking the focus and giving it back, {seedseq}; the door took the focus in \
-         {door}; the database search gave the seed's sequence in {dbx}.\n\n\
+         its sensor's model): the seed's sequence without the rattle's brief capture {exp}; exactly the seed's, \
+         with the rattle taking the focus and giving it back, {seedseq}; the door took the focus in {door}; the \
+         database search gave the seed's sequence in {dbx}.\n\n\
          | current task | target | share of time on it: network | database search |\n|---|---|---|---|\n",
         seed = attention::EXPECTED_SEED.join(" → "),
         net = seq(&net),
@@ -547,14 +547,47 @@ fn attention_section(out: &mut String, a: &attention::AttentionResult) {
     }
     out.push_str(
         "\n(The red block's period ends when the grasp is presented; the network then attends to the grasp, as \
-         the seed's did, while the database search stays on the red block.)\n\n\
-         **Why.** The rattle does not take the focus from person B here: person B's three events all match the \
-         person task (a_TR 3) and the rattle has only two task-relevant events (IR, sound) plus its visual motion, \
-         so the rattle's area stays below the person's unless the rattle's events land closer together than B's. \
-         In the variants where the rattle does win, it keeps the focus until the task changes (our decay is \
-         linear over 30-60 s; the seed's \"until the next pass\" suggests its rattle events faded at once). The \
-         door wins only when its IR and sound readings fall on one node and B's are spread.\n",
+         the seed's did, while the database search stays on the red block.)\n\n",
     );
+    let rest_holds = net.iter().map(String::as_str).eq(attention::EXPECTED);
+    let (person, rattle) = a.ceiling_person_rattle;
+    let _ = write!(
+        out,
+        "**{}** ",
+        if a.reproduced() {
+            "Reproduced: the seed's sequence, the rattle's brief capture included."
+        } else if rest_holds {
+            "Not reproduced: the rattle's brief capture. The rest of the seed's sequence is reproduced (the person \
+             holds the focus, the door does not take it, the tasks move it to the green and red blocks, the grasp \
+             takes it)."
+        } else {
+            "Not reproduced: the file's run does not give the seed's sequence."
+        }
+    );
+    let _ = write!(
+        out,
+        "When the rattle's last event arrives, person B's live events could give one node at most {person:.1} (each \
+         event's incidence 1 plus its task relevance, times its habituation), the rattle's at most {rattle:.1}. {} \
+         Over the variants the rattle took the focus in {}, and took it from person B and gave it back, as the \
+         seed's did, in {}; the door took it in {}.",
+        match (rattle < person, a.variants_rattle_gave_back.k == 0) {
+            (true, true) => {
+                "With every event on one node the rattle cannot win; it can only where B's readings are spread over \
+                 nodes and the rattle's are not, and nothing then gives the focus back before the tasks change (our \
+                 decay is linear over 30-60 s; the seed's \"until the next pass\" suggests its rattle events faded \
+                 at once)."
+            }
+            (true, false) => {
+                "With every event on one node the rattle cannot win; it can only where B's readings are spread over \
+                 nodes and the rattle's are not."
+            }
+            (false, _) => "The rattle can outweigh the person when its readings fall together.",
+        },
+        pct(&a.variants_rattle_took_focus),
+        pct(&a.variants_rattle_gave_back),
+        pct(&a.variants_door_took_focus),
+    );
+    out.push('\n');
     if !a.unexpected.is_empty() {
         out.push_str("\nSome unexpected sequences:\n\n");
         for s in a.unexpected.iter().take(5) {

@@ -140,8 +140,13 @@ fn attention_follows_the_newest_source_the_person_the_tasks_and_the_grasp() {
     let r = attention::run(&few(), &dome()).unwrap();
     let seq = r.network.sequence();
     let expected: Vec<String> = attention::EXPECTED.iter().map(|s| (*s).to_owned()).collect();
-    let with_rattle: Vec<String> = attention::EXPECTED_SEED.iter().map(|s| (*s).to_owned()).collect();
-    assert!(seq == expected || seq == with_rattle, "{seq:?}");
+    // Everything of the seed's sequence but the rattle's brief capture, which the file's run
+    // does not show; the report must then say "not reproduced", not count it a match.
+    assert_eq!(seq, expected);
+    assert!(!r.reproduced());
+    assert_eq!(r.reproduced(), seq.iter().map(String::as_str).eq(attention::EXPECTED_SEED));
+    let (person, rattle) = r.ceiling_person_rattle;
+    assert!(rattle < person, "with everything on one node the rattle ({rattle}) cannot beat B ({person})");
     assert!(!seq.iter().any(|s| s == "door"), "the door never takes the focus");
     let db = r.database.sequence();
     assert_eq!(db, attention::EXPECTED_DATABASE.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>());

@@ -46,6 +46,14 @@ pub struct Timeline {
     pub points: Vec<(f64, Option<String>)>,
 }
 
+impl AttentionResult {
+    /// Whether the file's run gives the seed's sequence, the rattle's brief capture included.
+    #[must_use]
+    pub fn reproduced(&self) -> bool {
+        is_seeds(&self.network.sequence())
+    }
+}
+
 impl Timeline {
     /// The focus sources of a recording.
     #[must_use]
@@ -82,12 +90,22 @@ pub struct AttentionResult {
     /// Share of time on each task's target while it was the current task: (task, target,
     /// network, database).
     pub dwell: Vec<(String, String, f64, f64)>,
-    /// Variants whose network sequence is [`EXPECTED`] or [`EXPECTED_SEED`].
+    /// Variants whose network sequence is [`EXPECTED`] (the seed's without the rattle).
     pub variants_expected: Rate,
     /// Variants whose sequence is exactly the seed's, with the rattle.
     pub variants_seed_sequence: Rate,
     /// Variants in which the door ever took the focus.
     pub variants_door_took_focus: Rate,
+    /// Variants in which the rattle took the focus at all.
+    pub variants_rattle_took_focus: Rate,
+    /// Variants in which the rattle took the focus from person B and gave it back to B (the
+    /// seed's brief capture), whatever else happened.
+    pub variants_rattle_gave_back: Rate,
+    /// The most salience person B's events, then the rattle's, could give one node when the
+    /// rattle's last event was posted in the file's run: every live event's incidence (1) plus
+    /// its task relevance under the current tasks, times its habituation, as if all fell on
+    /// one node, before decay.
+    pub ceiling_person_rattle: (f64, f64),
     /// Variants whose database sequence is [`EXPECTED_DATABASE`].
     pub variants_database_expected: Rate,
     /// Binding scores over all variants.
@@ -142,7 +160,11 @@ pub fn database_search(scenario: &Scenario, rec: &Recording) -> Timeline {
 }
 
 fn is_expected(seq: &[String]) -> bool {
-    seq.iter().map(String::as_str).eq(EXPECTED) || seq.iter().map(String::as_str).eq(EXPECTED_SEED)
+    seq.iter().map(String::as_str).eq(EXPECTED)
+}
+
+fn is_seeds(seq: &[String]) -> bool {
+    seq.iter().map(String::as_str).eq(EXPECTED_SEED)
 }
 
 fn dwell_on_tasks(scenario: &Scenario, network: &Recording, database: &Timeline) -> Vec<(String, String, f64, f64)> {
@@ -165,6 +187,34 @@ fn dwell_on_tasks(scenario: &Scenario, network: &Recording, database: &Timeline)
         .collect()
 }
 
+/// The value of the tasks an event matches at `t` (spec 5: a match word equal to its spm,
+/// sensor, identifier or one of its tags; a task's value at `t` after its changes).
+fn task_weight(scenario: &Scenario, event: &ses_core::Event, t: f64) -> f64 {
+    scenario
+        .tasks
+        .iter()
+        .filter(|task| {
+            task.words.iter().any(|w| {
+                *w == event.spm
+                    || *w == event.sensor
+                    || event.identifier.as_deref() == Some(w.as_str())
+                    || event.tags.iter().any(|tag| tag == w)
+            })
+        })
+        .map(|task| task.change.iter().rfind(|c| c.at <= t).map_or(task.value, |c| c.value))
+        .sum()
+}
+
+/// The most salience `source`'s live events could give one node at `t`: each event's
+/// incidence at its own node (1) plus its task relevance, times its habituation.
+fn ceiling(scenario: &Scenario, rec: &Recording, source: &str, t: f64) -> f64 {
+    rec.events
+        .iter()
+        .filter(|e| e.source.as_deref() == Some(source) && live_at(e, t))
+        .map(|e| (1.0 + task_weight(scenario, e, t)) * e.habituation)
+        .sum()
+}
+
 /// Runs experiment 5.
 ///
 /// # Errors
@@ -185,8 +235,12 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult,
         let db = database_search(&s, &rec).sequence();
         Ok((seq, db, score::binding(&rec)))
     })?;
-    let unexpected: Vec<Vec<String>> =
-        variants.iter().filter(|(seq, _, _)| !is_expected(seq)).take(10).map(|(seq, _, _)| seq.clone()).collect();
+    let unexpected: Vec<Vec<String>> = variants
+        .iter()
+        .filter(|(seq, _, _)| !is_expected(seq) && !is_seeds(seq))
+        .take(10)
+        .map(|(seq, _, _)| seq.clone())
+        .collect();
     Ok(AttentionResult {
         network: Timeline::of(&rec),
         onsets: score::onsets(&rec),
@@ -194,10 +248,21 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult,
         database,
         dwell,
         variants_expected: Rate::of(variants.iter().map(|(seq, _, _)| is_expected(seq))),
-        variants_seed_sequence: Rate::of(
-            variants.iter().map(|(seq, _, _)| seq.iter().map(String::as_str).eq(EXPECTED_SEED)),
-        ),
+        variants_seed_sequence: Rate::of(variants.iter().map(|(seq, _, _)| is_seeds(seq))),
         variants_door_took_focus: Rate::of(variants.iter().map(|(seq, _, _)| seq.iter().any(|s| s == "door"))),
+        variants_rattle_took_focus: Rate::of(variants.iter().map(|(seq, _, _)| seq.iter().any(|s| s == "rattle"))),
+        variants_rattle_gave_back: Rate::of(
+            variants.iter().map(|(seq, _, _)| seq.windows(3).any(|w| w == ["person B", "rattle", "person B"])),
+        ),
+        ceiling_person_rattle: {
+            let t = rec
+                .events
+                .iter()
+                .filter(|e| e.source.as_deref() == Some("rattle"))
+                .map(|e| e.t_posted)
+                .fold(0.0, f64::max);
+            (ceiling(&base, &rec, "person B", t), ceiling(&base, &rec, "rattle", t))
+        },
         variants_database_expected: Rate::of(
             variants.iter().map(|(_, db, _)| db.iter().map(String::as_str).eq(EXPECTED_DATABASE)),
         ),
