@@ -28,10 +28,27 @@ fn boundary(b: &Boundary) -> String {
     }
 }
 
+fn verdicts_section(out: &mut String, r: &Report) {
+    out.push_str(
+        "## Summary\n\n\
+         Reproduced: the seed's trend and, where our protocol matches the seed's and it published numbers, ours \
+         inside the 95% interval of its own trials (for a single demonstration: the file's run shows it). Trend \
+         only: the trend, not the numbers. Not reproduced: the reason says what failed. Decided from the figures \
+         below by the rules in `crates/ses_report/src/experiments/verdict.rs`.\n\n\
+         | experiment | seed | ours | verdict | why |\n|---|---|---|---|---|\n",
+    );
+    for v in &r.verdicts {
+        let _ =
+            writeln!(out, "| {} | {} | {} | **{}** | {} |", v.experiment, v.seed, v.ours, v.status.label(), v.reason);
+    }
+    out.push('\n');
+}
+
 /// The report as Markdown.
 pub(crate) fn render(r: &Report) -> String {
     let mut out = String::new();
     header(&mut out, r);
+    verdicts_section(&mut out, r);
     spatial_section(&mut out, &r.spatial);
     temporal_section(&mut out, &r.temporal);
     task_relevance_section(&mut out, &r.task_relevance);

@@ -240,3 +240,27 @@ fn the_whole_report_is_written_with_its_tables_and_plots() {
         assert!(md.contains(png), "report.md shows {png}");
     }
 }
+
+#[test]
+fn the_summary_has_a_verdict_per_experiment_that_follows_the_figures() {
+    let o = options(Trials { spatial: 8, temporal: 4, task_relevance: 2, variants: 4 });
+    let mut r = ses_report::experiments::run_all(&o, &mut |_, _, _| {}).unwrap();
+    assert_eq!(r.verdicts.len(), ses_report::experiments::EXPERIMENTS);
+    let status = |r: &ses_report::experiments::Report, i: usize| r.verdicts[i].status;
+    use ses_report::experiments::verdict::{self, Status};
+    assert_eq!(status(&r, 4) == Status::Reproduced, r.attention.reproduced());
+    assert_eq!(status(&r, 3) == Status::Reproduced, r.habituation.trend_holds());
+    assert_eq!(status(&r, 1) == Status::NotReproduced, !r.temporal.trend_holds());
+    // The verdict moves with the numbers: break habituation's trend and the summary says so.
+    for s in &mut r.habituation.series {
+        for p in &mut s.newest {
+            p.1 = 1.0;
+        }
+    }
+    assert_eq!(verdict::all(&r)[3].status, Status::NotReproduced);
+    // And the rendered report carries the summary table.
+    let dir = tempfile::tempdir().unwrap();
+    ses_report::write(&r, dir.path()).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(md.contains("## Summary") && md.contains("**not reproduced**"), "{}", &md[..md.len().min(2000)]);
+}

@@ -22,6 +22,7 @@ pub mod robonaut;
 pub mod spatial;
 pub mod task_relevance;
 pub mod temporal;
+pub mod verdict;
 
 /// Everything the report shows.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -46,6 +47,8 @@ pub struct Report {
     pub deniz: deniz::DenizResult,
     /// Experiment 8.
     pub robonaut: robonaut::RobonautResult,
+    /// Each experiment reproduced or not, from the figures above ([`verdict`]'s rules).
+    pub verdicts: Vec<verdict::Verdict>,
 }
 
 fn timed<T>(
@@ -80,7 +83,7 @@ pub fn run_all(options: &ReportOptions, progress: &mut dyn FnMut(usize, usize, &
     let deniz = timed(&mut t, progress, "Deniz et al.", || deniz::run(options, &dome))?;
     let robonaut = timed(&mut t, progress, "Robonaut", || robonaut::run(options, &dome))?;
     progress(EXPERIMENTS, EXPERIMENTS, "done");
-    Ok(Report {
+    let mut report = Report {
         options: options.clone(),
         timings_secs: t,
         spatial,
@@ -91,7 +94,10 @@ pub fn run_all(options: &ReportOptions, progress: &mut dyn FnMut(usize, usize, &
         lang,
         deniz,
         robonaut,
-    })
+        verdicts: Vec::new(),
+    };
+    report.verdicts = verdict::all(&report);
+    Ok(report)
 }
 
 /// Writes every plot into `dir`.
