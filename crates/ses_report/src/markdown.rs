@@ -91,7 +91,18 @@ fn header(out: &mut String, r: &Report) {
     out.push('\n');
 }
 
-fn spatial_table(out: &mut String, rows: &[spatial::Row], hits: bool) {
+/// Which of Table 5's rates a table shows.
+#[derive(Clone, Copy, PartialEq)]
+enum Cells {
+    /// Group A hits, only the trials within the modules' resolution (the seed's selection).
+    HitsWithin,
+    /// Group A hits, every trial.
+    Hits,
+    /// Group B false alarms.
+    FalseAlarms,
+}
+
+fn spatial_table(out: &mut String, rows: &[spatial::Row], cells: Cells) {
     out.push_str("| max_edges |");
     for p in spatial::PAIRS {
         let _ = write!(out, " {p}: ours | seed | Δ |");
@@ -102,10 +113,10 @@ fn spatial_table(out: &mut String, rows: &[spatial::Row], hits: bool) {
     for (m, row) in rows.iter().enumerate() {
         let _ = write!(out, "| {} |", row.max_edges);
         for c in 0..3 {
-            let (ours, seed) = if hits {
-                (&row.hits[c], spatial::SEED_HITS[m][c])
-            } else {
-                (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c])
+            let (ours, seed) = match cells {
+                Cells::HitsWithin => (&row.hits_within_resolution[c], spatial::SEED_HITS[m][c]),
+                Cells::Hits => (&row.hits[c], spatial::SEED_HITS[m][c]),
+                Cells::FalseAlarms => (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c]),
             };
             let _ = write!(out, " {} | {seed}% | {} |", pct(ours), diff_pp(ours, seed));
         }
@@ -119,13 +130,16 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
         out,
         "## 1. Spatial binding (Table 5, Fig. 10-12)\n\n\
          Group A: one rattle makes an IR, a sound and an orange colour event ({a} trials); group B: three \
-         presentations, the IR and sound ones each 15-30 deg to either side of the colour one, one event each \
+         presentations 15-30 deg apart pairwise (spread in elevation too: three points that far apart cannot lie \
+         on one azimuth line), one event each \
          ({b} trials; {inc} trials dropped because a module saw nothing). Each trial's first event per modality \
          is registered in a fresh SES (a_I = 200) with max_edges 1, 2 and 3; every event reaching the winning \
          node is bound. The seed had 16 trials per group.\n\n\
          Our azimuth errors against the visual event (group A): IR {ir_m:.2} ± {ir_s:.2} deg, sound {so_m:.2} \
          ± {so_s:.2} deg; the seed measured {sir_m} ± {sir_s} and {sso_m} ± {sso_s}.\n\n\
-         **Hits (group A), one-dimensional events on the horizon:**\n\n",
+         **Hits (group A), as the seed selected them**: the seed kept for group A only trials whose IR and sound \
+         events lay within their 15 deg resolution (8 of its 57, plus 8 it corrected by 15 deg); ours are the \
+         {within_n} such trials of {a}. One-dimensional events on the horizon:\n\n",
         a = s.trials_a,
         b = s.trials_b,
         inc = s.incomplete,
@@ -137,35 +151,22 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
         sir_s = spatial::SEED_IR_ERROR.1,
         sso_m = spatial::SEED_SOUND_ERROR.0,
         sso_s = spatial::SEED_SOUND_ERROR.1,
+        within_n = s.rows.first().map_or(0, |r| r.hits_within_resolution[0].n),
     );
-    spatial_table(out, &s.rows, true);
+    spatial_table(out, &s.rows, Cells::HitsWithin);
     out.push_str("**False alarms (group B):**\n\n");
-    spatial_table(out, &s.rows, false);
-    let within_n = s.rows.first().map_or(0, |r| r.hits_within_resolution[0].n);
-    let _ = write!(
-        out,
-        "The seed kept for group A only trials whose IR and sound events lay within their 15 deg resolution \
-         (8 of its 57, plus 8 it corrected by 15 deg). On our {within_n} such trials the hits are:\n\n\
-         | max_edges | IR + vision | sound + vision | IR + sound + vision |\n|---|---|---|---|\n"
-    );
-    for row in &s.rows {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} |",
-            row.max_edges,
-            pct(&row.hits_within_resolution[0]),
-            pct(&row.hits_within_resolution[1]),
-            pct(&row.hits_within_resolution[2])
-        );
-    }
+    spatial_table(out, &s.rows, Cells::FalseAlarms);
+    out.push_str("**Hits over every group A trial** (no selection):\n\n");
+    spatial_table(out, &s.rows, Cells::Hits);
     let e2 = s.rows.get(1);
     // How many of our 18 cells lie inside the seed's own 95% interval (k of 16).
     let mut inside = 0;
     for (m, row) in s.rows.iter().enumerate() {
         for c in 0..3 {
-            for (ours, seed) in
-                [(&row.hits[c], spatial::SEED_HITS[m][c]), (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c])]
-            {
+            for (ours, seed) in [
+                (&row.hits_within_resolution[c], spatial::SEED_HITS[m][c]),
+                (&row.false_alarms[c], spatial::SEED_FALSE_ALARMS[m][c]),
+            ] {
                 let (lo, hi) = crate::stats::wilson((seed / 100.0 * 16.0).round() as usize, 16);
                 if lo <= ours.p && ours.p <= hi {
                     inside += 1;
@@ -178,15 +179,28 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
         out,
         "\n**Why the numbers differ.** The seed's rates rest on 16 trials per group, so each of its cells has \
          a 95% interval some 40 points wide (15 of 16 is 72-99%); {inside} of our 18 cells lie inside the \
-         seed's own interval for that cell. At max_edges 2, the default, IR + vision is bound in {h2} of group A \
-         and falsely in {f2} of group B. Our false alarms for all three events together are lower than the seed's because binding all \
-         three needs both the IR and the sound presentation, each 15-30 deg from the colour one, to reach one \
-         node; in the seed's group B the three may have been closer (its text gives only the 15-30 deg range). \
+         seed's own interval for that cell (hits as the seed selected them). At max_edges 2, the default, IR + \
+         vision is bound in {h2} of group A and falsely in {f2} of group B. {three} \
          The seed's anomaly (fewer false alarms at max_edges 3 than at 2) {anomaly}.\n\n\
          **With the seed's first design for one-dimensional events** (`one_d = \"band\"`: incidence spread from \
          every node along el -45..10 with a_I halved), on the same events:\n\n",
-        h2 = e2.map_or_else(String::new, |r| pct(&r.hits[0])),
+        h2 = e2.map_or_else(String::new, |r| pct(&r.hits_within_resolution[0])),
         f2 = e2.map_or_else(String::new, |r| pct(&r.false_alarms[0])),
+        three = match e2 {
+            Some(r) if r.false_alarms[2].hi < spatial::SEED_FALSE_ALARMS[1][2] / 100.0 => format!(
+                "Our false alarms for all three events together ({}) are below the seed's {}%: binding all three needs \
+                 both the IR and the sound presentation to reach the node the colour event's incidence wins, and \
+                 each is 15-30 deg from it.",
+                pct(&r.false_alarms[2]),
+                spatial::SEED_FALSE_ALARMS[1][2]
+            ),
+            Some(r) => format!(
+                "Our false alarms for all three events together are {} (the seed's {}%).",
+                pct(&r.false_alarms[2]),
+                spatial::SEED_FALSE_ALARMS[1][2]
+            ),
+            None => String::new(),
+        },
         anomaly = if rising {
             "does not appear: with many trials the false-alarm rate grows with the spread, as it must"
         } else {
@@ -205,9 +219,11 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
             pct(&row.false_alarms[0])
         );
     }
+    let (band2, horizon2) = (s.rows_band.get(1).map(|r| r.hits[0].p), s.rows.get(1).map(|r| r.hits[0].p));
     let _ = write!(
         out,
-        "\nThe band binds far less: `ses_core` sums the kernels of all band nodes at each node, so a single \
+        "\nThe band binds {} than the horizon (IR + vision at max_edges 2: {} against {}): `ses_core` sums the \
+         kernels of all band nodes at each node, so a single \
          one-dimensional event reaches a salience of about 3.5-4 somewhere along the band (where the dome's \
          nodes happen to pack most band nodes, often near el -30), against 1 for a point event; the winner is \
          then decided by the band's shape, not by the visual event, which is often not among its contributors. \
@@ -220,6 +236,9 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
          hit probability, over group B the false-alarm probability; e runs over 0..62 deg. Areas under the curves: \
          {a0:.3}, {a1:.3}, {a2:.3}. At our false-alarm rate the baseline's hit rate would be:\n\n\
          | max_edges | IR + vision: ours / baseline | sound + vision | all three |\n|---|---|---|---|\n",
+        if band2 < horizon2 { "less" } else { "no less" },
+        band2.map_or_else(String::new, |p| format!("{:.1}%", 100.0 * p)),
+        horizon2.map_or_else(String::new, |p| format!("{:.1}%", 100.0 * p)),
         a0 = s.roc_auc[0],
         a1 = s.roc_auc[1],
         a2 = s.roc_auc[2],

@@ -188,6 +188,13 @@ fn spatial_roc(root: &Area<'_>, s: &spatial::SpatialResult) -> Result<(), String
                 seed.label("seed, 16 trials per group")
                     .legend(|(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], BLACK.stroke_width(1)));
             }
+            chart
+                .draw_series([Text::new(
+                    format!("seed E={}", row.max_edges),
+                    (sx + 0.02, sy + 0.01),
+                    (FONT, 12).into_font().color(&BLACK.mix(0.7)),
+                )])
+                .map_err(e)?;
         }
         chart
             .configure_series_labels()

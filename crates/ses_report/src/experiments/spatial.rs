@@ -126,25 +126,36 @@ fn collect_a(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
     })
 }
 
-/// Group B: three presentations, the IR and the sound ones each 15-30 deg to either side of
-/// the colour one (so the IR and sound presentations may be close to each other), one event
-/// each.
+/// Group B: three presentations 15-30 deg apart pairwise (great-circle, between their true
+/// directions), one event each. Three points pairwise 15-30 deg apart cannot all lie on one
+/// azimuth line (one distance would be the sum of the others), so they spread in elevation
+/// too (within 15 deg of the colour one, inside the IR modules' field of view); the IR and
+/// sound modules report azimuth only.
 fn collect_b(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Collected>, ReportError> {
     let mut rng = StdRng::seed_from_u64(seed);
     let colour_az = rng.random_range(-45.0..45.0);
-    let side = |rng: &mut StdRng| {
-        let d = rng.random_range(15.0..30.0);
-        if rng.random_bool(0.5) { d } else { -d }
+    let colour_el = rng.random_range(-5.0..5.0);
+    let apart = |a: (f64, f64), b: (f64, f64)| {
+        let (u, v) = (ses_dome::unit_from_az_el(a.0, a.1), ses_dome::unit_from_az_el(b.0, b.1));
+        u.dot(&v).clamp(-1.0, 1.0).acos().to_degrees()
     };
-    let ir_az = colour_az + side(&mut rng);
-    let sound_az = colour_az + side(&mut rng);
-    let el = rng.random_range(-5.0..5.0);
+    let ok = |d: f64| (15.0..=30.0).contains(&d);
+    let near =
+        |rng: &mut StdRng| (colour_az + rng.random_range(-30.0..30.0), colour_el + rng.random_range(-15.0..15.0));
+    let colour = (colour_az, colour_el);
+    let (mut ir, mut sound) = (near(&mut rng), near(&mut rng));
+    for _ in 0..10_000 {
+        if ok(apart(ir, colour)) && ok(apart(sound, colour)) && ok(apart(ir, sound)) {
+            break;
+        }
+        (ir, sound) = (near(&mut rng), near(&mut rng));
+    }
     let r = rng.random_range(0.9..1.6);
-    let azimuths = [ir_az, sound_az, colour_az];
+    let directions = [ir, sound, colour];
     let mut s = base.clone();
     let names = ["rattle ir", "rattle sound", "rattle colour"];
     for (k, name) in names.iter().enumerate() {
-        let az = azimuths[k];
+        let (az, el) = directions[k];
         let source = s
             .sources
             .iter_mut()
@@ -152,7 +163,7 @@ fn collect_b(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
             .ok_or_else(|| ReportError::Setup(format!("spatial-binding-b.toml has no source `{name}`")))?;
         source.position = position_m(r, az, el);
     }
-    aim_head(&mut s, colour_az, el);
+    aim_head(&mut s, colour_az, colour_el);
     let rec = record(&s, seed, dome)?;
     Ok(
         match (
