@@ -171,11 +171,12 @@ pub(crate) fn layers(store: &Store, spreads: &Spreads, options: &SesOptions, t: 
     let mut weight_sum = vec![0.0; n];
     for record in store.records.iter().flatten() {
         let decay = options.decay.factor(record.event.age(t));
-        let beta = record.task_term(options.salience);
+        let beta = record.task_term(options.salience, options.task_relevance);
+        let alpha = record.incidence_factor(options.task_relevance);
         for (k, weight) in reach(spreads.hood.as_ref(), &record.spread, record.event.node.get()) {
-            layers.incidence[k] += weight * record.alpha * decay;
+            layers.incidence[k] += weight * alpha * decay;
             layers.task_relevance[k] += weight * beta;
-            layers.salience[k] += weight * (record.alpha * decay + beta);
+            layers.salience[k] += weight * (alpha * decay + beta);
             layers.habituation[k] += weight * decay * record.event.habituation;
             weight_sum[k] += weight * decay;
         }

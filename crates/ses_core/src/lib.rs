@@ -67,7 +67,7 @@ pub use expiry::PURGE_NOTICE_SECS;
 pub use focus::{Binding, Contributor, Focus, Layers, Scan};
 pub use options::{
     AgeRule, BindingOptions, ContextRule, Decay, HabituationOptions, InhibitionOptions, MAX_AGE_RULES, Metric, OneD,
-    OptionError, SalienceForm, SesOptions, SpmAttention, TemporalBinder,
+    OptionError, SalienceForm, SesOptions, SpmAttention, TaskRelevanceForm, TemporalBinder,
 };
 pub use query::{Cone, Near, Query};
 pub use ses::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};

@@ -62,6 +62,21 @@ pub enum SalienceForm {
     HabitBoost,
 }
 
+/// How a current task's weight `a_TR` enters a matching event's salience (spec 5). The seed's
+/// Table 7 and its Robonaut drill can be read either way: its text does not say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum TaskRelevanceForm {
+    /// `TR = a_TR * g(E) * exp(-D^2 / a_I)` added to the incidence (the spec's decision: a_TR is
+    /// a weight; default). TR does not decay.
+    #[default]
+    Additive,
+    /// The matching event's incidence multiplied by `a_TR` (when `a_TR > 0`), with no
+    /// separate term: `S = a_TR * I * H`. It decays with the incidence.
+    Multiplicative,
+}
+
 /// Habituation of repeated events (spec 5, eq 4.7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
@@ -154,6 +169,8 @@ pub struct SesOptions {
     pub one_d: OneD,
     /// Salience form (default: "paper").
     pub salience: SalienceForm,
+    /// How task relevance combines with incidence (default: "additive").
+    pub task_relevance: TaskRelevanceForm,
     /// Habituation.
     pub habituation: HabituationOptions,
     /// Attention scans per second (default: 10).
@@ -175,6 +192,7 @@ impl Default for SesOptions {
             decay: Decay::Linear,
             one_d: OneD::Band,
             salience: SalienceForm::Paper,
+            task_relevance: TaskRelevanceForm::Additive,
             habituation: HabituationOptions::default(),
             scan_hz: 10.0,
             inhibition: InhibitionOptions::default(),

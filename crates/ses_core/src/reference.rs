@@ -23,7 +23,7 @@ use std::collections::{BTreeMap, VecDeque};
 use ses_dome::{Dome, Metric, NodeId};
 
 use crate::event::Event;
-use crate::options::{Decay, OneD, SalienceForm, SesOptions};
+use crate::options::{Decay, OneD, SalienceForm, SesOptions, TaskRelevanceForm};
 use crate::ses::{MAX_HABIT_BOOST, Ses};
 use crate::tasks::Task;
 
@@ -47,9 +47,10 @@ pub fn salience(ses: &Ses) -> Vec<f64> {
         let habituation = options.habituation.value(event.habituation_count);
         let alpha = if event.boosted { (1.0 / habituation).min(MAX_HABIT_BOOST) } else { habituation };
         let a_tr = task_weight(ses.tasks(), event);
-        let beta = match options.salience {
-            SalienceForm::Paper => a_tr * habituation,
-            SalienceForm::TrImmune | SalienceForm::HabitBoost => a_tr,
+        let (alpha, beta) = match (options.task_relevance, options.salience) {
+            (TaskRelevanceForm::Multiplicative, _) => (if a_tr > 0.0 { alpha * a_tr } else { alpha }, 0.0),
+            (TaskRelevanceForm::Additive, SalienceForm::Paper) => (alpha, a_tr * habituation),
+            (TaskRelevanceForm::Additive, SalienceForm::TrImmune | SalienceForm::HabitBoost) => (alpha, a_tr),
         };
         let age = (t - event.t_detect) / event.age_limit_secs;
         let decay = match options.decay {

@@ -273,9 +273,10 @@ impl Ses {
     fn link(&mut self, slot: u32) {
         let Some(record) = self.store.records[slot as usize].as_ref() else { return };
         self.field.enter_class(record.event.age_limit_secs, record.event.t_detect, self.now);
-        let beta = record.task_term(self.options.salience);
+        let beta = record.task_term(self.options.salience, self.options.task_relevance);
+        let alpha = record.incidence_factor(self.options.task_relevance);
         let hot = &mut self.store.hot[slot as usize];
-        hot.alpha = record.alpha;
+        hot.alpha = alpha;
         hot.beta = beta;
         hot.t_detect = record.event.t_detect;
         hot.age_limit_secs = record.event.age_limit_secs;

@@ -20,7 +20,7 @@ use ses_dome::NodeId;
 
 use crate::event::{Event, EventId, EventInput};
 use crate::id_list::{IdList, push_id, with_entry};
-use crate::options::{HabituationOptions, SalienceForm};
+use crate::options::{HabituationOptions, SalienceForm, TaskRelevanceForm};
 use crate::prefilter::{History, prefilter};
 use crate::slots::SlotIndex;
 use crate::spread::Spread;
@@ -62,10 +62,22 @@ pub(crate) struct Record {
 impl Record {
     /// The constant (task relevance) part of the event's salience per unit of kernel weight:
     /// `a_TR * H` in the paper's form, `a_TR` in the forms where habituation spares it.
-    pub(crate) fn task_term(&self, form: SalienceForm) -> f64 {
+    pub(crate) fn task_term(&self, form: SalienceForm, tr: TaskRelevanceForm) -> f64 {
+        if tr == TaskRelevanceForm::Multiplicative {
+            return 0.0;
+        }
         match form {
             SalienceForm::Paper => self.a_tr * self.event.habituation,
             SalienceForm::TrImmune | SalienceForm::HabitBoost => self.a_tr,
+        }
+    }
+
+    /// The multiplier of the event's decaying incidence: `alpha`, times `a_TR` when task
+    /// relevance multiplies (and a current task matches).
+    pub(crate) fn incidence_factor(&self, tr: TaskRelevanceForm) -> f64 {
+        match tr {
+            TaskRelevanceForm::Multiplicative if self.a_tr > 0.0 => self.alpha * self.a_tr,
+            _ => self.alpha,
         }
     }
 }

@@ -86,6 +86,26 @@ fn task_relevance_follows_the_task_table_at_once_and_does_not_decay() {
 }
 
 #[test]
+fn multiplicative_task_relevance_scales_the_decaying_incidence() {
+    let mut ses =
+        ses(SesOptions { task_relevance: ses_core::TaskRelevanceForm::Multiplicative, ..SesOptions::default() });
+    ses.define_task("look at person", &["person"]);
+    let id = ses.post(EventInput::new("face", "visual", 10.0, Some(0.0)).with_tags(["person"]), 1.0).unwrap();
+    let node = ses.event(id).unwrap().node;
+    let other = ses.post(EventInput::new("ir", "ir", 10.0, Some(0.0)), 1.0).unwrap();
+    assert_eq!(ses.event(other).unwrap().node, node);
+    assert!(close(ses.node_salience(node), 2.0, 1e-12), "no current task: incidence only");
+    ses.set_task_value("look at person", 3.0, 2.0).unwrap();
+    let decay = 1.0 - 1.0 / 30.0;
+    // S = a_TR * I for the matching event, I for the other (the additive reading: 3 + 2 I).
+    assert!(close(ses.node_salience(node), 3.0 * decay + decay, 1e-12), "{}", ses.node_salience(node));
+    ses.advance(16.0).unwrap();
+    assert!(close(ses.node_salience(node), 4.0 * 0.5, 1e-12), "it decays with the incidence");
+    ses.set_task_value("look at person", 0.0, 17.0).unwrap();
+    assert!(close(ses.node_salience(node), 2.0 * (1.0 - 16.0 / 30.0), 1e-12));
+}
+
+#[test]
 fn habituation_counts_repeats_and_resets_by_the_rules() {
     let mut ses = ses(SesOptions::default());
     let post = |ses: &mut Ses, t: f64, az: f64, id: Option<&str>| {

@@ -5,7 +5,9 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use ses_core::{BindingOptions, Decay, EventInput, OneD, SalienceForm, Ses, SesOptions, TemporalBinder};
+use ses_core::{
+    BindingOptions, Decay, EventInput, OneD, SalienceForm, Ses, SesOptions, TaskRelevanceForm, TemporalBinder,
+};
 
 const SPMS: [(&str, &str, f64, f64); 5] = [
     ("ir_motion", "ir", 0.2, 30.0),
@@ -127,11 +129,13 @@ fn run_day(
 
 #[test]
 fn incremental_salience_matches_recomputation_over_a_simulated_day() {
-    for (i, (decay, salience, one_d)) in [
-        (Decay::Linear, SalienceForm::Paper, OneD::Band),
-        (Decay::Exponential, SalienceForm::Paper, OneD::Horizon),
-        (Decay::Linear, SalienceForm::HabitBoost, OneD::Horizon),
-        (Decay::Exponential, SalienceForm::TrImmune, OneD::Band),
+    for (i, (decay, salience, one_d, task_relevance)) in [
+        (Decay::Linear, SalienceForm::Paper, OneD::Band, TaskRelevanceForm::Additive),
+        (Decay::Exponential, SalienceForm::Paper, OneD::Horizon, TaskRelevanceForm::Additive),
+        (Decay::Linear, SalienceForm::HabitBoost, OneD::Horizon, TaskRelevanceForm::Additive),
+        (Decay::Exponential, SalienceForm::TrImmune, OneD::Band, TaskRelevanceForm::Additive),
+        (Decay::Linear, SalienceForm::Paper, OneD::Horizon, TaskRelevanceForm::Multiplicative),
+        (Decay::Exponential, SalienceForm::HabitBoost, OneD::Band, TaskRelevanceForm::Multiplicative),
     ]
     .into_iter()
     .enumerate()
@@ -141,6 +145,7 @@ fn incremental_salience_matches_recomputation_over_a_simulated_day() {
             decay,
             salience,
             one_d,
+            task_relevance,
             ..SesOptions::default()
         };
         let binding = BindingOptions {

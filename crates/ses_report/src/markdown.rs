@@ -437,15 +437,18 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
         "## 3. Task relevance vs incidence (Table 7)\n\n\
          Two sources at least 15 deg apart in front of the simulated ISAC ({n} random placements per row); the \
          task matches the task-relevant source's events. The boundary is the smallest a_TR at which that source \
-         becomes the focus after all events are registered (bisection to 0.005, up to {max}).\n\n\
-         | row | task-relevant | other | seed a_TR | ours: median | mean ± sd | Δ (median) | won with no task | ours + 1 |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         becomes the focus after all events are registered (bisection to 0.005, up to {max}). The seed's text \
+         does not say how a_TR enters salience, so each trial is bisected twice: additive (the spec's reading, \
+         `task_relevance = \"additive\"`: TR = a_TR g(E) exp(-D²/a_I) added to the incidence) and multiplicative \
+         (`\"multiplicative\"`: the matching event's incidence times a_TR).\n\n\
+         | row | task-relevant | other | seed a_TR | additive: median | mean ± sd | Δ | won with no task | additive + 1 | multiplicative: median | Δ |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
         max = task_relevance::MAX_A_TR,
     );
     for (i, row) in t.rows.iter().enumerate() {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {:.2} | {:.2} ± {:.2} | {:+.2} | {} of {} | {:.2} |",
+            "| {} | {} | {} | {} | {:.2} | {:.2} ± {:.2} | {:+.2} | {} of {} | {:.2} | {:.2} | {:+.2} |",
             i + 1,
             row.spec.task_relevant,
             row.spec.other,
@@ -457,26 +460,46 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
             row.won_without_task,
             row.boundaries.len(),
             row.median + 1.0,
+            row.median_multiplicative,
+            row.median_multiplicative - row.spec.seed_a_tr,
         );
     }
-    let lower: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median).collect();
+    let additive: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median).collect();
+    let multiplicative: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median_multiplicative).collect();
+    let abs_mean = |v: &[f64]| v.iter().map(|d| d.abs()).sum::<f64>() / v.len().max(1) as f64;
+    let closer: Vec<String> = t
+        .rows
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| (r.median_multiplicative - r.spec.seed_a_tr).abs() < (r.median - r.spec.seed_a_tr).abs())
+        .map(|(i, _)| format!("{}", i + 1))
+        .collect();
+    let grows = |m: &dyn Fn(&task_relevance::Row) -> f64| {
+        t.rows.len() == 5
+            && m(&t.rows[0]) < m(&t.rows[1])
+            && m(&t.rows[1]) < m(&t.rows[2])
+            && m(&t.rows[3]) < m(&t.rows[4])
+    };
     let _ = write!(
         out,
-        "\nThe seed's boundaries are {:.2} above ours on average (from {:.2} to {:.2} by row).",
-        crate::stats::mean(&lower),
-        lower.iter().copied().fold(f64::INFINITY, f64::min),
-        lower.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    out.push_str(
-        "\n\n**Why.** The trend is the seed's: the boundary grows with the number of other events against the \
-         task-relevant ones (rows 1, 2, 3: one task-relevant event against 1, 2, 3 others; rows 4 and 5: two \
-         against 2 and 3). The spec makes a_TR a weight in TR = a_TR g(E) \
-         exp(-D²/a_I), added to the incidence, so one task-relevant event overtakes one other event as soon as \
-         a_TR > 0 (row 1), and k other events need roughly a_TR = k − 1 less what spatial spread and decay take \
-         from them. Had the seed's task-relevant events carried a_TR · I instead of I + a_TR · I, its boundaries \
-         would be ours plus 1 (last column), which is close to the seed's for rows 3 and 4; the seed's text does \
-         not say which it did.\n\n\
+        "\nThe seed's boundaries lie {:+.2} from the additive ones on average (mean |Δ| {:.2}) and {:+.2} from the \
+         multiplicative ones (mean |Δ| {:.2}); the multiplicative reading is the closer in rows {}. The seed's \
+         trend (the boundary grows with the number of other events: rows 1 < 2 < 3, one task-relevant event \
+         against 1, 2, 3 others; rows 4 < 5, two against 2 and 3) {} with the additive reading and {} with the \
+         multiplicative one.\n\n\
+         **Why.** Additive: one task-relevant event overtakes one other event as soon as a_TR > 0 (row 1), and k \
+         other events need roughly a_TR = k − 1 less what spatial spread and decay take from them. Multiplicative: \
+         the task-relevant events must carry k times the incidence, so the boundary sits near the additive one plus \
+         1 (compare the two columns), and where the task-relevant events are older than the others, their decay \
+         raises it further.\n\n\
          ![task relevance](task_relevance.png)\n\n",
+        crate::stats::mean(&additive),
+        abs_mean(&additive),
+        crate::stats::mean(&multiplicative),
+        abs_mean(&multiplicative),
+        if closer.is_empty() { "none".to_owned() } else { closer.join(", ") },
+        if grows(&|r| r.median) { "holds" } else { "does not hold" },
+        if grows(&|r| r.median_multiplicative) { "holds" } else { "does not hold" },
     );
 }
 
@@ -785,13 +808,14 @@ fn robonaut_section(out: &mut String, r: &robonaut::RobonautResult) {
          | visual bound with force | yes | {v0} | {v1} |\n\
          | visual bound with hand | yes | {h0} | {h1} |\n\
          | all three, over {n} variants | | {c0} | {c1} |\n\n\
-         Boundary a_TR at which the drill becomes the focus (within {w} s of its report): seed {seed}; ours \
-         {b} on the file, {m:.2} ± {s:.2} over the variants (range {lo:.2}-{hi:.2}), Δ {d:+.2}.\n\n\
-         **Why.** The drill's single event, weighted by 1 + a_TR, must outweigh the wrench's area, which holds \
-         the wrench's report, the force and the opening (three events, slightly decayed and spread over nearby \
-         nodes): that takes about {m:.1}. The seed's 1.4 is what one gets if the wrench's area held a little less, \
-         for instance if its force and hand events had decayed more or been registered further from the \
-         wrench; its replay's timing is not given. Our binder does not bind the wrench's report with the force: \
+         Boundary a_TR at which the drill becomes the focus (within {w} s of its report): seed {seed}; ours, \
+         additive (the spec's reading), {b} on the file, {m:.2} ± {s:.2} over the variants (range {lo:.2}-{hi:.2}), \
+         Δ {d:+.2}; multiplicative (incidence times a_TR), {bm} on the file, {mm:.2} ± {sm:.2} over the variants, \
+         Δ {dm:+.2}. {closer}\n\n\
+         **Why.** Additive: the drill's single event, weighted by 1 + a_TR, must outweigh the wrench's area, which \
+         holds the wrench's report, the force and the opening (three events, slightly decayed and spread over \
+         nearby nodes): that takes about {m:.1}. Multiplicative: the drill's event alone must carry the whole \
+         area's incidence, about {mm:.1}. The seed's 1.4 lies {side}; its replay's timing is not given. Our binder does not bind the wrench's report with the force: \
          they are seconds apart, beyond its latency gate, while the seed's binder with T_B 10 s binds them. (The \
          wrench is reported once: a tracker's report of a still object stands; repeated reports with habituation \
          off would pile up salience and raise the boundary without limit.)\n\n\
@@ -811,6 +835,22 @@ fn robonaut_section(out: &mut String, r: &robonaut::RobonautResult) {
         m = r.mean,
         s = r.sd,
         d = r.mean - robonaut::SEED_A_TR,
+        bm = boundary(&r.boundary_multiplicative),
+        mm = r.mean_multiplicative,
+        sm = r.sd_multiplicative,
+        dm = r.mean_multiplicative - robonaut::SEED_A_TR,
+        closer = if (r.mean_multiplicative - robonaut::SEED_A_TR).abs() < (r.mean - robonaut::SEED_A_TR).abs() {
+            "The multiplicative reading is the closer here, unlike Table 7's additive-leaning rows."
+        } else {
+            "The additive reading is the closer here."
+        },
+        side = match (robonaut::SEED_A_TR < r.mean, robonaut::SEED_A_TR < r.mean_multiplicative) {
+            (true, true) =>
+                "below both readings: the wrench's area held less than ours, for instance if its force \
+                             and hand events had decayed more or been registered further from the wrench",
+            (false, false) => "above both readings: the wrench's area held more than ours",
+            _ => "between the two readings",
+        },
     );
 }
 

@@ -108,6 +108,12 @@ fn the_task_relevance_boundary_grows_with_the_number_of_other_events() {
     assert!(median[3] < median[4], "{median:?}");
     // Three others need a real weight, but nothing absurd.
     assert!((0.5..5.0).contains(&median[2]), "{median:?}");
+    // The multiplicative reading shows the same trend, about one above the additive one.
+    let times: Vec<f64> = r.rows.iter().map(|row| row.median_multiplicative).collect();
+    assert!(times[0] < times[1] && times[1] < times[2] && times[3] < times[4], "{times:?}");
+    for (add, mul) in median.iter().zip(&times) {
+        assert!((mul - (add + 1.0)).abs() < 0.5, "additive {add} vs multiplicative {mul}");
+    }
 }
 
 #[test]
@@ -207,6 +213,9 @@ fn robonaut_binds_the_wrench_and_the_drill_needs_a_task_weight_near_the_seeds() 
     assert!(matches!(r.boundary, ses_report::stats::Boundary::At(_)), "{:?}", r.boundary);
     assert!((0.8..2.5).contains(&b), "boundary {b} (seed 1.4)");
     assert!((0.8..2.5).contains(&r.mean), "variants' mean boundary {} (seed 1.4)", r.mean);
+    // Multiplying the drill's incidence needs more than adding to it: it must carry the
+    // wrench's whole area alone.
+    assert!(r.boundary_multiplicative.value() > b && r.mean_multiplicative > r.mean);
 }
 
 #[test]

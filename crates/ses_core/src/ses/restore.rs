@@ -122,7 +122,11 @@ impl Ses {
     #[must_use]
     pub fn activation_factors(&self, id: EventId) -> Option<ActivationFactors> {
         let record = self.store.record(id)?;
-        Some(ActivationFactors { incidence: record.alpha, task_relevance: record.task_term(self.options.salience) })
+        let tr = self.options.task_relevance;
+        Some(ActivationFactors {
+            incidence: record.incidence_factor(tr),
+            task_relevance: record.task_term(self.options.salience, tr),
+        })
     }
 
     /// Which age rules have changed a live event's age limit (bit `i` for rule `i`).

@@ -329,8 +329,20 @@ fn task_relevance(root: &Area<'_>, t: &task_relevance::TaskRelevanceResult) -> R
             )])
             .map_err(e)?;
         if i == 0 {
-            m.label("our median")
+            m.label("our median (additive)")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], SERIES[0].stroke_width(3)));
+        }
+        let plus =
+            chart.draw_series([Cross::new((x + 0.12, row.median + 1.0), 6, SERIES[5].stroke_width(2))]).map_err(e)?;
+        if i == 0 {
+            plus.label("additive median + 1").legend(|(x, y)| Cross::new((x + 8, y), 5, SERIES[5].stroke_width(2)));
+        }
+        let mul = chart
+            .draw_series([TriangleMarker::new((x - 0.12, row.median_multiplicative), 6, SERIES[2].filled())])
+            .map_err(e)?;
+        if i == 0 {
+            mul.label("our median (multiplicative)")
+                .legend(|(x, y)| TriangleMarker::new((x + 8, y), 5, SERIES[2].filled()));
         }
         let seed = row.spec.seed_a_tr;
         let sd = chart

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
-use ses_core::{Dome, TemporalBinder};
+use ses_core::{Dome, TaskRelevanceForm, TemporalBinder};
 use ses_sim::scenario::{ReplayEvent, Scenario};
 
 use super::attention::Timeline;
@@ -83,6 +83,13 @@ pub struct RobonautResult {
     pub sd: f64,
     /// Variants passing all wrench checks, the seed's binder then ours.
     pub variants_checks: [Rate; 2],
+    /// The drill's boundary on the file with task relevance multiplying the incidence
+    /// (`task_relevance = "multiplicative"`).
+    pub boundary_multiplicative: Boundary,
+    /// Its mean over the variants.
+    pub mean_multiplicative: f64,
+    /// Its standard deviation over the variants.
+    pub sd_multiplicative: f64,
 }
 
 /// The drill file's events, moved and retimed.
@@ -128,10 +135,12 @@ fn drill_boundary(
     events: &[ReplayEvent],
     dome: &Arc<Dome>,
     seed: u64,
+    form: TaskRelevanceForm,
 ) -> Result<Boundary, ReportError> {
     let t_drill = events.iter().find(|e| e.source.as_deref() == Some("drill")).map_or(0.0, |e| e.t);
     bisect(0.0, MAX_A_TR, 0.005, |a| {
         let mut s = base.clone();
+        s.ses.task_relevance = form;
         s.events = events.to_vec();
         s.scenario.duration = s.scenario.duration.max(t_drill + WINDOW_SECS + 0.5);
         for task in &mut s.tasks {
@@ -163,7 +172,8 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
     let rec = record(&wrench, seed, dome)?;
     let rec_gated = record(&gated, seed, dome)?;
     let drill_rec = record(&drill, seed, dome)?;
-    let boundary = drill_boundary(&drill, &drill.events, dome, seed)?;
+    let boundary = drill_boundary(&drill, &drill.events, dome, seed, TaskRelevanceForm::Additive)?;
+    let boundary_multiplicative = drill_boundary(&drill, &drill.events, dome, seed, TaskRelevanceForm::Multiplicative)?;
     let variants = par_map(options.trials.variants, options.jobs, |i| {
         let seed = trial_seed(options.seed, "robonaut-variant", i);
         let events = variant(&drill, seed);
@@ -174,10 +184,13 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
             s.scenario.duration = s.events.iter().map(|e| e.t).fold(0.0, f64::max) + 2.0;
             checks[k] = WrenchChecks::of(&record(&s, seed, dome)?).all();
         }
-        Ok((drill_boundary(&drill, &events, dome, seed)?, checks))
+        let additive = drill_boundary(&drill, &events, dome, seed, TaskRelevanceForm::Additive)?;
+        let multiplicative = drill_boundary(&drill, &events, dome, seed, TaskRelevanceForm::Multiplicative)?;
+        Ok((additive, checks, multiplicative))
     })?;
     let variant_boundaries: Vec<Boundary> = variants.iter().map(|v| v.0).collect();
     let values: Vec<f64> = variant_boundaries.iter().map(Boundary::value).collect();
+    let multiplicative: Vec<f64> = variants.iter().map(|v| v.2.value()).collect();
     Ok(RobonautResult {
         network: Timeline::of(&rec),
         checks: [WrenchChecks::of(&rec), WrenchChecks::of(&rec_gated)],
@@ -188,5 +201,8 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
         sd: sd(&values),
         variants_checks: [0, 1].map(|k| Rate::of(variants.iter().map(|v| v.1[k]))),
         variant_boundaries,
+        boundary_multiplicative,
+        mean_multiplicative: mean(&multiplicative),
+        sd_multiplicative: sd(&multiplicative),
     })
 }

@@ -13,7 +13,7 @@ use nalgebra::Point3;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
-use ses_core::Dome;
+use ses_core::{Dome, TaskRelevanceForm};
 use ses_sim::scenario::{GazePoint, Interval, Scenario, ShapeSpec, SourceSpec, TaskSpec, Wave};
 use ses_sim::sim::Simulation;
 
@@ -127,6 +127,11 @@ pub struct Row {
     pub won_without_task: usize,
     /// Trials dropped because a modality detected nothing.
     pub incomplete: usize,
+    /// Median boundary with task relevance multiplying the incidence
+    /// (`task_relevance = "multiplicative"`), on the same trials.
+    pub median_multiplicative: f64,
+    /// Its mean.
+    pub mean_multiplicative: f64,
 }
 
 /// Experiment 3's result.
@@ -264,12 +269,20 @@ fn collect(
 }
 
 /// Whether the task-relevant source is the focus after all events, with the task at `a_tr`.
-fn wins(base: &Scenario, dome: &Arc<Dome>, events: &[Event], a_tr: f64, seed: u64) -> Result<bool, ReportError> {
+fn wins(
+    base: &Scenario,
+    dome: &Arc<Dome>,
+    events: &[Event],
+    a_tr: f64,
+    seed: u64,
+    form: TaskRelevanceForm,
+) -> Result<bool, ReportError> {
     let mut replay: Vec<_> = events.iter().map(ReplayEvent::from_event).collect();
     replay.sort_by(|a, b| a.t.total_cmp(&b.t));
     let task =
         TaskSpec { name: "look at the target".into(), words: vec!["target".into()], value: a_tr, change: Vec::new() };
-    let s = replay_scenario(base, "task-relevance-replay", replay, vec![task], 0.0);
+    let mut s = replay_scenario(base, "task-relevance-replay", replay, vec![task], 0.0);
+    s.ses.task_relevance = form;
     let rec = record(&s, seed, dome)?;
     Ok(rec.last_scan().and_then(|scan| scan.focus.as_ref()).and_then(|f| rec.focus_source(f)) == Some("task-relevant"))
 }
@@ -286,20 +299,28 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TaskRelevanceRes
         let row = &ROWS[i / n];
         let seed = trial_seed(options.seed, "task-relevance", i);
         let Some(events) = collect(&base, dome, row, hand_position, seed)? else { return Ok(None) };
-        let boundary = bisect(0.0, MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed))?;
-        Ok(Some(boundary))
+        let boundary = |form| bisect(0.0, MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed, form));
+        Ok(Some((boundary(TaskRelevanceForm::Additive)?, boundary(TaskRelevanceForm::Multiplicative)?)))
     })?;
     let rows = ROWS
         .iter()
         .enumerate()
         .map(|(r, spec)| {
             let chunk = &outcomes[r * n..(r + 1) * n];
-            let boundaries: Vec<Boundary> = chunk.iter().flatten().copied().collect();
+            let boundaries: Vec<Boundary> = chunk.iter().flatten().map(|b| b.0).collect();
             let mut values: Vec<f64> = boundaries.iter().map(Boundary::value).collect();
             values.sort_by(f64::total_cmp);
             let median = if values.is_empty() { f64::NAN } else { values[values.len() / 2] };
+            let mut multiplicative: Vec<f64> = chunk.iter().flatten().map(|b| b.1.value()).collect();
+            multiplicative.sort_by(f64::total_cmp);
             Row {
                 spec: *spec,
+                median_multiplicative: if multiplicative.is_empty() {
+                    f64::NAN
+                } else {
+                    multiplicative[multiplicative.len() / 2]
+                },
+                mean_multiplicative: mean(&multiplicative),
                 mean: mean(&values),
                 sd: sd(&values),
                 median,

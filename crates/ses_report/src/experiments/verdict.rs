@@ -187,27 +187,36 @@ fn temporal(t: &temporal::TemporalResult) -> Verdict {
 }
 
 fn task_relevance(t: &task_relevance::TaskRelevanceResult) -> Verdict {
-    let median: Vec<f64> = t.rows.iter().map(|r| r.median).collect();
     // The seed's rows: one task-relevant event against 1, 2, 3 others (rows 1-3), two
     // against 2, then 3 (rows 4-5).
-    let trend = median.len() == 5 && median[0] < median[1] && median[1] < median[2] && median[3] < median[4];
-    let diffs: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median).collect();
-    let mean_diff = diffs.iter().sum::<f64>() / diffs.len().max(1) as f64;
-    let close = diffs.iter().all(|d| d.abs() <= 0.25);
-    let status = match (trend, close) {
-        (true, true) => Status::Reproduced,
-        (true, false) => Status::TrendOnly,
-        (false, _) => Status::NotReproduced,
+    let grows = |m: &[f64]| m.len() == 5 && m[0] < m[1] && m[1] < m[2] && m[3] < m[4];
+    let additive: Vec<f64> = t.rows.iter().map(|r| r.median).collect();
+    let multiplicative: Vec<f64> = t.rows.iter().map(|r| r.median_multiplicative).collect();
+    // The seed gives single values: within 0.25 of each counts as the same.
+    let close = |m: &[f64]| t.rows.iter().zip(m).all(|(r, v)| (r.spec.seed_a_tr - v).abs() <= 0.25);
+    let mean_abs = |m: &[f64]| {
+        t.rows.iter().zip(m).map(|(r, v)| (r.spec.seed_a_tr - v).abs()).sum::<f64>() / m.len().max(1) as f64
     };
+    let status = if (grows(&additive) && close(&additive)) || (grows(&multiplicative) && close(&multiplicative)) {
+        Status::Reproduced
+    } else if grows(&additive) || grows(&multiplicative) {
+        Status::TrendOnly
+    } else {
+        Status::NotReproduced
+    };
+    let list = |m: &[f64]| m.iter().map(|v| format!("{v:.2}")).collect::<Vec<_>>().join(" / ");
     Verdict {
         experiment: "3. Task relevance (Table 7)",
         status,
         seed: t.rows.iter().map(|r| format!("{}", r.spec.seed_a_tr)).collect::<Vec<_>>().join(" / "),
-        ours: median.iter().map(|m| format!("{m:.2}")).collect::<Vec<_>>().join(" / ") + " (medians)",
+        ours: format!("additive {}; multiplicative {} (medians)", list(&additive), list(&multiplicative)),
         reason: format!(
-            "the boundary {} with the number of other events; the seed's lie {mean_diff:+.2} from ours on average \
-             (the seed gives single values, so within 0.25 counts as the same)",
-            if trend { "grows" } else { "does not grow" }
+            "the boundary {} with the number of other events (additive), {} (multiplicative); mean |Δ| from the \
+             seed's {:.2} additive, {:.2} multiplicative (single values: within 0.25 of every row counts as the same)",
+            if grows(&additive) { "grows" } else { "does not grow" },
+            if grows(&multiplicative) { "grows" } else { "does not grow" },
+            mean_abs(&additive),
+            mean_abs(&multiplicative),
         ),
     }
 }
