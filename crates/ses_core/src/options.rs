@@ -45,6 +45,19 @@ pub enum OneD {
     Band,
     /// Treat the event as two-dimensional at el = 0 (what the seed switched to).
     Horizon,
+    /// The band, its summed spread divided by its largest weight, so that no node gets more
+    /// from a one-dimensional event than a two-dimensional one gives its own node (1). The
+    /// seed halved a_I "to account for" the band's many nodes; a plain sum still peaks at
+    /// 3.5-4 on the N = 14 dome, and an azimuth-only event outweighs a seen one.
+    NormalisedBand,
+}
+
+impl OneD {
+    /// Whether a one-dimensional event spreads along the band (normalised or not).
+    #[must_use]
+    pub fn is_band(self) -> bool {
+        matches!(self, Self::Band | Self::NormalisedBand)
+    }
 }
 
 /// How incidence, task relevance and habituation combine into salience (spec 5).

@@ -60,16 +60,24 @@ pub fn salience(ses: &Ses) -> Vec<f64> {
         let a_i = options.spm.get(&event.spm).and_then(|s| s.a_i).unwrap_or(options.a_i);
         // A one-dimensional event spread as a band: from every node nearest a sample of the
         // band, with a_I halved (spec 5); otherwise from its registration node.
-        let band = event.el_deg.is_none() && options.one_d == OneD::Band;
+        let band = event.el_deg.is_none() && options.one_d.is_band();
         let (centres, width) =
             if band { (band_nodes(dome, options, event.az_deg), a_i / 2.0) } else { (vec![event.node], a_i) };
+        // The event's spread, summed over its centres node by node.
+        let mut spread: BTreeMap<usize, f64> = BTreeMap::new();
         for centre in centres {
-            let spread = kernels
+            let kernel = kernels
                 .entry((centre.get(), width.to_bits()))
                 .or_insert_with(|| point_kernel(dome, options, centre, width));
-            for &(k, weight) in spread.iter() {
-                out[k] += weight * (alpha * decay + beta);
+            for &(k, weight) in kernel.iter() {
+                *spread.entry(k).or_insert(0.0) += weight;
             }
+        }
+        // A normalised band peaks at 1.
+        let peak = spread.values().copied().fold(0.0, f64::max);
+        let scale = if band && options.one_d == OneD::NormalisedBand && peak > 0.0 { 1.0 / peak } else { 1.0 };
+        for (k, weight) in spread {
+            out[k] += weight * scale * (alpha * decay + beta);
         }
     }
     out

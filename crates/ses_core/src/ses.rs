@@ -23,7 +23,7 @@ use crate::event::{self, Event, EventId, EventInput, PostError, Rejection, Rejec
 use crate::expiry::{ExpiryWheel, PurgeNotices};
 use crate::focus::{self, Binding, Focus, Layers, Scan};
 use crate::inhibition::Inhibition;
-use crate::options::{BindingOptions, OneD, OptionError, SalienceForm, SesOptions};
+use crate::options::{BindingOptions, OptionError, SalienceForm, SesOptions};
 use crate::prefetch::{prefetch, prefetch_all};
 use crate::query::{Query, Retrieval};
 use crate::salience::SalienceField;
@@ -203,7 +203,7 @@ impl Ses {
         self.advance_unchecked(t_posted);
 
         let az_deg = wrap_az_deg(input.az_deg);
-        let band = input.el_deg.is_none() && self.options.one_d == OneD::Band;
+        let band = input.el_deg.is_none() && self.options.one_d.is_band();
         // Validated: the azimuth and elevation are finite, so the dome finds a node.
         let Ok(node) = self.dome.nearest_az_el(az_deg, input.el_deg.unwrap_or(0.0), self.options.metric) else {
             return self.reject(Rejection::NotFinite { field: "az", value: az_deg.to_string() });

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use nalgebra::Vector3;
 use ses_dome::{Dome, Metric, NodeId};
 
-use crate::options::SesOptions;
+use crate::options::{OneD, SesOptions};
 
 /// Elevation band along which one-dimensional events spread (spec 5), degrees.
 const BAND_EL_DEG: (f64, f64) = (-45.0, 10.0);
@@ -65,6 +65,8 @@ pub(crate) struct Spreads {
     edge_factor: bool,
     frequency: u32,
     band_scratch: BandScratch,
+    /// Whether a band's spread is divided by its largest weight (`one_d = "normalised_band"`).
+    normalise_band: bool,
 }
 
 /// Reused buffers of [`Spreads::band_kernel`]: a weight and a mark per node, and the nodes
@@ -91,6 +93,7 @@ impl Spreads {
             edge_factor: options.edge_factor,
             frequency: options.frequency.get(),
             band_scratch: BandScratch::default(),
+            normalise_band: options.one_d == OneD::NormalisedBand,
         };
         for a_i in std::iter::once(options.a_i).chain(options.spm.values().filter_map(|s| s.a_i)) {
             spreads.kernel_table(a_i);
@@ -189,7 +192,7 @@ impl Spreads {
             }
         }
         scratch.touched.sort_unstable();
-        let merged = scratch
+        let mut merged: Vec<(u32, f64)> = scratch
             .touched
             .iter()
             .map(|&k| {
@@ -200,6 +203,9 @@ impl Spreads {
             })
             .collect();
         self.band_scratch = scratch;
+        if self.normalise_band {
+            normalise_peak(&mut merged);
+        }
         merged
     }
 
@@ -261,6 +267,16 @@ impl Spreads {
 
 /// The spatial kernel `g(E) exp(-D^2 / a_I)` (eq 4.1, 4.2) at `hops` edges and squared
 /// distance `dist2_deg2`; `g(E) = 1 / E` with the edge factor, 1 at the centre or without it.
+/// Divides a spread's weights by the largest, so that it peaks at 1.
+pub(crate) fn normalise_peak(weights: &mut [(u32, f64)]) {
+    let peak = weights.iter().map(|w| w.1).fold(0.0, f64::max);
+    if peak > 0.0 {
+        for w in weights.iter_mut() {
+            w.1 /= peak;
+        }
+    }
+}
+
 fn kernel_weight(hops: u32, dist2_deg2: f64, a_i: f64, edge_factor: bool) -> f64 {
     let g = if hops == 0 || !edge_factor { 1.0 } else { 1.0 / f64::from(hops) };
     g * (-dist2_deg2 / a_i).exp()

@@ -86,6 +86,30 @@ fn task_relevance_follows_the_task_table_at_once_and_does_not_decay() {
 }
 
 #[test]
+fn a_normalised_band_never_outweighs_a_two_dimensional_event() {
+    let peak = |one_d: OneD| {
+        let mut ses = ses(SesOptions { one_d, ..SesOptions::default() });
+        ses.post(EventInput::new("sound", "sound", 20.0, None), 1.0).unwrap();
+        let field = ses.layers().salience;
+        field.iter().copied().fold(0.0, f64::max)
+    };
+    let summed = peak(OneD::Band);
+    assert!(summed > 2.0, "the plain band sums its nodes' kernels: {summed}");
+    let normalised = peak(OneD::NormalisedBand);
+    assert!(close(normalised, 1.0, 1e-12), "{normalised}");
+    // Its shape is the band's: the same nodes, in the same proportions.
+    let shape = |one_d: OneD| {
+        let mut ses = ses(SesOptions { one_d, ..SesOptions::default() });
+        ses.post(EventInput::new("sound", "sound", 20.0, None), 1.0).unwrap();
+        ses.layers().salience
+    };
+    let (a, b) = (shape(OneD::Band), shape(OneD::NormalisedBand));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x == &0.0) == (y == &0.0) && (x * normalised / summed - y).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn multiplicative_task_relevance_scales_the_decaying_incidence() {
     let mut ses =
         ses(SesOptions { task_relevance: ses_core::TaskRelevanceForm::Multiplicative, ..SesOptions::default() });

@@ -136,6 +136,7 @@ fn incremental_salience_matches_recomputation_over_a_simulated_day() {
         (Decay::Exponential, SalienceForm::TrImmune, OneD::Band, TaskRelevanceForm::Additive),
         (Decay::Linear, SalienceForm::Paper, OneD::Horizon, TaskRelevanceForm::Multiplicative),
         (Decay::Exponential, SalienceForm::HabitBoost, OneD::Band, TaskRelevanceForm::Multiplicative),
+        (Decay::Linear, SalienceForm::Paper, OneD::NormalisedBand, TaskRelevanceForm::Additive),
     ]
     .into_iter()
     .enumerate()

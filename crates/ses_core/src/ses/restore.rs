@@ -7,7 +7,7 @@ use ses_dome::{Dome, NodeId};
 use super::{MAX_HABIT_BOOST, MAX_TIME_SECS, Ses};
 use crate::event::EventId;
 use crate::event::{self, EventInput};
-use crate::options::{BindingOptions, OneD, SesOptions};
+use crate::options::{BindingOptions, SesOptions};
 use crate::prefilter::History;
 use crate::snapshot::{ActivationFactors, EventSpread};
 use crate::snapshot::{DecayClass, HistoryEntry, InhibitedRegion, InhibitionState, LiveEvent, RestoreError, Snapshot};
@@ -197,7 +197,7 @@ impl Ses {
         for LiveEvent { mut event, applied_age_rules } in events {
             event.tags.sort_unstable();
             event.tags.dedup();
-            let band = event.el_deg.is_none() && self.options.one_d == OneD::Band;
+            let band = event.el_deg.is_none() && self.options.one_d.is_band();
             let spm_options = self.options.spm.get(&event.spm);
             let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
             let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);

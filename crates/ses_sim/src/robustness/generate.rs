@@ -144,7 +144,7 @@ fn options_section(g: &mut Gen) -> (SesOptions, BindingOptions) {
         edge_factor: g.chance(0.7),
         a_i: g.range(20.0, 800.0),
         decay: *g.pick(&[Decay::Linear, Decay::Exponential]),
-        one_d: *g.pick(&[OneD::Band, OneD::Horizon]),
+        one_d: *g.pick(&[OneD::Band, OneD::Horizon, OneD::NormalisedBand]),
         salience: *g.pick(&[SalienceForm::Paper, SalienceForm::TrImmune, SalienceForm::HabitBoost]),
         scan_hz: *g.pick(&[5.0, 10.0, 10.0, 20.0]),
         ..SesOptions::default()
