@@ -183,7 +183,7 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
          vision is bound in {h2} of group A and falsely in {f2} of group B. {three} \
          The seed's anomaly (fewer false alarms at max_edges 3 than at 2) {anomaly}.\n\n\
          **With the seed's first design for one-dimensional events** (`one_d = \"band\"`: incidence spread from \
-         every node along el -45..10 with a_I halved), on the same events:\n\n",
+         every node along el -45..10 with a_I halved), and that band normalised to peak 1, on the same events:\n\n",
         h2 = e2.map_or_else(String::new, |r| pct(&r.hits_within_resolution[0])),
         f2 = e2.map_or_else(String::new, |r| pct(&r.false_alarms[0])),
         three = match e2 {
@@ -207,38 +207,57 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
             "appears in our numbers too, in at least one column"
         },
     );
-    out.push_str("| max_edges | IR + vision hits | sound + vision hits | all three hits | IR + vision false alarms |\n|---|---|---|---|---|\n");
-    for row in &s.rows_band {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} |",
-            row.max_edges,
-            pct(&row.hits[0]),
-            pct(&row.hits[1]),
-            pct(&row.hits[2]),
-            pct(&row.false_alarms[0])
-        );
+    out.push_str(
+        "| one_d | max_edges | hits (as selected): IR + vision | sound + vision | all three | false alarms: IR + vision | sound + vision | all three |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for (name, rows) in [("band", &s.rows_band), ("normalised band", &s.rows_normalised_band)] {
+        for row in rows {
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {} | {} | {} | {} | {} | {} |",
+                row.max_edges,
+                pct(&row.hits_within_resolution[0]),
+                pct(&row.hits_within_resolution[1]),
+                pct(&row.hits_within_resolution[2]),
+                pct(&row.false_alarms[0]),
+                pct(&row.false_alarms[1]),
+                pct(&row.false_alarms[2]),
+            );
+        }
     }
-    let (band2, horizon2) = (s.rows_band.get(1).map(|r| r.hits[0].p), s.rows.get(1).map(|r| r.hits[0].p));
+    let at2 = |rows: &[spatial::Row]| rows.get(1).map_or(f64::NAN, |r| r.hits_within_resolution[0].p);
+    let (band2, normalised2, horizon2) = (at2(&s.rows_band), at2(&s.rows_normalised_band), at2(&s.rows));
     let _ = write!(
         out,
-        "\nThe band binds {} than the horizon (IR + vision at max_edges 2: {} against {}): `ses_core` sums the \
-         kernels of all band nodes at each node, so a single \
-         one-dimensional event reaches a salience of about 3.5-4 somewhere along the band (where the dome's \
-         nodes happen to pack most band nodes, often near el -30), against 1 for a point event; the winner is \
-         then decided by the band's shape, not by the visual event, which is often not among its contributors. \
-         The seed dropped the band after its attention experiment (\"there was no need to spread incidence \
-         from one-dimensional sensors along a longitudinal axis\"), and our main table uses the horizon.\n\n\
-         **The probabilistic baseline** (eq 5.1-5.2): for each trial, the probability that the IR (sound) event \
+        "\nThe seed ran Table 5 with the band (spec 5). The plain band binds {} than the horizon (IR + vision at \
+         max_edges 2: {:.1}% against {:.1}%): `ses_core` sums the kernels of all band nodes at each node, so a \
+         single one-dimensional event peaks at several times a point event's 1 somewhere along the band (where the \
+         dome's nodes pack most band nodes), and the winner is decided by the band's shape, not by the visual \
+         event. Normalised to peak 1 (`one_d = \"normalised_band\"`: no node gets more from an azimuth-only event \
+         than a seen event gives its own), the band binds IR + vision in {:.1}%, {}. Our main table uses the \
+         horizon, which the seed switched to during its attention experiment.\n\n",
+        if band2 < horizon2 { "less" } else { "no less" },
+        100.0 * band2,
+        100.0 * horizon2,
+        100.0 * normalised2,
+        if (normalised2 - horizon2).abs() < 0.05 {
+            "close to the horizon"
+        } else if normalised2 > band2 {
+            "between the plain band and the horizon"
+        } else {
+            "no better than the plain band"
+        },
+    );
+    let _ = write!(
+        out,
+        "**The probabilistic baseline** (eq 5.1-5.2): for each trial, the probability that the IR (sound) event \
          actually lay within e of the visual one, given its detected offset, with the error modelled as normal \
          with the mean and sd of the error magnitude measured on our group A (as the seed took its from its data) \
          and either sign equally likely; the product for all three (eq 5.2). Averaged over group A it gives the \
          hit probability, over group B the false-alarm probability; e runs over 0..62 deg. Areas under the curves: \
          {a0:.3}, {a1:.3}, {a2:.3}. At our false-alarm rate the baseline's hit rate would be:\n\n\
          | max_edges | IR + vision: ours / baseline | sound + vision | all three |\n|---|---|---|---|\n",
-        if band2 < horizon2 { "less" } else { "no less" },
-        band2.map_or_else(String::new, |p| format!("{:.1}%", 100.0 * p)),
-        horizon2.map_or_else(String::new, |p| format!("{:.1}%", 100.0 * p)),
         a0 = s.roc_auc[0],
         a1 = s.roc_auc[1],
         a2 = s.roc_auc[2],

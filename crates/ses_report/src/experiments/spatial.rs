@@ -30,8 +30,8 @@ pub const SEED_HITS: [[f64; 3]; 3] = [[75.0, 62.5, 37.5], [100.0, 93.75, 93.75],
 /// The seed's Table 5, group B (false alarms, %).
 pub const SEED_FALSE_ALARMS: [[f64; 3]; 3] = [[6.25, 12.5, 18.75], [31.25, 25.0, 50.0], [25.0, 12.5, 37.5]];
 /// How one-dimensional events are spread: the horizon (what the seed switched to, and our
-/// main table) and the band (the seed's first design).
-pub const MODES: [OneD; 2] = [OneD::Horizon, OneD::Band];
+/// main table), the band (the seed's first design) and the band normalised to peak 1.
+pub const MODES: [OneD; 3] = [OneD::Horizon, OneD::Band, OneD::NormalisedBand];
 /// The seed's measured IR error magnitude, mean and sd, degrees.
 pub const SEED_IR_ERROR: (f64, f64) = (6.658, 3.996);
 /// The seed's measured sound error magnitude, mean and sd, degrees.
@@ -48,7 +48,7 @@ pub struct Trial {
     pub sound_offset_deg: f64,
     /// `bound[mode][m - 1][c]`: whether column `c` of [`PAIRS`] was bound at max_edges `m`,
     /// with one-dimensional events spread as [`MODES`]`[mode]`.
-    pub bound: [[[bool; 3]; 3]; 2],
+    pub bound: [[[bool; 3]; 3]; 3],
 }
 
 /// One row of Table 5.
@@ -80,6 +80,8 @@ pub struct SpatialResult {
     pub rows: Vec<Row>,
     /// The same with one-dimensional events spread along the elevation band.
     pub rows_band: Vec<Row>,
+    /// Table 5 with the band normalised to peak 1 (`one_d = "normalised_band"`).
+    pub rows_normalised_band: Vec<Row>,
     /// Our IR error magnitude against the visual event, mean and sd, degrees (group A).
     pub ir_error: (f64, f64),
     /// Our sound error magnitude, mean and sd, degrees (group A).
@@ -241,7 +243,11 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<SpatialResult, R
         let seed = trial_seed(options.seed, if group == 'A' { "spatial-a" } else { "spatial-b" }, i % n);
         let collected = if group == 'A' { collect_a(&base_a, dome, seed)? } else { collect_b(&base_b, dome, seed)? };
         let Some(c) = collected else { return Ok(None) };
-        let bound = [bind(&base_a, dome, &c, seed, MODES[0])?, bind(&base_a, dome, &c, seed, MODES[1])?];
+        let bound = [
+            bind(&base_a, dome, &c, seed, MODES[0])?,
+            bind(&base_a, dome, &c, seed, MODES[1])?,
+            bind(&base_a, dome, &c, seed, MODES[2])?,
+        ];
         Ok(Some(Trial {
             group,
             ir_offset_deg: angle_diff_deg(c.ir.az_deg, c.visual.az_deg),
@@ -309,12 +315,14 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<SpatialResult, R
     };
     let rows = table(0);
     let rows_band = table(1);
+    let rows_normalised_band = table(2);
     Ok(SpatialResult {
         trials_a: a.len(),
         trials_b: b.len(),
         incomplete,
         rows,
         rows_band,
+        rows_normalised_band,
         ir_error,
         sound_error,
         roc,
