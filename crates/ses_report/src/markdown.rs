@@ -665,6 +665,25 @@ fn attention_section(out: &mut String, a: &attention::AttentionResult) {
         pct(&a.variants_rattle_gave_back),
         pct(&a.variants_door_took_focus),
     );
+    let [band, normalised] = &a.sequence_band;
+    let rattle_after_b = |seq: &[String]| seq.windows(2).any(|w| w[0] == "person B" && w[1] == "rattle");
+    let _ = write!(
+        out,
+        "\n\nThe seed began this experiment with one-dimensional events on the band and switched to the horizon \
+         during it (spec 5). With the plain band the file's run gives {}{}; with the normalised band, {}.",
+        seq(band),
+        match (rattle_after_b(band), band.last().map(String::as_str)) {
+            (true, Some("rattle")) => {
+                ": the rattle's band-spread IR and sound (task-relevant, as the person task matches IR and sound) \
+                 take the focus from person B and keep it, the blocks' tasks and the grasp included. A switch to the \
+                 horizon while the rattle held the focus would hand it back to person B, which is the seed's \
+                 sequence; the seed does not say when it switched, so this is a reading, not a reproduction"
+            }
+            (true, _) => ": the rattle takes the focus from person B",
+            (false, _) => ": the rattle does not take the focus",
+        },
+        seq(normalised),
+    );
     out.push('\n');
     if !a.unexpected.is_empty() {
         out.push_str("\nSome unexpected sequences:\n\n");

@@ -160,6 +160,11 @@ fn attention_follows_the_newest_source_the_person_the_tasks_and_the_grasp() {
     let (person, rattle) = r.ceiling_person_rattle;
     assert!(rattle < person, "with everything on one node the rattle ({rattle}) cannot beat B ({person})");
     assert!(!seq.iter().any(|s| s == "door"), "the door never takes the focus");
+    // On the plain band (the seed's design when it began this experiment) the rattle's IR and
+    // sound take the focus from person B; normalised, the band gives the horizon's sequence.
+    let [band, normalised] = &r.sequence_band;
+    assert!(band.windows(2).any(|w| w[0] == "person B" && w[1] == "rattle"), "{band:?}");
+    assert_eq!(normalised, &expected);
     let db = r.database.sequence();
     assert_eq!(db, attention::EXPECTED_DATABASE.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>());
     // The database search never attends to the grasp; the network does.

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::Serialize;
-use ses_core::Dome;
+use ses_core::{Dome, OneD};
 use ses_sim::scenario::Scenario;
 
 use super::perturb;
@@ -106,6 +106,9 @@ pub struct AttentionResult {
     /// its task relevance under the current tasks, times its habituation, as if all fell on
     /// one node, before decay.
     pub ceiling_person_rattle: (f64, f64),
+    /// The file's network sequence with one-dimensional events on the plain band (the seed's
+    /// design when it began this experiment), then on the normalised band.
+    pub sequence_band: [Vec<String>; 2],
     /// Variants whose database sequence is [`EXPECTED_DATABASE`].
     pub variants_database_expected: Rate,
     /// Binding scores over all variants.
@@ -224,6 +227,12 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult,
     let seed = trial_seed(options.seed, "attention", 0);
     let rec = record(&base, seed, dome)?;
     let database = database_search(&base, &rec);
+    let mut sequence_band = [Vec::new(), Vec::new()];
+    for (k, one_d) in [OneD::Band, OneD::NormalisedBand].into_iter().enumerate() {
+        let mut s = base.clone();
+        s.ses.one_d = one_d;
+        sequence_band[k] = record(&s, seed, dome)?.focus_sequence();
+    }
     let dwell = dwell_on_tasks(&base, &rec, &database);
     let variants = par_map(options.trials.variants, options.jobs, |i| {
         let seed = trial_seed(options.seed, "attention-variant", i);
@@ -267,6 +276,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult,
             variants.iter().map(|(_, db, _)| db.iter().map(String::as_str).eq(EXPECTED_DATABASE)),
         ),
         variants_binding: variants.iter().fold(BindingScore::default(), |acc, (_, _, b)| acc.plus(*b)),
+        sequence_band,
         unexpected,
     })
 }
