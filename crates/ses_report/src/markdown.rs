@@ -717,16 +717,40 @@ fn lang_section(out: &mut String, l: &lang::LangResult) {
     let _ = write!(
         out,
         "\nSeed: the focus was on the speaker in every interval, and face and sound were bound. Ours, on the \
-         file: the same (the focus reaches each new speaker within a second). Over {n} variants with jittered \
+         file: {file}. Over {n} variants with jittered \
          timing: {e_ok} as expected, mean share of interval time on the speaker {e_d:.0}%, face and sound bound \
          in {e_b} of intervals. With every sound drawn from the sound module's error model (15 deg, ISAC's error), \
          which the seed's replay did not have: {s_ok} as expected, {s_d:.0}% of the time on the speaker, reached \
-         after {s_t:.1} s on average, face and sound bound in {s_b} of intervals: with max_edges 1 (about 4.5 deg) \
-         a sound read 15 deg off does not reach the face.\n\n\
-         Our binder does not bind face and sound here: they are detected many seconds apart, which is the \
-         seed's own complaint about temporal binding (\"cannot bind two events as co-occurring that were \
-         detected far apart temporally\"); the seed's binder binds them only because T_B is 180 min.\n\n\
+         after {s_t:.1} s on average, face and sound bound in {s_b} of intervals (with max_edges 1, about 4.5 deg, \
+         a sound read 15 deg off does not reach the face).\n\n\
+         {gated}\n\n\
          ![Lang](lang.png)\n\n",
+        file = {
+            let on = l.intervals.dwell.iter().all(|&d| d > 0.5);
+            let bound = l.intervals.face_and_sound_bound.iter().all(|&b| b);
+            let slowest = l.intervals.to_focus_secs.iter().map(|t| t.unwrap_or(f64::INFINITY)).fold(0.0, f64::max);
+            match (on, bound) {
+                (true, true) => format!(
+                    "the same (the focus reaches each new speaker within {})",
+                    if slowest.is_finite() { format!("{slowest:.1} s") } else { "the interval".to_owned() }
+                ),
+                (true, false) => {
+                    "the focus is on each speaker, but face and sound are not bound in every interval".into()
+                }
+                (false, _) => "the focus is not on the speaker for most of every interval".into(),
+            }
+        },
+        gated = if l.intervals_gated.face_and_sound_bound.iter().any(|&b| b) {
+            format!(
+                "Our binder binds face and sound in {} of 4 intervals.",
+                l.intervals_gated.face_and_sound_bound.iter().filter(|&&b| b).count()
+            )
+        } else {
+            "Our binder binds face and sound in no interval: they are detected many seconds apart, which is the \
+             seed's own complaint about temporal binding (\"cannot bind two events as co-occurring that were \
+             detected far apart temporally\"); the seed's binder binds them only because T_B is 180 min."
+                .to_owned()
+        },
         n = e.as_expected.n,
         e_ok = pct(&e.as_expected),
         e_d = 100.0 * e.mean_dwell,
