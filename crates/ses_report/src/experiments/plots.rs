@@ -99,15 +99,23 @@ pub(super) fn all(report: &Report, dir: &Path) -> Result<(), ReportError> {
     render(&dir.join("robonaut.png"), 1400, 460, |root| {
         let (left, right) = root.split_horizontally(800);
         let r = &report.robonaut;
+        let lanes = ["wrench", "drill"];
+        // Each event as a tick on its source's lane, and a labelled line at its time.
+        let presented: Vec<(usize, f64)> = r
+            .drill_events
+            .iter()
+            .filter_map(|(t, _, source)| lanes.iter().position(|l| Some(*l) == source.as_deref()).map(|i| (i, *t)))
+            .collect();
+        let vlines: Vec<(f64, &str)> = r.drill_events.iter().map(|(t, spm, _)| (*t, spm.as_str())).collect();
         timeline(
             &left,
-            "Robonaut, drill data set at a_TR = 1.4: focus of attention",
-            &["wrench", "drill"],
+            "Robonaut, drill data set at a_TR = 1.4: focus (black), events (blue ticks, lines)",
+            &lanes,
             11.0,
             &r.drill_network,
+            &presented,
             &[],
-            &[],
-            &[],
+            &vlines,
         )?;
         boundaries(&right, "Robonaut: a_TR at which the drill becomes the focus", &r.variant_boundaries, 1.4)
     })?;

@@ -83,6 +83,9 @@ pub struct RobonautResult {
     pub sd: f64,
     /// Variants passing all wrench checks, the seed's binder then ours.
     pub variants_checks: [Rate; 2],
+    /// The drill file's events at a_TR 1.4, as the timeline marks them: (detection time,
+    /// module, source).
+    pub drill_events: Vec<(f64, String, Option<String>)>,
     /// The drill's boundary on the file with task relevance multiplying the incidence
     /// (`task_relevance = "multiplicative"`).
     pub boundary_multiplicative: Boundary,
@@ -196,6 +199,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
         checks: [WrenchChecks::of(&rec), WrenchChecks::of(&rec_gated)],
         binding: [score::binding(&rec), score::binding(&rec_gated)],
         drill_network: Timeline::of(&drill_rec),
+        drill_events: drill_rec.events.iter().map(|e| (e.t_detect, e.spm.clone(), e.source.clone())).collect(),
         boundary,
         mean: mean(&values),
         sd: sd(&values),
