@@ -404,6 +404,24 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
             pct(&row.focus_on_a),
         );
     }
+    out.push_str(
+        "\n**With one-dimensional events on the normalised band** (the seed ran Table 6 on a band; the head's wait \
+         as in the main table):\n\n\
+         | separation | seed's criterion: seed's binder | our binder | mixed: seed's binder | our binder | focus on A |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for row in &t.normalised_band {
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {} | {} | {} | {} | {} |",
+            row.separation_deg,
+            pct(&row.success[0]),
+            pct(&row.success[1]),
+            pct(&row.mixed[0]),
+            pct(&row.mixed[1]),
+            pct(&row.focus_on_a),
+        );
+    }
     let rate = |rows: &[temporal::Row], f: &dyn Fn(&temporal::Row) -> f64| -> String {
         rows.iter().map(|r| format!("{:.0}%", 100.0 * f(r))).collect::<Vec<_>>().join(" / ")
     };
@@ -418,7 +436,7 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
         "\n**{}** With the seed's binder (the default) at 5 / 10 / 15 deg: success {success} (seed 50 / 75 / 100%), \
          mixed {mixed} (seed 50 / 25 / 0%). ",
         if t.trend_holds() {
-            "Reproduced (trend): success rises and mixing falls with the separation."
+            "Trend only: success rises and mixing falls with the separation; the rates are not the seed's (summary)."
         } else {
             "Not reproduced: success does not rise with the separation, or mixing does not fall."
         }

@@ -113,6 +113,9 @@ pub struct TemporalResult {
     /// Table 6 again on the same placements with the head already on each person (no
     /// acquisition time): what the hand-over changes.
     pub on_target: Vec<Row>,
+    /// Table 6 again with one-dimensional events on the normalised band (the seed ran it on
+    /// a band), with the file's acquisition time.
+    pub normalised_band: Vec<Row>,
 }
 
 impl TemporalResult {
@@ -213,6 +216,10 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
         robot.spm.iter_mut().filter(|s| s.name == FACE_SPM).for_each(|s| s.acquire = 0.0);
     }
     let (on_target_trials, _) = trials_with(options, dome, &on_target)?;
+    // The seed ran Table 6 with one-dimensional events on a band: the normalised one.
+    let mut band = base.clone();
+    band.ses.one_d = ses_core::OneD::NormalisedBand;
+    let (band_trials, _) = trials_with(options, dome, &band)?;
     let by_gap = [(1.0, 2.0), (2.0, 3.0), (3.0, 4.0)]
         .iter()
         .map(|&(lo, hi)| {
@@ -229,6 +236,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
         trials,
         acquire_secs,
         on_target: rows(&on_target_trials),
+        normalised_band: rows(&band_trials),
     })
 }
 
