@@ -477,15 +477,16 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
          becomes the focus after all events are registered (bisection to 0.005, up to {max}). The seed's text \
          does not say how a_TR enters salience, so each trial is bisected twice: additive (the spec's reading, \
          `task_relevance = \"additive\"`: TR = a_TR g(E) exp(-D²/a_I) added to the incidence) and multiplicative \
-         (`\"multiplicative\"`: the matching event's incidence times a_TR).\n\n\
-         | row | task-relevant | other | seed a_TR | additive: median | mean ± sd | Δ | won with no task | additive + 1 | multiplicative: median | Δ |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         (`\"multiplicative\"`: the matching event's incidence times a_TR); the last column is the additive \
+         reading with one-dimensional events on the normalised band, as the seed ran Table 7 on a band.\n\n\
+         | row | task-relevant | other | seed a_TR | additive: median | mean ± sd | Δ | won with no task | additive + 1 | multiplicative: median | Δ | additive, normalised band |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         max = task_relevance::MAX_A_TR,
     );
     for (i, row) in t.rows.iter().enumerate() {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {:.2} | {:.2} ± {:.2} | {:+.2} | {} of {} | {:.2} | {:.2} | {:+.2} |",
+            "| {} | {} | {} | {} | {:.2} | {:.2} ± {:.2} | {:+.2} | {} of {} | {:.2} | {:.2} | {:+.2} | {:.2} |",
             i + 1,
             row.spec.task_relevant,
             row.spec.other,
@@ -499,6 +500,7 @@ fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceRes
             row.median + 1.0,
             row.median_multiplicative,
             row.median_multiplicative - row.spec.seed_a_tr,
+            row.median_normalised_band,
         );
     }
     let additive: Vec<f64> = t.rows.iter().map(|r| r.spec.seed_a_tr - r.median).collect();

@@ -114,6 +114,12 @@ fn the_task_relevance_boundary_grows_with_the_number_of_other_events() {
     for (add, mul) in median.iter().zip(&times) {
         assert!((mul - (add + 1.0)).abs() < 0.5, "additive {add} vs multiplicative {mul}");
     }
+    // On the normalised band every row has a boundary, and row 1 (one IR event against one
+    // visual) still needs almost no weight: a task-relevant event peaking at 1 beats a lone
+    // other event as soon as a_TR > 0.
+    let band: Vec<f64> = r.rows.iter().map(|row| row.median_normalised_band).collect();
+    assert!(band.iter().all(|b| b.is_finite() && *b >= 0.0), "{band:?}");
+    assert!((band[0] - median[0]).abs() < 0.1, "row 1 has an IR target: {band:?} vs {median:?}");
 }
 
 #[test]

@@ -13,7 +13,7 @@ use nalgebra::Point3;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
-use ses_core::{Dome, TaskRelevanceForm};
+use ses_core::{Dome, OneD, TaskRelevanceForm};
 use ses_sim::scenario::{GazePoint, Interval, Scenario, ShapeSpec, SourceSpec, TaskSpec, Wave};
 use ses_sim::sim::Simulation;
 
@@ -132,6 +132,9 @@ pub struct Row {
     pub median_multiplicative: f64,
     /// Its mean.
     pub mean_multiplicative: f64,
+    /// Median boundary, additive, with one-dimensional events on the normalised band (the
+    /// seed ran Table 7 on a band).
+    pub median_normalised_band: f64,
 }
 
 /// Experiment 3's result.
@@ -275,7 +278,7 @@ fn wins(
     events: &[Event],
     a_tr: f64,
     seed: u64,
-    form: TaskRelevanceForm,
+    (form, one_d): (TaskRelevanceForm, Option<OneD>),
 ) -> Result<bool, ReportError> {
     let mut replay: Vec<_> = events.iter().map(ReplayEvent::from_event).collect();
     replay.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -283,6 +286,9 @@ fn wins(
         TaskSpec { name: "look at the target".into(), words: vec!["target".into()], value: a_tr, change: Vec::new() };
     let mut s = replay_scenario(base, "task-relevance-replay", replay, vec![task], 0.0);
     s.ses.task_relevance = form;
+    if let Some(one_d) = one_d {
+        s.ses.one_d = one_d;
+    }
     let rec = record(&s, seed, dome)?;
     Ok(rec.last_scan().and_then(|scan| scan.focus.as_ref()).and_then(|f| rec.focus_source(f)) == Some("task-relevant"))
 }
@@ -299,8 +305,12 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TaskRelevanceRes
         let row = &ROWS[i / n];
         let seed = trial_seed(options.seed, "task-relevance", i);
         let Some(events) = collect(&base, dome, row, hand_position, seed)? else { return Ok(None) };
-        let boundary = |form| bisect(0.0, MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed, form));
-        Ok(Some((boundary(TaskRelevanceForm::Additive)?, boundary(TaskRelevanceForm::Multiplicative)?)))
+        let boundary = |how| bisect(0.0, MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed, how));
+        Ok(Some((
+            boundary((TaskRelevanceForm::Additive, None))?,
+            boundary((TaskRelevanceForm::Multiplicative, None))?,
+            boundary((TaskRelevanceForm::Additive, Some(OneD::NormalisedBand)))?,
+        )))
     })?;
     let rows = ROWS
         .iter()
@@ -313,6 +323,8 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TaskRelevanceRes
             let median = if values.is_empty() { f64::NAN } else { values[values.len() / 2] };
             let mut multiplicative: Vec<f64> = chunk.iter().flatten().map(|b| b.1.value()).collect();
             multiplicative.sort_by(f64::total_cmp);
+            let mut band: Vec<f64> = chunk.iter().flatten().map(|b| b.2.value()).collect();
+            band.sort_by(f64::total_cmp);
             Row {
                 spec: *spec,
                 median_multiplicative: if multiplicative.is_empty() {
@@ -321,6 +333,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TaskRelevanceRes
                     multiplicative[multiplicative.len() / 2]
                 },
                 mean_multiplicative: mean(&multiplicative),
+                median_normalised_band: if band.is_empty() { f64::NAN } else { band[band.len() / 2] },
                 mean: mean(&values),
                 sd: sd(&values),
                 median,
