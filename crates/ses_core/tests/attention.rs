@@ -110,6 +110,24 @@ fn a_normalised_band_never_outweighs_a_two_dimensional_event() {
 }
 
 #[test]
+fn habituation_of_one_dimensional_events_does_not_depend_on_the_band() {
+    let counts = |one_d: OneD| -> Vec<f64> {
+        let mut ses = ses(SesOptions { one_d, ..SesOptions::default() });
+        (0..12)
+            .map(|i| {
+                let az = if i % 5 == 4 { 40.0 } else { 10.0 };
+                let id = ses.post(EventInput::new("ir", "ir", az, None), 1.0 + 0.1 * f64::from(i)).unwrap();
+                ses.event(id).unwrap().habituation
+            })
+            .collect()
+    };
+    let horizon = counts(OneD::Horizon);
+    assert!(horizon.iter().any(|&h| h < 0.1) && horizon.iter().filter(|&&h| h == 1.0).count() > 1, "{horizon:?}");
+    assert_eq!(counts(OneD::Band), horizon);
+    assert_eq!(counts(OneD::NormalisedBand), horizon);
+}
+
+#[test]
 fn multiplicative_task_relevance_scales_the_decaying_incidence() {
     let mut ses =
         ses(SesOptions { task_relevance: ses_core::TaskRelevanceForm::Multiplicative, ..SesOptions::default() });

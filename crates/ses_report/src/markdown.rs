@@ -591,7 +591,10 @@ fn habituation_section(out: &mut String, h: &habituation::HabituationResult) {
          count again, which is why the curves for small b_H climb back (at 0.25 the median never falls below \
          the threshold) and why the seed's clean decay to zero is not what we see at every rate: the seed's hand \
          was read at one node. The right panel, which sums every live event as the focus does, shows what the \
-         resets add.\n\n\
+         resets add. The seed ran this experiment with one-dimensional events on a band; that changes none of \
+         the H values (the pre-filter compares registration nodes, which lie at el 0 with or without the band), \
+         only each event's peak salience: times 1 on the normalised band, times the band's summed peak on the \
+         plain one, so the curves keep their shape.\n\n\
          ![habituation](habituation.png)\n\n",
         if h.trend_holds() { "Reproduced (trend)." } else { "Not reproduced." },
         if h.trend_holds() {
