@@ -800,7 +800,7 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
          in {overall} of all of them. The condition (focus on the object before the sound) held in {ob}; of those, \
          the sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after \
          {t:.2} s on average where it did; with the sound read within {nd} deg (two edges) of the face {near}, \
-         further {far}.\n\n\
+         further {far}. The focus was on the object at some time before the sound in {ever}: {ever_note}.\n\n\
          **{verdict}**",
         before = file.before.as_deref().unwrap_or("nothing"),
         file_line = match file.to_person_secs {
@@ -809,6 +809,12 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
         },
         n = d.variants_object_before.n,
         overall = pct(&d.variants_moved_overall),
+        ever = pct(&d.variants_object_ever),
+        ever_note = if d.variants_object_ever.k == d.variants_object_before.k {
+            "where the condition fails, the object never took the focus, so no timing of the sound would meet it"
+        } else {
+            "in some placements the focus left the object before the sound; an earlier sound would meet the condition there"
+        },
         ob = pct(&d.variants_object_before),
         mv = pct(&d.variants_moved_by_sound),
         mva = pct(&d.variants_moved_by_sound_any),

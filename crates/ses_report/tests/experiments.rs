@@ -205,6 +205,7 @@ fn deniz_a_sound_near_the_person_moves_the_focus_from_the_object_to_the_person()
     assert!(r.variants_object_before.p > 0.6, "condition held in {}", r.variants_object_before.percent());
     assert!(r.variants_moved_overall.p > 0.5, "moved in {} of all", r.variants_moved_overall.percent());
     assert_eq!(r.variants_moved_overall.n, 40);
+    assert!(r.variants_object_ever.k >= r.variants_object_before.k, "the condition implies the object had the focus");
     // A sound read near the face moves the focus at least as often as one read further off.
     assert!(
         r.variants_moved_when_near.p >= r.variants_moved_when_far.p,

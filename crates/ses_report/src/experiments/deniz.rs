@@ -41,6 +41,8 @@ pub struct Outcome {
     pub object_fresh_share: f64,
     /// The same for the person's face events.
     pub face_fresh_share: f64,
+    /// Whether the focus was on the object at any scan before the sound.
+    pub object_ever_before: bool,
 }
 
 impl Outcome {
@@ -96,6 +98,9 @@ impl Outcome {
             sound_error_deg,
             object_fresh_share: fresh("colour_segmentation"),
             face_fresh_share: fresh("face_detection"),
+            object_ever_before: rec.scans.iter().any(|s| {
+                s.t < onset && s.focus.as_ref().and_then(|f| rec.focus_source(f)).is_some_and(|src| src != "person")
+            }),
         }
     }
 }
@@ -118,6 +123,9 @@ pub struct DenizResult {
     pub variants_moved_by_sound: Rate,
     /// Over all variants: the condition held and the sound moved the focus to the face.
     pub variants_moved_overall: Rate,
+    /// Variants in which the focus was on the object at any time before the sound: the
+    /// condition could have been met by timing the sound.
+    pub variants_object_ever: Rate,
     /// The same, counting a focus on the sound alone (the person's, but away from the face).
     pub variants_moved_by_sound_any: Rate,
     /// Of the variants with the focus on the object before the sound and the sound read within
@@ -193,6 +201,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
         variants_object_before: Rate::of(variants.iter().map(object_before)),
         variants_reached_person: Rate::of(variants.iter().map(|o| o.to_person_secs.is_some())),
         variants_moved_overall: Rate::of(variants.iter().map(Outcome::moved_by_sound)),
+        variants_object_ever: Rate::of(variants.iter().map(|o| o.object_ever_before)),
         variants_moved_by_sound: Rate::of(
             variants.iter().filter(|o| object_before(o)).map(|o| o.to_person_secs.is_some()),
         ),
