@@ -189,8 +189,9 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
         three = match e2 {
             Some(r) if r.false_alarms[2].hi < spatial::SEED_FALSE_ALARMS[1][2] / 100.0 => format!(
                 "Our false alarms for all three events together ({}) are below the seed's {}%: binding all three needs \
-                 both the IR and the sound presentation to reach the node the colour event's incidence wins, and \
-                 each is 15-30 deg from it.",
+                 both the IR and the sound reading to reach the node the colour event's incidence wins, and each \
+                 presentation is 15-30 deg from the colour one on the sphere (less in azimuth, which is all the IR \
+                 and sound modules report).",
                 pct(&r.false_alarms[2]),
                 spatial::SEED_FALSE_ALARMS[1][2]
             ),
@@ -231,22 +232,28 @@ fn spatial_section(out: &mut String, s: &spatial::SpatialResult) {
     let _ = write!(
         out,
         "\nThe seed ran Table 5 with the band (spec 5). The plain band binds {} than the horizon (IR + vision at \
-         max_edges 2: {:.1}% against {:.1}%): `ses_core` sums the kernels of all band nodes at each node, so a \
-         single one-dimensional event peaks at several times a point event's 1 somewhere along the band (where the \
-         dome's nodes pack most band nodes), and the winner is decided by the band's shape, not by the visual \
-         event. Normalised to peak 1 (`one_d = \"normalised_band\"`: no node gets more from an azimuth-only event \
-         than a seen event gives its own), the band binds IR + vision in {:.1}%, {}. Our main table uses the \
-         horizon, which the seed switched to during its attention experiment.\n\n",
+         max_edges 2: {:.1}% against {:.1}%){} Normalised to peak 1 (`one_d = \"normalised_band\"`: no node gets \
+         more from an azimuth-only event than a seen event gives its own), the band binds IR + vision in {:.1}%, \
+         {}. Our main table uses the horizon, which the seed switched to during its attention experiment.\n\n",
         if band2 < horizon2 { "less" } else { "no less" },
         100.0 * band2,
         100.0 * horizon2,
+        if band2 < horizon2 {
+            ": `ses_core` sums the kernels of all band nodes at each node, so a single one-dimensional event peaks \
+             at several times a point event's 1 somewhere along the band (where the dome's nodes pack most band \
+             nodes), and the winner is decided by the band's shape, not by the visual event."
+        } else {
+            "."
+        },
         100.0 * normalised2,
         if (normalised2 - horizon2).abs() < 0.05 {
             "close to the horizon"
+        } else if normalised2 > horizon2 {
+            "more than the horizon"
         } else if normalised2 > band2 {
             "between the plain band and the horizon"
         } else {
-            "no better than the plain band"
+            "no more than the plain band"
         },
     );
     let _ = write!(
@@ -449,22 +456,33 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
          one's 15-deg IR and sound readings (ISAC's 7-8 deg errors) land to its face, not on the separation. \
          Under that premise the seed's binder succeeds in {premise}. "
     );
-    let _ = write!(
-        out,
-        "Mixing comes from the head: the face module reports each person {:.0} s after it appears, so B's face can \
-         fall among A's events in time, and where B's events also reach A's node (5 and 10 deg, within max_edges 2) \
-         the seed's binder, which looks only at time differences, binds them with A's ({mixed}); with the head \
-         already on each person {}. A's own face, {:.0} s after A's IR and sound with T_B below the gap, is often \
-         left out, which is why success stays low.\n\n\
-         ![temporal binding](temporal_binding.png)\n\n",
-        t.acquire_secs,
-        if max_on_target_mixed == 0.0 {
-            "neither binder mixes the persons (0% at every separation)".to_owned()
-        } else {
-            format!("mixing is {mixed_on_target}")
-        },
-        t.acquire_secs,
-    );
+    let max_mixed = t.rows.iter().map(|r| r.mixed[0].p).fold(0.0, f64::max);
+    let max_success = t.rows.iter().map(|r| r.success[0].p).fold(0.0, f64::max);
+    if max_mixed > max_on_target_mixed {
+        let _ = write!(
+            out,
+            "Mixing comes from the head: the face module reports each person {:.0} s after it appears, so B's face \
+             can fall among A's events in time, and where B's events also reach A's node the seed's binder, which \
+             looks only at time differences, binds them with A's ({mixed}); with the head already on each person {}.",
+            t.acquire_secs,
+            if max_on_target_mixed == 0.0 {
+                "neither binder mixes the persons (0% at every separation)".to_owned()
+            } else {
+                format!("mixing is {mixed_on_target}")
+            },
+        );
+    } else {
+        let _ = write!(out, "The head's wait does not add mixing here: {mixed} with it, {mixed_on_target} without.");
+    }
+    if t.acquire_secs > 0.0 && max_success < 0.5 {
+        let _ = write!(
+            out,
+            " A's own face, {:.0} s after A's IR and sound with T_B below the gap, is often left out, which keeps \
+             success low.",
+            t.acquire_secs
+        );
+    }
+    out.push_str("\n\n![temporal binding](temporal_binding.png)\n\n");
 }
 
 fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceResult) {
@@ -588,8 +606,7 @@ fn habituation_section(out: &mut String, h: &habituation::HabituationResult) {
          {:.0}% of the events came in fresh (H = 1) because the hand's 15-deg reading moved to a neighbouring node \
          (the hand waves ±5 deg, a third of the IR module's 15-deg bin, so unless its bias puts it near a bin's \
          centre some readings fall in the next bin); {} of {} trials had no such reset. Each reset starts the \
-         count again, which is why the curves for small b_H climb back (at 0.25 the median never falls below \
-         the threshold) and why the seed's clean decay to zero is not what we see at every rate: the seed's hand \
+         count again, which is why the curves for small b_H climb back{} and why the seed's clean decay to zero is not what we see at every rate: the seed's hand \
          was read at one node. The right panel, which sums every live event as the focus does, shows what the \
          resets add. The seed ran this experiment with one-dimensional events on a band; that changes none of \
          the H values (the pre-filter compares registration nodes, which lie at el 0 with or without the band), \
@@ -608,6 +625,12 @@ fn habituation_section(out: &mut String, h: &habituation::HabituationResult) {
         100.0 * fresh,
         clean,
         h.trials,
+        match rated.first() {
+            Some(s) if s.habituated_after.is_none() => {
+                format!(" (at {} the median never falls below the threshold)", s.b_h.unwrap_or(0.0))
+            }
+            _ => String::new(),
+        },
     );
 }
 
@@ -760,7 +783,7 @@ fn lang_section(out: &mut String, l: &lang::LangResult) {
                 (true, false) => {
                     "the focus is on each speaker, but face and sound are not bound in every interval".into()
                 }
-                (false, _) => "the focus is not on the speaker for most of every interval".into(),
+                (false, _) => "the focus is not on the speaker for most of at least one interval".into(),
             }
         },
         gated = if l.intervals_gated.face_and_sound_bound.iter().any(|&b| b) {
@@ -839,8 +862,14 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
             if d.variants_moved_by_sound.p <= 0.5 {
                 why.push("the sound moved the focus in half or fewer of the placements where the condition held");
             }
-            if d.variants_moved_when_near.p < d.variants_moved_when_far.p {
+            if d.variants_moved_when_near.n > 0
+                && d.variants_moved_when_far.n > 0
+                && d.variants_moved_when_near.p < d.variants_moved_when_far.p
+            {
                 why.push("a sound read near the face moved it less often than one read further away");
+            }
+            if why.is_empty() {
+                why.push("the rule in DenizResult::reproduced does not hold");
             }
             let mut text = why.join("; ");
             if let Some(first) = text.get_mut(0..1) {
@@ -848,7 +877,9 @@ fn deniz_section(out: &mut String, d: &crate::experiments::deniz::DenizResult) {
             }
             format!("{text}.")
         },
-        if d.variants_moved_when_near.p >= d.variants_moved_when_far.p {
+        if d.variants_moved_when_near.n == 0 || d.variants_moved_when_far.n == 0 {
+            "Too few placements read the sound near or far from the face to compare the two."
+        } else if d.variants_moved_when_near.p >= d.variants_moved_when_far.p {
             "A sound read near the face moves it more often than one read further away, as it should: the sound's \
              incidence must reach the face's node."
         } else {
@@ -931,7 +962,7 @@ fn robonaut_section(out: &mut String, r: &robonaut::RobonautResult) {
         sm = r.sd_multiplicative,
         dm = r.mean_multiplicative - robonaut::SEED_A_TR,
         closer = if (r.mean_multiplicative - robonaut::SEED_A_TR).abs() < (r.mean - robonaut::SEED_A_TR).abs() {
-            "The multiplicative reading is the closer here, unlike Table 7's additive-leaning rows."
+            "The multiplicative reading is the closer here."
         } else {
             "The additive reading is the closer here."
         },

@@ -548,6 +548,8 @@ impl Simulation {
     fn sample(&mut self, i: usize, t: f64) {
         let faults = &self.spms[i].spec.faults;
         if faults.dropout.iter().any(|iv| iv.contains(t)) {
+            // A dead sensor sees nothing: a target is acquired afresh after it.
+            self.spms[i].in_view_since.clear();
             return;
         }
         if faults.stuck.iter().any(|iv| iv.contains(t)) {
@@ -698,8 +700,8 @@ impl Simulation {
             .map(|(k, _)| k);
         let spm = &mut self.spms[i];
         let (az, el) = az_el_from_unit(&mount);
-        let named = source.map(|k| (k, self.sources[k].spec.name.as_str()));
-        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, named, t);
+        // The event is located at the mount, not at the source: no per-source bias.
+        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, None, t);
         let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
         let el = quantise(el + el_noise, spm.resolution_deg).clamp(-90.0, 90.0);
         let mut input = EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az, Some(el));

@@ -190,7 +190,7 @@ fn dwell_on_tasks(scenario: &Scenario, network: &Recording, database: &Timeline)
         .collect()
 }
 
-/// The value of the tasks an event matches at `t` (spec 5: a match word equal to its spm,
+/// The largest value of the tasks an event matches at `t`, as the SES takes it (spec 5: a match word equal to its spm,
 /// sensor, identifier or one of its tags; a task's value at `t` after its changes).
 fn task_weight(scenario: &Scenario, event: &ses_core::Event, t: f64) -> f64 {
     scenario
@@ -205,7 +205,7 @@ fn task_weight(scenario: &Scenario, event: &ses_core::Event, t: f64) -> f64 {
             })
         })
         .map(|task| task.change.iter().rfind(|c| c.at <= t).map_or(task.value, |c| c.value))
-        .sum()
+        .fold(0.0, f64::max)
 }
 
 /// The most salience `source`'s live events could give one node at `t`: each event's

@@ -147,12 +147,14 @@ pub struct DenizResult {
 impl DenizResult {
     /// Whether the seed's claim is reproduced: the file's run shows it (the focus on the
     /// object, then on the person's face after the sound), the sound moved the focus in most
-    /// placements where the condition held, and more often when read near the face.
+    /// placements where the condition held, and no less often when read near the face (when
+    /// both groups have placements).
     #[must_use]
     pub fn reproduced(&self) -> bool {
+        let (near, far) = (&self.variants_moved_when_near, &self.variants_moved_when_far);
         self.outcome.moved_by_sound()
             && self.variants_moved_by_sound.p > 0.5
-            && self.variants_moved_when_near.p >= self.variants_moved_when_far.p
+            && (near.n == 0 || far.n == 0 || near.p >= far.p)
     }
 }
 

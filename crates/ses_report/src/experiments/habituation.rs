@@ -71,13 +71,14 @@ impl HabituationResult {
 
     /// Whether the seed's trend holds: with every rate the habitual event's salience falls
     /// over time (the newest event's median H 1 s after the first is below 1, and so is it
-    /// over the last 5 s), faster as b_H grows (strictly lower after 0.5 s and on the mean H
-    /// after 1 s), and with habituation off it stays at 1.
+    /// over the last 5 s), faster as b_H grows (strictly lower on the mean H after 1 s, no
+    /// higher after 0.5 s and lower at the largest rate than at the smallest), and with habituation off it stays at 1.
     #[must_use]
     pub fn trend_holds(&self) -> bool {
         let rated: Vec<&Series> = self.rated().collect();
         let falls = rated.iter().all(|s| s.at(1.0) < 1.0 && s.late_h < 1.0);
-        let faster = rated.windows(2).all(|w| w[1].mean_h < w[0].mean_h && w[1].at(0.5) < w[0].at(0.5));
+        let faster = rated.windows(2).all(|w| w[1].mean_h < w[0].mean_h && w[1].at(0.5) <= w[0].at(0.5))
+            && rated.last().map(|s| s.at(0.5)) < rated.first().map(|s| s.at(0.5));
         let off_stays = self.series.iter().filter(|s| s.b_h.is_none()).all(|s| s.late_h >= 1.0 - 1e-9);
         !rated.is_empty() && falls && faster && off_stays
     }

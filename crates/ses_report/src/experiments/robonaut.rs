@@ -141,7 +141,7 @@ fn drill_boundary(
     form: TaskRelevanceForm,
 ) -> Result<Boundary, ReportError> {
     let t_drill = events.iter().find(|e| e.source.as_deref() == Some("drill")).map_or(0.0, |e| e.t);
-    bisect(0.0, MAX_A_TR, 0.005, |a| {
+    bisect(lower_end(form), MAX_A_TR, 0.005, |a| {
         let mut s = base.clone();
         s.ses.task_relevance = form;
         s.events = events.to_vec();
@@ -156,6 +156,16 @@ fn drill_boundary(
             .filter(|sc| t_drill <= sc.t && sc.t <= t_drill + WINDOW_SECS)
             .any(|sc| sc.focus.as_ref().and_then(|f| rec.focus_source(f)) == Some("drill")))
     })
+}
+
+/// Where a bisection of the task weight starts: 0 when task relevance adds (any weight
+/// helps), 1 when it multiplies (below 1 a current task can only lower the target's
+/// incidence, and 0 means no current task at all, so the predicate is not monotone there).
+pub(crate) fn lower_end(form: TaskRelevanceForm) -> f64 {
+    match form {
+        TaskRelevanceForm::Additive => 0.0,
+        TaskRelevanceForm::Multiplicative => 1.0,
+    }
 }
 
 fn wrench_only(drill_events: &[ReplayEvent]) -> Vec<ReplayEvent> {

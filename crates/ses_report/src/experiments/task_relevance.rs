@@ -305,7 +305,9 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TaskRelevanceRes
         let row = &ROWS[i / n];
         let seed = trial_seed(options.seed, "task-relevance", i);
         let Some(events) = collect(&base, dome, row, hand_position, seed)? else { return Ok(None) };
-        let boundary = |how| bisect(0.0, MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed, how));
+        let boundary = |how: (TaskRelevanceForm, Option<OneD>)| {
+            bisect(super::robonaut::lower_end(how.0), MAX_A_TR, 0.005, |a| wins(&base, dome, &events, a, seed, how))
+        };
         Ok(Some((
             boundary((TaskRelevanceForm::Additive, None))?,
             boundary((TaskRelevanceForm::Multiplicative, None))?,

@@ -124,11 +124,23 @@ impl TemporalResult {
     /// falls (no higher at each step, lower at 15 than at 5 deg).
     #[must_use]
     pub fn trend_holds(&self) -> bool {
+        self.success_rises() && self.mixing_falls()
+    }
+
+    /// The seed's binder's success is no lower at each larger separation, and higher at the
+    /// largest than at the smallest.
+    #[must_use]
+    pub fn success_rises(&self) -> bool {
         let success: Vec<f64> = self.rows.iter().map(|r| r.success[0].p).collect();
+        success.windows(2).all(|w| w[1] >= w[0]) && success.last() > success.first()
+    }
+
+    /// The seed's binder's mixing is no higher at each larger separation, and lower at the
+    /// largest than at the smallest.
+    #[must_use]
+    pub fn mixing_falls(&self) -> bool {
         let mixed: Vec<f64> = self.rows.iter().map(|r| r.mixed[0].p).collect();
-        let rises = success.windows(2).all(|w| w[1] >= w[0]) && success.last() > success.first();
-        let falls = mixed.windows(2).all(|w| w[1] <= w[0]) && mixed.last() < mixed.first();
-        rises && falls
+        mixed.windows(2).all(|w| w[1] <= w[0]) && mixed.last() < mixed.first()
     }
 }
 

@@ -190,16 +190,8 @@ fn temporal(t: &temporal::TemporalResult) -> Verdict {
              focus is on A (the seed's premise) in {focus_a}",
             success_in + mixed_in,
             2 * t.rows.len(),
-            if t.rows.last().map(|r| r.success[0].p) > t.rows.first().map(|r| r.success[0].p) {
-                "rises"
-            } else {
-                "does not rise"
-            },
-            if t.rows.last().map(|r| r.mixed[0].p) < t.rows.first().map(|r| r.mixed[0].p) {
-                "falls"
-            } else {
-                "does not fall"
-            },
+            if t.success_rises() { "rises" } else { "does not rise at every step" },
+            if t.mixing_falls() { "falls" } else { "does not fall at every step" },
         ),
     }
 }

@@ -147,7 +147,8 @@ pub struct SpmSpec {
     /// Seconds a source must stay detectable (in view, in range, unhidden, and for a gaze
     /// module with the head held) before the module reports it: the time a camera takes to
     /// centre a new target (default: 0). The seed's ISAC took about 2 s to turn its head to a
-    /// visual module's target.
+    /// visual module's target. A dropout restarts it; proprioceptive modules (arm_stopped,
+    /// gripper, force) report changes of the robot's own state and ignore it.
     #[serde(default)]
     pub acquire: f64,
     /// Reports azimuth only (default: true for sound, false otherwise).
