@@ -394,41 +394,15 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
     let _ = write!(
         out,
         "\n\n**With the head already on each person** (the face module reports a person at once instead of \
-         {:.0} s after it appears), the same placements:\n\n\
-         | separation | seed's criterion: seed's binder | our binder | mixed: seed's binder | our binder | focus on A |\n\
-         |---|---|---|---|---|---|\n",
+         {:.0} s after it appears), the same placements:\n\n",
         t.acquire_secs
     );
-    for row in &t.on_target {
-        let _ = writeln!(
-            out,
-            "| {:.0}° | {} | {} | {} | {} | {} |",
-            row.separation_deg,
-            pct(&row.success[0]),
-            pct(&row.success[1]),
-            pct(&row.mixed[0]),
-            pct(&row.mixed[1]),
-            pct(&row.focus_on_a),
-        );
-    }
+    condition_table(out, &t.on_target);
     out.push_str(
         "\n**With one-dimensional events on the normalised band** (the seed ran Table 6 on a band; the head's wait \
-         as in the main table):\n\n\
-         | separation | seed's criterion: seed's binder | our binder | mixed: seed's binder | our binder | focus on A |\n\
-         |---|---|---|---|---|---|\n",
+         as in the main table):\n\n",
     );
-    for row in &t.normalised_band {
-        let _ = writeln!(
-            out,
-            "| {:.0}° | {} | {} | {} | {} | {} |",
-            row.separation_deg,
-            pct(&row.success[0]),
-            pct(&row.success[1]),
-            pct(&row.mixed[0]),
-            pct(&row.mixed[1]),
-            pct(&row.focus_on_a),
-        );
-    }
+    condition_table(out, &t.normalised_band);
     let rate = |rows: &[temporal::Row], f: &dyn Fn(&temporal::Row) -> f64| -> String {
         rows.iter().map(|r| format!("{:.0}%", 100.0 * f(r))).collect::<Vec<_>>().join(" / ")
     };
@@ -483,6 +457,26 @@ fn temporal_section(out: &mut String, t: &temporal::TemporalResult) {
         );
     }
     out.push_str("\n\n![temporal binding](temporal_binding.png)\n\n");
+}
+
+/// Table 6 under another condition: both binders' success and mixing, and the focus on A.
+fn condition_table(out: &mut String, rows: &[temporal::Row]) {
+    out.push_str(
+        "| separation | seed's criterion: seed's binder | our binder | mixed: seed's binder | our binder | focus on A |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let _ = writeln!(
+            out,
+            "| {:.0}° | {} | {} | {} | {} | {} |",
+            row.separation_deg,
+            pct(&row.success[0]),
+            pct(&row.success[1]),
+            pct(&row.mixed[0]),
+            pct(&row.mixed[1]),
+            pct(&row.focus_on_a),
+        );
+    }
 }
 
 fn task_relevance_section(out: &mut String, t: &task_relevance::TaskRelevanceResult) {

@@ -196,14 +196,7 @@ fn task_weight(scenario: &Scenario, event: &ses_core::Event, t: f64) -> f64 {
     scenario
         .tasks
         .iter()
-        .filter(|task| {
-            task.words.iter().any(|w| {
-                *w == event.spm
-                    || *w == event.sensor
-                    || event.identifier.as_deref() == Some(w.as_str())
-                    || event.tags.iter().any(|tag| tag == w)
-            })
-        })
+        .filter(|task| task.words.iter().any(|w| event.has_word(w)))
         .map(|task| task.change.iter().rfind(|c| c.at <= t).map_or(task.value, |c| c.value))
         .fold(0.0, f64::max)
 }

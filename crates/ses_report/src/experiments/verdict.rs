@@ -26,6 +26,16 @@ pub enum Status {
 }
 
 impl Status {
+    /// Reproduced with the trend and the numbers, trend only with the trend alone, else not.
+    #[must_use]
+    pub fn of(trend: bool, numbers: bool) -> Self {
+        match (trend, numbers) {
+            (true, true) => Self::Reproduced,
+            (true, false) => Self::TrendOnly,
+            (false, _) => Self::NotReproduced,
+        }
+    }
+
     /// As the report prints it.
     #[must_use]
     pub fn label(self) -> &'static str {
@@ -101,11 +111,7 @@ fn table5(rows: &[spatial::Row]) -> Option<(usize, bool, &spatial::Row)> {
 }
 
 fn spatial(s: &spatial::SpatialResult) -> Verdict {
-    let status_of = |(inside, trend, _): (usize, bool, &spatial::Row)| match (trend, inside == 6) {
-        (true, true) => Status::Reproduced,
-        (true, false) => Status::TrendOnly,
-        (false, _) => Status::NotReproduced,
-    };
+    let status_of = |(inside, trend, _): (usize, bool, &spatial::Row)| Status::of(trend, inside == 6);
     let rank = |st: Status| match st {
         Status::Reproduced => 2,
         Status::TrendOnly => 1,
@@ -166,11 +172,7 @@ fn temporal(t: &temporal::TemporalResult) -> Verdict {
         .filter(|(i, r)| inside(&r.mixed[0], temporal::SEED_FALSELY_BOUND[*i], SEED_TRIALS))
         .count();
     let trend = t.trend_holds();
-    let status = match (trend, success_in + mixed_in == 2 * t.rows.len()) {
-        (true, true) => Status::Reproduced,
-        (true, false) => Status::TrendOnly,
-        (false, _) => Status::NotReproduced,
-    };
+    let status = Status::of(trend, success_in + mixed_in == 2 * t.rows.len());
     let focus_a = pcts(t.rows.iter().map(|r| r.focus_on_a.p));
     Verdict {
         experiment: "2. Temporal binding (Table 6)",
@@ -318,11 +320,7 @@ fn robonaut(r: &Report) -> Verdict {
     let (lo, hi) = (rb.mean - 2.0 * rb.sd, rb.mean + 2.0 * rb.sd);
     let seed_boundary = 1.4;
     let boundary_in = (lo..=hi).contains(&seed_boundary);
-    let status = match (checks, boundary_in) {
-        (true, true) => Status::Reproduced,
-        (true, false) => Status::TrendOnly,
-        (false, _) => Status::NotReproduced,
-    };
+    let status = Status::of(checks, boundary_in);
     Verdict {
         experiment: "8. Robonaut",
         status,
