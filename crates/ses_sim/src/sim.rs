@@ -592,7 +592,9 @@ impl Simulation {
             if spec.detects != Detects::Sound && !self.line_of_sight(i, &sensor_origin, &offset, source) {
                 continue;
             }
-            seen.push(s);
+            if self.spms[i].spec.acquire > 0.0 {
+                seen.push(s);
+            }
             detections.push((source.position, Some(s)));
         }
         let spm = &mut self.spms[i];
@@ -600,8 +602,10 @@ impl Simulation {
             // A target is reported once it has stayed in view for `acquire` seconds.
             let since = &mut spm.in_view_since;
             since.resize(self.sources.len(), None);
+            // `seen` is in source order: one pass, not a search per source.
+            let mut in_view = seen.iter().copied().peekable();
             for (k, slot) in since.iter_mut().enumerate() {
-                *slot = if seen.contains(&k) { Some(slot.unwrap_or(t)) } else { None };
+                *slot = if in_view.next_if_eq(&k).is_some() { Some(slot.unwrap_or(t)) } else { None };
             }
             let acquire = spm.spec.acquire;
             detections.retain(|d| d.1.is_some_and(|k| since[k].is_some_and(|from| t - from >= acquire - 1e-9)));
