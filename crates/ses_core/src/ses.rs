@@ -570,6 +570,13 @@ impl Ses {
         Ok(Scan { focus: Some(focus), binding })
     }
 
+    /// Whether a binding can change the events it binds under these options (age rules, or
+    /// the habit-boost form): when not, an observer need not look at them after a scan.
+    #[must_use]
+    pub fn bindings_change_events(&self) -> bool {
+        !self.binding_options.age_rules.is_empty() || self.options.salience == SalienceForm::HabitBoost
+    }
+
     /// What a binding changes: the age rules whose words the group carries lengthen or
     /// shorten its events' age limits (once per rule and event), and under the habit-boost
     /// form a group of two or more boosts its habitual events (eq 6.3).

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use ses_db::{DbWriter, RunInfo};
 use ses_sim::runner::{self, NoObserver};
 use ses_sim::scenario::Scenario;
@@ -48,6 +48,13 @@ fn replay(rate: u32, seconds: u32) -> Scenario {
     Scenario::parse(&text, &root().join("scenarios/replay.toml")).unwrap()
 }
 
+/// Removes a database and its WAL files, if there.
+fn remove(path: &Path) {
+    for suffix in ["", "-wal", "-shm"] {
+        std::fs::remove_file(format!("{}{suffix}", path.display())).ok();
+    }
+}
+
 fn pair(c: &mut Criterion, name: &str, scenario: &Scenario) {
     let dir = tempfile::tempdir().unwrap();
     let mut group = c.benchmark_group(name);
@@ -56,12 +63,16 @@ fn pair(c: &mut Criterion, name: &str, scenario: &Scenario) {
         b.iter(|| runner::run(scenario, 1, None, std::io::sink(), &mut NoObserver).unwrap());
     });
     group.bench_function("with_db", |b| {
-        b.iter(|| {
-            let path = dir.path().join("bench.sqlite");
-            let mut writer = DbWriter::create(&path, true, RunInfo::of(scenario, 1)).unwrap();
-            let summary = runner::run(scenario, 1, None, std::io::sink(), &mut writer).unwrap();
-            writer.finish(&summary).unwrap();
-        });
+        let path = dir.path().join("bench.sqlite");
+        b.iter_batched(
+            || remove(&path),
+            |()| {
+                let mut writer = DbWriter::create(&path, false, RunInfo::of(scenario, 1)).unwrap();
+                let summary = runner::run(scenario, 1, None, std::io::sink(), &mut writer).unwrap();
+                writer.finish(&summary).unwrap();
+            },
+            BatchSize::PerIteration,
+        );
     });
     group.finish();
     let path = dir.path().join("bench.sqlite");
@@ -75,8 +86,10 @@ fn pair(c: &mut Criterion, name: &str, scenario: &Scenario) {
             let started = Instant::now();
             runner::run(scenario, 1, None, std::io::sink(), &mut NoObserver).unwrap();
             let without = started.elapsed().as_secs_f64();
+            // Deleting the last pair's file is not part of writing this one.
+            remove(&path);
             let started = Instant::now();
-            let mut writer = DbWriter::create(&path, true, RunInfo::of(scenario, 1)).unwrap();
+            let mut writer = DbWriter::create(&path, false, RunInfo::of(scenario, 1)).unwrap();
             let summary = runner::run(scenario, 1, None, std::io::sink(), &mut writer).unwrap();
             writer.finish(&summary).unwrap();
             started.elapsed().as_secs_f64() / without

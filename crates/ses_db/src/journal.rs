@@ -1,12 +1,6 @@
-//! The writer thread: owns the connection and applies the rows a run sends it, one
-//! transaction per scan, so that SQLite's work overlaps with the run's instead of adding to
-//! it. The run's thread only builds rows; the order of rows, and so the file's contents, is
-//! the run's.
-
-use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::Receiver;
+//! Applying the rows a run's [`crate::DbWriter`] builds: statements kept prepared, the
+//! `ses` rows inserted many to a statement, History rows and purges gathered until the
+//! scan's commit, one transaction per commit.
 
 use rusqlite::types::Value;
 use rusqlite::{Connection, params_from_iter};
@@ -15,7 +9,7 @@ use rustc_hash::FxHashMap;
 use crate::error::{AtPath, DbError};
 use crate::schema;
 
-/// What the run's thread sends.
+/// What the writer applies.
 pub(crate) enum Msg {
     /// One row: a statement and its parameters.
     Row(&'static str, Vec<Value>),
@@ -25,9 +19,6 @@ pub(crate) enum Msg {
     Purge(i64, f64),
     /// Commit what came since the last commit (a scan's end).
     Commit,
-    /// Commit now and say so on the channel given (a service that publishes only what is
-    /// committed waits for it).
-    Sync(std::sync::mpsc::SyncSender<()>),
     /// Commit, set these `meta` rows, make the indexes, and stop.
     End(Vec<(String, String)>),
 }
@@ -41,8 +32,7 @@ const SES_WIDTH: usize = 21;
 const EVENT_BATCH: usize = 32;
 
 /// What waits to be written at once.
-#[derive(Default)]
-struct Pending {
+pub(crate) struct Pending {
     /// SPM -> its last History row, taken from its last `ses` row.
     history: FxHashMap<String, Vec<Value>>,
     /// The confidence band's width, for the History rows' bands.
@@ -53,48 +43,19 @@ struct Pending {
     purges: Vec<(i64, f64)>,
 }
 
-/// Batches sent ahead of the writer before the run's thread waits for it: enough to ride
-/// out a slow commit, a few MB at most.
-pub(crate) const QUEUE: usize = 64;
-/// Messages gathered on the run's thread before they are sent as one batch (a scan's end
-/// sends what there is): one wake-up of the writer per batch, not per row.
-pub(crate) const BATCH: usize = 1024;
-
-/// Runs until `End` or until the run's side hangs up. On the first error it sets `failed`,
-/// then drains the queue (so the run is never left blocked on a full one) and returns it.
-pub(crate) fn serve(
-    mut conn: Connection,
-    path: PathBuf,
-    rx: Receiver<Vec<Msg>>,
-    failed: Arc<AtomicBool>,
-    confidence_band: f64,
-) -> Result<(), DbError> {
-    let mut pending = Pending { confidence_band, ..Pending::default() };
-    let mut outcome = Ok(());
-    'batches: for batch in &rx {
-        for msg in batch {
-            match apply(&mut conn, &path, msg, &mut pending) {
-                Ok(true) => {}
-                Ok(false) => break 'batches,
-                Err(e) => {
-                    failed.store(true, Ordering::Release);
-                    outcome = Err(e);
-                    break 'batches;
-                }
-            }
-        }
+impl Pending {
+    pub(crate) fn new(confidence_band: f64) -> Self {
+        Self { history: FxHashMap::default(), confidence_band, events: Vec::new(), purges: Vec::new() }
     }
-    // Whatever is still queued is dropped; the senders see the error at their next check.
-    drop(rx);
-    if outcome.is_err() && !conn.is_autocommit() {
-        // What was committed stays; the failed transaction does not.
-        conn.execute_batch("ROLLBACK").ok();
-    }
-    outcome
 }
 
-/// Applies one message; `false` once the writer should stop.
-fn apply(conn: &mut Connection, path: &std::path::Path, msg: Msg, pending: &mut Pending) -> Result<bool, DbError> {
+/// Applies one message (after `End`, the connection is done with).
+pub(crate) fn apply(
+    conn: &mut Connection,
+    path: &std::path::Path,
+    msg: Msg,
+    pending: &mut Pending,
+) -> Result<(), DbError> {
     if conn.is_autocommit() && !matches!(msg, Msg::End(_)) {
         conn.execute_batch("BEGIN").at(path)?;
     }
@@ -120,12 +81,9 @@ fn apply(conn: &mut Connection, path: &std::path::Path, msg: Msg, pending: &mut 
         Msg::Purge(id, t) => pending.purges.push((id, t)),
         Msg::Commit => {
             flush(conn, path, pending)?;
-            conn.execute_batch("COMMIT").at(path)?;
-        }
-        Msg::Sync(done) => {
-            flush(conn, path, pending)?;
-            conn.execute_batch("COMMIT").at(path)?;
-            done.send(()).ok();
+            if !conn.is_autocommit() {
+                conn.execute_batch("COMMIT").at(path)?;
+            }
         }
         Msg::End(meta) => {
             flush(conn, path, pending)?;
@@ -139,10 +97,9 @@ fn apply(conn: &mut Connection, path: &std::path::Path, msg: Msg, pending: &mut 
             tx.commit().at(path)?;
             schema::make_indexes(conn, path)?;
             conn.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").at(path)?;
-            return Ok(false);
         }
     }
-    Ok(true)
+    Ok(())
 }
 
 /// The History row of an SPM whose last event is the `ses` row `row` ([`SES_COLUMNS`]).

@@ -89,8 +89,13 @@ pub(crate) fn create(path: &Path, overwrite: bool) -> Result<Connection, DbError
     }
     let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_CREATE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
     let mut conn = Connection::open_with_flags(path, flags).at(path)?;
-    setup(&conn, path)?;
+    // A new file holds nothing a crash could lose: its schema is written without waiting for
+    // the disk (four fsyncs, the most of a short run's set-up), then the run's setting
+    // applies.
+    conn.pragma_update(None, "synchronous", "OFF").at(path)?;
+    conn.pragma_update(None, "journal_mode", "WAL").at(path)?;
     migrate(&mut conn, path, 0, SCHEMA_VERSION)?;
+    setup(&conn, path)?;
     Ok(conn)
 }
 

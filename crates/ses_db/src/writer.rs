@@ -1,11 +1,8 @@
 //! Writing a run into the database as it goes: [`DbWriter`] watches the run (it is an
 //! [`Observer`]) and commits one transaction per attention scan.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{SyncSender, sync_channel};
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use rusqlite::types::Value;
@@ -17,7 +14,7 @@ use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
 use crate::error::{AtPath, DbError};
-use crate::journal::{self, BATCH, Msg, QUEUE};
+use crate::journal::{self, Msg, Pending};
 use crate::schema::{self, SCHEMA_VERSION};
 
 /// What the `meta` table records about a run.
@@ -68,18 +65,21 @@ const FIRST_EPOCH_SECS: f64 = 1024.0;
 /// or [`ses_sim::runner::Run`] (beside others, through a small forwarding observer), then
 /// [`DbWriter::finish`]. Transactions end at scans: every scan committed is complete.
 ///
-/// The rows are built on the run's thread and written by a thread of the writer's own, so
-/// that SQLite's work overlaps with the run's. An error while writing (a full disk, a file
-/// made read-only) stops the run at its next registration or scan with an error naming the
-/// file; what was committed before stays readable.
+/// The rows are written on the run's own thread, as the run goes (a writer thread was
+/// measured slower on a 2-core machine: its frees of the rows contended with the run's
+/// allocations, and SQLite's share of a run is small). An error while writing (a full disk,
+/// a file made read-only) stops the run at that hook, or at the next one that can fail, with
+/// an error naming the file; what was committed before stays readable.
 pub struct DbWriter {
     path: PathBuf,
     info: RunInfo,
-    tx: Option<SyncSender<Vec<Msg>>>,
-    /// Messages not sent yet.
-    batch: Vec<Msg>,
-    thread: Option<JoinHandle<Result<(), DbError>>>,
-    failed: Arc<AtomicBool>,
+    conn: Connection,
+    /// Rows gathered to be inserted at once.
+    pending: Pending,
+    /// The writer met an error (its transaction was rolled back): nothing more is written.
+    stopped: bool,
+    /// An error from a hook that cannot fail, returned by the next one that can.
+    deferred: Option<DbError>,
     /// Per live event, its multipliers as last written (bits of incidence, task relevance).
     factors: FxHashMap<EventId, (u64, u64)>,
     /// Per live event changed by binding, what was last written (age limit bits, boosted,
@@ -155,23 +155,14 @@ impl DbWriter {
 
     fn start(conn: Connection, path: &Path, info: RunInfo) -> Result<Self, DbError> {
         conn.set_prepared_statement_cache_capacity(64);
-        let (tx, rx) = sync_channel(QUEUE);
-        let band = info.ses.habituation.confidence_band;
-        let failed = Arc::new(AtomicBool::new(false));
-        let thread = {
-            let (owned, failed) = (path.to_owned(), Arc::clone(&failed));
-            std::thread::Builder::new()
-                .name("ses-db-writer".into())
-                .spawn(move || journal::serve(conn, owned, rx, failed, band))
-                .map_err(|source| DbError::Io { path: path.to_owned(), source })?
-        };
+        let pending = Pending::new(info.ses.habituation.confidence_band);
         Ok(Self {
             path: path.to_owned(),
             info,
-            tx: Some(tx),
-            batch: Vec::with_capacity(BATCH),
-            thread: Some(thread),
-            failed,
+            conn,
+            pending,
+            stopped: false,
+            deferred: None,
             factors: FxHashMap::default(),
             changes: FxHashMap::default(),
             kernels: FxHashSet::default(),
@@ -193,24 +184,28 @@ impl DbWriter {
         self
     }
 
-    /// Commits everything observed so far and waits until it is in the file: what a service
-    /// calls before it publishes, so that nothing published is missing from its journal.
+    /// Caps the file at about `bytes` (SQLite's `max_page_count`): once a write would grow it
+    /// further, the run stops with an error naming the file, as on a full disk, and every
+    /// scan committed before stays readable. For a service left running on a small disk.
+    ///
+    /// # Errors
+    /// SQLite's, naming the file.
+    pub fn limit_size(self, bytes: u64) -> Result<Self, DbError> {
+        let page: u64 =
+            self.conn.query_row("PRAGMA page_size", [], |r| r.get::<_, i64>(0)).at(&self.path)?.unsigned_abs();
+        let pages = (bytes / page.max(1)).max(1);
+        self.conn.pragma_update(None, "max_page_count", i64::try_from(pages).unwrap_or(i64::MAX)).at(&self.path)?;
+        Ok(self)
+    }
+
+    /// Commits everything observed so far: what a service calls before it publishes, so
+    /// that nothing published is missing from its journal.
     ///
     /// # Errors
     /// The first error the writer met, naming the file.
     pub fn sync(&mut self) -> Result<(), DbError> {
-        let (done, wait) = sync_channel(1);
         self.last_commit = Instant::now();
-        self.batch.push(Msg::Sync(done));
-        if self.failed.load(Ordering::Acquire) {
-            return self.join();
-        }
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
-        let sent = self.tx.as_ref().map(|tx| tx.send(batch));
-        if !matches!(sent, Some(Ok(()))) || wait.recv().is_err() {
-            return self.join();
-        }
-        Ok(())
+        self.send(Msg::Commit)
     }
 
     /// The file.
@@ -249,45 +244,31 @@ impl DbWriter {
     }
 
     fn end(mut self, meta: Vec<(String, String)>) -> Result<PathBuf, DbError> {
-        self.batch.push(Msg::End(meta));
-        let batch = std::mem::take(&mut self.batch);
-        if let Some(tx) = self.tx.take() {
-            // A writer that already stopped has its error waiting at the join.
-            tx.send(batch).ok();
-        }
-        self.join()?;
+        self.send(Msg::End(meta))?;
         Ok(self.path)
     }
 
-    /// Waits for the writer thread; its error, if it met one.
-    fn join(&mut self) -> Result<(), DbError> {
-        self.tx = None;
-        match self.thread.take() {
-            Some(thread) => thread.join().unwrap_or_else(|_| {
-                Err(DbError::Data { path: self.path.clone(), what: "the database writer thread panicked".into() })
-            }),
-            None => Err(DbError::Data { path: self.path.clone(), what: "the database writer has stopped".into() }),
-        }
-    }
-
-    /// Queues a message for the writer, sending the batch at a commit or once it is full; a
-    /// writer that stopped on an error is joined for it.
+    /// Applies a message to the file. On the first error the open transaction is rolled
+    /// back (what was committed stays) and the writer stops: every later message gets an
+    /// error naming the file.
     fn send(&mut self, msg: Msg) -> Result<(), DbError> {
-        let commit = matches!(msg, Msg::Commit);
-        self.batch.push(msg);
-        if !commit && self.batch.len() < BATCH {
-            return Ok(());
+        if let Some(e) = self.deferred.take() {
+            return Err(e);
         }
-        if self.failed.load(Ordering::Acquire) {
-            return self.join();
+        if self.stopped {
+            return Err(DbError::Data {
+                path: self.path.clone(),
+                what: "the database writer stopped on an error".into(),
+            });
         }
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
-        let sent = self.tx.as_ref().map(|tx| tx.send(batch));
-        match sent {
-            Some(Ok(())) => Ok(()),
-            // Hung up: it stopped on an error.
-            _ => self.join(),
+        let applied = journal::apply(&mut self.conn, &self.path, msg, &mut self.pending);
+        if applied.is_err() {
+            self.stopped = true;
+            if !self.conn.is_autocommit() {
+                self.conn.execute_batch("ROLLBACK").ok();
+            }
         }
+        applied
     }
 
     fn row(&mut self, sql: &'static str, params: Vec<Value>) -> Result<(), DbError> {
@@ -301,7 +282,9 @@ impl DbWriter {
 
     /// Runs `f` from a hook that cannot fail: the error is seen at the next one that can.
     fn defer(&mut self, f: impl FnOnce(&mut Self) -> Result<(), DbError>) {
-        f(self).ok();
+        if let Err(e) = f(self) {
+            self.deferred.get_or_insert(e);
+        }
     }
 
     fn write_nodes(&mut self, ses: &Ses) -> Result<(), DbError> {
@@ -337,13 +320,15 @@ impl DbWriter {
     }
 
     fn write_event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), DbError> {
-        let (Some(e), Some(spread), Some(f)) = (ses.event(id), ses.spread(id), ses.activation_factors(id)) else {
+        let (Some(e), Some(f)) = (ses.event(id), ses.activation_factors(id)) else {
             return Ok(());
         };
         // A shared spread's key; an event's own spread is keyed by its id, negated (ids of
         // shared rows are kernel << 32 | node, never negative).
-        let key = spread.shared.map_or(-(id.get() as i64) - 1, |k| k as i64);
-        if spread.shared.is_none() || self.kernels.insert(key as u64) {
+        let shared = ses.shared_spread(id);
+        let key = shared.map_or(-(id.get() as i64) - 1, |k| k as i64);
+        let new_rows = shared.is_none_or(|k| self.kernels.insert(k));
+        if let Some(spread) = ses.spread(id).filter(|_| new_rows) {
             for (node, w) in &spread.weights {
                 self.row(
                     "INSERT OR IGNORE INTO kernels (spread, node, weight) VALUES (?1, ?2, ?3)",
@@ -447,27 +432,28 @@ impl DbWriter {
             self.attention = vec![0.0; salience.len()];
         }
         // One JSON object a scan: node id -> salience, of the nodes that changed.
-        let mut json = String::from("{");
+        let mut json = Vec::from(*b"{");
         for (k, (&now, last)) in salience.iter().zip(self.attention.iter_mut()).enumerate() {
             if now.to_bits() != last.to_bits() && now.is_finite() {
                 if json.len() > 1 {
-                    json.push(',');
+                    json.push(b',');
                 }
-                json.push('"');
-                json.push_str(&k.to_string());
-                json.push_str("\":");
-                json.push_str(&serde_json::to_string(&now).unwrap_or_else(|_| "0".into()));
+                // Writing a number into a Vec cannot fail.
+                write!(json, "\"{k}\":").ok();
+                serde_json::to_writer(&mut json, &now).ok();
                 *last = now;
             }
         }
         if json.len() > 1 {
-            json.push('}');
+            json.push(b'}');
+            let json =
+                String::from_utf8(json).map_err(|e| DbError::Data { path: self.path.clone(), what: e.to_string() })?;
             self.row(
                 "INSERT OR REPLACE INTO attention_scans (t, saliences) VALUES (?1, ?2)",
                 vec![real(t), Value::Text(json)],
             )?;
         }
-        if let Some(binding) = &scan.binding {
+        if let Some(binding) = scan.binding.as_ref().filter(|_| ses.bindings_change_events()) {
             for &id in &binding.events {
                 self.write_changes(t, ses, id)?;
                 self.write_factors(t, ses, id)?;

@@ -384,3 +384,32 @@ fn a_file_that_cannot_be_written_gives_an_error_naming_it() {
     let err = Database::open_read_only(&missing).unwrap_err();
     assert!(err.to_string().contains("missing.sqlite"), "{err}");
 }
+
+#[test]
+fn a_run_that_fills_its_disk_stops_with_an_error_naming_the_file_and_keeps_what_it_committed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario("scenarios/demo.toml");
+    let path = dir.path().join("full.sqlite");
+    // Committing at every scan, in a file capped below what the demo writes (about 1 MB).
+    let mut writer = DbWriter::create(&path, false, RunInfo::of(&scenario, 1))
+        .unwrap()
+        .commit_every(std::time::Duration::ZERO)
+        .limit_size(400 * 1024)
+        .unwrap();
+    let err = runner::run(&scenario, 1, None, std::io::sink(), &mut writer).unwrap_err().to_string();
+    assert!(err.contains("full.sqlite"), "{err}");
+    assert!(err.contains("disk is full"), "SQLite's reason is kept: {err}");
+    // Ending a writer that stopped gives its error again, and touches nothing.
+    let err = writer.fail("disk full").unwrap_err();
+    assert!(err.to_string().contains("full.sqlite"), "{err}");
+    let db = Database::open_read_only(&path).unwrap();
+    let scans: i64 = db.connection().query_row("SELECT count(*) FROM scans", [], |r| r.get(0)).unwrap();
+    assert!(scans > 10, "the scans committed before the disk filled are there: {scans}");
+    let integrity: String = db.connection().query_row("PRAGMA integrity_check", [], |r| r.get(0)).unwrap();
+    assert_eq!(integrity, "ok");
+    // Every committed scan is whole: its events are all there (the last scan's time bounds them).
+    let last: f64 = db.connection().query_row("SELECT max(t) FROM scans", [], |r| r.get(0)).unwrap();
+    let orphans: i64 =
+        db.connection().query_row("SELECT count(*) FROM attention_scans WHERE t > ?1", [last], |r| r.get(0)).unwrap();
+    assert_eq!(orphans, 0, "nothing of a scan after the last committed one");
+}

@@ -105,14 +105,24 @@ impl Ses {
         let slot = self.store.slot(id)?;
         let record = self.store.records[slot as usize].as_ref()?;
         let hot = &self.store.hot[slot as usize];
-        let shared = match &record.spread {
-            Spread::Table(table) => Some((u64::from(*table) << 32) | u64::from(hot.node)),
-            Spread::Explicit(_) => None,
-        };
+        let shared = self.shared_spread(id);
         let weights = reach(self.spreads.hood.as_ref(), &record.spread, hot.node)
             .filter_map(|(k, w)| Some((self.dome.node_id(u32::try_from(k).ok()?).ok()?, w)))
             .collect();
         Some(EventSpread { shared, weights })
+    }
+
+    /// The key of a live event's spread when it is a shared row of a kernel table (what
+    /// [`EventSpread::shared`] holds), `None` for a spread of its own or an event not live:
+    /// without building the spread's weights.
+    #[must_use]
+    pub fn shared_spread(&self, id: EventId) -> Option<u64> {
+        let slot = self.store.slot(id)?;
+        let record = self.store.records[slot as usize].as_ref()?;
+        match &record.spread {
+            Spread::Table(table) => Some((u64::from(*table) << 32) | u64::from(self.store.hot[slot as usize].node)),
+            Spread::Explicit(_) => None,
+        }
     }
 
     /// A live event's multipliers as the attention network applies them now: of incidence
