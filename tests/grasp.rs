@@ -166,7 +166,7 @@ sound = [{ from = 2.0, to = 4.0 }]
     let mut sim = ses_testbed::ses_sim::sim::Simulation::new(&scenario, 2).unwrap();
     let steps = (5.0 * 240.0) as u32;
     for k in 1..=steps {
-        sim.step(f64::from(k) / 240.0);
+        sim.step(f64::from(k) / 240.0).unwrap();
     }
     let (_, centre) = sim.source_positions().into_iter().find(|(n, _)| *n == "door").unwrap();
     let from_hinge = (centre - nalgebra::Vector3::new(2.0, 0.0, 0.0)).norm();

@@ -201,7 +201,7 @@ fn the_head_follows_the_focus() {
     sim.on_focus(Some(&focus));
     let dt = sim.timestep_secs();
     for i in 1..=480 {
-        sim.step(f64::from(i) * dt);
+        sim.step(f64::from(i) * dt).unwrap();
     }
     let pan = sim.joint_position_deg("l_pan").unwrap();
     let tilt = sim.joint_position_deg("l_tilt").unwrap();

@@ -28,6 +28,9 @@ pub enum RunError {
     /// The simulated world could not be set up (a robot, a sensor mount, a source).
     #[error("{0}")]
     Setup(#[from] SimError),
+    /// The simulated world refused a step (a source's object could not be moved).
+    #[error("{0}")]
+    Step(#[source] Box<SimError>),
     /// The SES refused a scan (a time out of order: a defect of the run loop).
     #[error("scan at {t} s: {source}")]
     Scan {
@@ -517,7 +520,7 @@ impl<W: Write> Run<W> {
                 Next::Step => {
                     let started = Instant::now();
                     if let Some(sim) = &mut self.sim {
-                        sim.step(t);
+                        sim.step(t).map_err(|e| RunError::Step(Box::new(e)))?;
                     }
                     self.shares.physics_secs += started.elapsed().as_secs_f64();
                     self.step_index += 1;

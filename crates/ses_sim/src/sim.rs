@@ -14,9 +14,11 @@ use rapier3d::geometry::ColliderHandle;
 use ses_core::EventInput;
 use ses_dome::{az_el_from_unit, unit_from_az_el};
 
-use crate::robot::{RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
+use crate::robot::{JointKind, RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
 use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario, ShapeSpec, SourceSpec, SpmSpec};
-use crate::world::{ColliderTag, HitFilter, ObjectHandle, ObjectMotion, PhysicsWorld, SimpleShape, WorldOptions};
+use crate::world::{
+    ColliderTag, HitFilter, ObjectHandle, ObjectMotion, PhysicsWorld, SimpleShape, WorldError, WorldOptions,
+};
 
 /// Why the simulation could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +40,22 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+    /// The world refused a change during a step.
+    #[error("step at {t} s: {what}: {error}")]
+    Step {
+        /// The step's time, seconds.
+        t: f64,
+        /// What the step was doing, naming the source.
+        what: String,
+        /// What the world said.
+        #[source]
+        error: WorldError,
+    },
+}
+
+/// Whether joint `j` of `model` can be commanded (is not fixed).
+fn model_joint_moves(model: &RobotModel, j: usize) -> bool {
+    model.joints().get(j).is_some_and(|joint| joint.kind != JointKind::Fixed)
 }
 
 pub use crate::robot::ShapeKind;
@@ -64,6 +82,12 @@ struct SensorPose {
 
 /// Speed above which a source counts as moving for motion detection, m/s.
 const MOTION_SPEED_M_PER_S: f64 = 0.02;
+
+/// A joint script with its joint resolved to an index of the robot's model.
+struct ScriptedJoint {
+    joint: usize,
+    points: Vec<crate::scenario::JointPoint>,
+}
 
 struct SourceState {
     spec: SourceSpec,
@@ -134,7 +158,8 @@ pub struct Simulation {
     head: crate::scenario::HeadSpec,
     gaze: crate::scenario::GazeSpec,
     gaze_spms: Vec<usize>,
-    scripts: Vec<crate::scenario::JointScript>,
+    /// Scripted joints, resolved when the simulation was built.
+    scripts: Vec<ScriptedJoint>,
     time_secs: f64,
     ses_frame: String,
     /// The SES frame in the `ses_frame` link (`ses_frame_offset`, `ses_frame_rpy`).
@@ -267,7 +292,8 @@ impl Simulation {
                 tag,
             };
             if !present {
-                Self::hide(&mut world, &mut state);
+                Self::hide(&mut world, &mut state, 0.0)
+                    .map_err(|e| SimError::World { field: format!("source[{i}]"), message: e.to_string() })?;
             }
             sources.push(state);
         }
@@ -315,12 +341,22 @@ impl Simulation {
                     ),
                 });
             }
-            // A joint that a script drives must exist and move: the step sets its targets
-            // and cannot report a refusal, so a fixed one would be ignored at every step.
+            // A joint that a script drives must exist and move, and its targets be numbers:
+            // checked here, once, so that a step has nothing to refuse.
             for (i, script) in spec.script.iter().enumerate() {
-                sim_robot
-                    .check_actuated(&script.joint)
+                let joint = sim_robot
+                    .actuated_joint_index(&script.joint)
                     .map_err(|source| SimError::Robot { field: format!("robot.script[{i}].joint"), source })?;
+                if let Some(p) = script.points.iter().find(|p| !p.at.is_finite() || !p.position.is_finite()) {
+                    return Err(SimError::World {
+                        field: format!("robot.script[{i}].points"),
+                        message: format!(
+                            "expected finite times and positions, found at = {}, position = {}",
+                            p.at, p.position
+                        ),
+                    });
+                }
+                scripts.push(ScriptedJoint { joint, points: script.points.clone() });
             }
             for (i, s) in spec.spm.iter().enumerate() {
                 let exclude = sim_robot
@@ -351,7 +387,6 @@ impl Simulation {
             }
             head = spec.head.clone();
             gaze = spec.gaze.clone();
-            scripts = spec.script.clone();
             ses_frame = spec.ses_frame.clone();
             link_from_ses = iso_from(&spec.ses_frame_offset, &spec.ses_frame_rpy);
             robot = Some(sim_robot);
@@ -379,9 +414,15 @@ impl Simulation {
         })
     }
 
-    fn hide(world: &mut PhysicsWorld, source: &mut SourceState) {
-        if let Some(object) = source.object.take() {
-            let _ = world.remove_object(object);
+    /// Takes a source out of the world (it left, or its `present` interval ended).
+    fn hide(world: &mut PhysicsWorld, source: &mut SourceState, t: f64) -> Result<(), SimError> {
+        match source.object.take() {
+            Some(object) => world.remove_object(object).map_err(|error| SimError::Step {
+                t,
+                what: format!("removing source `{}`", source.spec.name),
+                error,
+            }),
+            None => Ok(()),
         }
     }
 
@@ -394,7 +435,11 @@ impl Simulation {
     /// Advances the world by one physics step, ending at time `t`: sources move along their
     /// paths, scripted joints get their targets, the robot and the world step, and every SPM
     /// whose sample is due detects.
-    pub fn step(&mut self, t: f64) {
+    ///
+    /// # Errors
+    /// [`SimError::Step`] when the world refuses to move or remove a source's object (a pose
+    /// that is not finite, from a path built in code rather than a checked file).
+    pub fn step(&mut self, t: f64) -> Result<(), SimError> {
         let dt = t - self.time_secs;
         for (i, source) in self.sources.iter_mut().enumerate() {
             let present = source.spec.present.is_none_or(|p| p.contains(t));
@@ -404,21 +449,30 @@ impl Simulation {
             source.position = position;
             match (present, source.object) {
                 (true, Some(object)) => {
-                    let _ = self.world.set_object_pose(object, &pose);
+                    self.world.set_object_pose(object, &pose).map_err(|error| SimError::Step {
+                        t,
+                        what: format!("moving source `{}`", source.spec.name),
+                        error,
+                    })?;
                 }
                 (true, None) => {
                     let (shape, _) = shape_of(&source.spec.shape);
-                    source.object = self.world.add_object(&shape, &pose, source_motion(&source.spec), i as u64).ok();
+                    let object = self.world.add_object(&shape, &pose, source_motion(&source.spec), i as u64);
+                    source.object = Some(object.map_err(|error| SimError::Step {
+                        t,
+                        what: format!("adding source `{}`", source.spec.name),
+                        error,
+                    })?);
                 }
-                (false, Some(_)) => Self::hide(&mut self.world, source),
+                (false, Some(_)) => Self::hide(&mut self.world, source, t)?,
                 (false, None) => {}
             }
         }
         if let Some(robot) = &mut self.robot {
             for script in &self.scripts {
-                let target = script.points.iter().rev().find(|p| p.at <= t);
-                if let Some(point) = target {
-                    let _ = robot.set_joint_target(&script.joint, point.position.to_radians());
+                if let Some(point) = script.points.iter().rev().find(|p| p.at <= t) {
+                    // Resolved and checked finite when built: nothing to refuse.
+                    robot.set_joint_target_at(script.joint, point.position.to_radians()).ok();
                 }
             }
             if self.head.controller == HeadController::Scripted
@@ -455,6 +509,7 @@ impl Simulation {
             }
         }
         self.sensing_secs += sensing.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// The dynamic solver diverged (NaN or infinite joint state, as a source driven deep into
@@ -465,18 +520,15 @@ impl Simulation {
         let model = broken.model().clone();
         let mode = broken.mode();
         let world_from_base = broken.world_from_base();
-        let targets: Vec<(String, f64)> = model
-            .joints()
-            .iter()
-            .filter_map(|j| broken.joint_target(&j.name).ok().map(|t| (j.name.clone(), t)))
-            .collect();
+        let targets = broken.joint_targets().to_vec();
         broken.remove_from(&mut self.world);
         // Put back where it stood ([robot.pose]), not at the world's origin.
         let options = SimRobotOptions { mode, world_from_base, ..SimRobotOptions::default() };
         if let Ok(mut robot) = SimRobot::new(model, &mut self.world, &options) {
-            for (name, target) in targets {
-                if target.is_finite() {
-                    let _ = robot.set_joint_target(&name, target);
+            for (j, target) in targets.into_iter().enumerate() {
+                // A fixed joint has no target to keep, and a diverged one none worth keeping.
+                if model_joint_moves(robot.model(), j) && target.is_finite() {
+                    robot.set_joint_target_at(j, target).ok();
                 }
             }
             self.robot = Some(robot);

@@ -29,7 +29,7 @@ fn run_for(sim: &mut Simulation, t0: f64, secs: f64) -> f64 {
     let mut t = t0;
     for _ in 0..steps {
         t += dt;
-        sim.step(t);
+        sim.step(t).unwrap();
         while sim.pop_release(t).is_some() {}
     }
     t
@@ -247,7 +247,7 @@ path = [{{ at = 0.0, position = [0.2, 2.0, 1.2] }}]
         let mut checked = 0;
         while t < 1.0 {
             t += dt;
-            sim.step(t);
+            sim.step(t).unwrap();
             while let Some((_, input)) = sim.pop_release(t) {
                 let Some(source) = &input.source else { continue };
                 let (az, el) = az_el_from_unit(&truth[source]);

@@ -185,7 +185,7 @@ fn in_hand_position(base: &Scenario) -> Result<[f64; 3], ReportError> {
     let mut sim = Simulation::new(&s, 0).map_err(|e| ReportError::Setup(format!("task-relevance.toml: {e}")))?;
     let dt = sim.timestep_secs();
     for k in 1..=(3.0 / dt).ceil() as u64 {
-        sim.step(k as f64 * dt);
+        sim.step(k as f64 * dt).map_err(|e| ReportError::Setup(format!("task-relevance.toml: {e}")))?;
     }
     let palm = sim
         .link_poses()

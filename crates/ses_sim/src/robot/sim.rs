@@ -341,6 +341,14 @@ impl SimRobot {
         self.actuated_joint(name).map(|_| ())
     }
 
+    /// The index (of [`RobotModel::joints`]) of a joint that can be commanded.
+    ///
+    /// # Errors
+    /// [`RobotError::UnknownJoint`] or [`RobotError::FixedJoint`].
+    pub fn actuated_joint_index(&self, name: &str) -> Result<usize, RobotError> {
+        self.actuated_joint(name)
+    }
+
     /// Commands a joint to a position (rad or m), clamped into its limits. The joint moves
     /// there at no more than its velocity limit over the following steps.
     ///
@@ -349,11 +357,34 @@ impl SimRobot {
     /// [`RobotError::NonFinite`] for a NaN or infinite target.
     pub fn set_joint_target(&mut self, name: &str, position: f64) -> Result<(), RobotError> {
         let index = self.actuated_joint(name)?;
-        if !position.is_finite() {
-            return Err(RobotError::NonFinite { what: format!("target of joint `{name}`"), value: position });
+        self.set_joint_target_at(index, position)
+    }
+
+    /// Sets the target of joint `index` (of [`RobotModel::joints`]), clamped to its limits:
+    /// for callers that resolved the joint once (a script, the gaze solver). A fixed joint,
+    /// an index out of range or a position that is not finite is refused.
+    ///
+    /// # Errors
+    /// [`RobotError::FixedJoint`], [`RobotError::UnknownJoint`] or [`RobotError::NonFinite`].
+    pub fn set_joint_target_at(&mut self, index: usize, position: f64) -> Result<(), RobotError> {
+        let joint = self.model.joints().get(index).ok_or_else(|| RobotError::UnknownJoint {
+            name: format!("#{index}"),
+            available: self.model.joints().iter().map(|j| j.name.clone()).collect(),
+        })?;
+        if joint.kind == JointKind::Fixed {
+            return Err(RobotError::FixedJoint { name: joint.name.clone() });
         }
-        self.targets[index] = self.model.joints()[index].clamp(position);
+        if !position.is_finite() {
+            return Err(RobotError::NonFinite { what: format!("target of joint `{}`", joint.name), value: position });
+        }
+        self.targets[index] = joint.clamp(position);
         Ok(())
+    }
+
+    /// Every joint's commanded (clamped) target, indexed like [`RobotModel::joints`].
+    #[must_use]
+    pub fn joint_targets(&self) -> &[f64] {
+        &self.targets
     }
 
     /// The commanded (clamped) target of a joint.

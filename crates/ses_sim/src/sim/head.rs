@@ -45,26 +45,23 @@ impl Simulation {
         // From the current targets of the head joints (where the head is going), the other
         // joints where they are.
         let mut q = robot.joint_positions().to_vec();
+        let targets = robot.joint_targets();
         for chain in chains {
-            for (&j, name) in chain.joints.iter().zip(&chain.names) {
-                if let Ok(goal) = robot.joint_target(name) {
-                    q[j] = goal;
-                }
+            for &j in &chain.joints {
+                q[j] = targets[j];
             }
         }
         let solution = crate::gaze::solve(chains, robot.model(), &q, &target);
-        let goals: Vec<(String, f64)> =
-            solution.iter().map(|&(j, goal)| (robot.model().joints()[j].name.clone(), goal)).collect();
         // A deadband: sub-degree changes (a focus whose events' ranges vary) would keep a
         // dynamic robot awake, re-solving its whole multibody every step.
-        let unchanged = goals
-            .iter()
-            .all(|(name, goal)| robot.joint_target(name).is_ok_and(|now| (now - goal).abs() < HEAD_DEADBAND_RAD));
+        let unchanged = solution.iter().all(|&(j, goal)| (targets[j] - goal).abs() < HEAD_DEADBAND_RAD);
         if unchanged {
             return;
         }
-        for (name, goal) in &goals {
-            let _ = robot.set_joint_target(name, *goal);
+        for &(j, goal) in &solution {
+            // The chains hold moving joints only; a goal the solver could not make finite
+            // leaves that joint's target as it was.
+            robot.set_joint_target_at(j, goal).ok();
         }
     }
 }
