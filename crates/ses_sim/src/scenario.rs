@@ -141,6 +141,22 @@ pub struct ReplayEvent {
     pub attributes: std::collections::BTreeMap<String, String>,
 }
 
+impl ScenarioSection {
+    /// A scenario named `name` of `duration` seconds, seed 0 and the default physics rate.
+    #[must_use]
+    pub fn new(name: &str, duration: f64) -> Self {
+        Self { name: name.to_owned(), duration, seed: 0, physics_hz: default_physics_hz() }
+    }
+}
+
+impl TaskSpec {
+    /// A task of these words at `value`, with no changes.
+    #[must_use]
+    pub fn new(name: &str, words: Vec<String>, value: f64) -> Self {
+        Self { name: name.to_owned(), words, value, change: Vec::new() }
+    }
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -686,6 +702,40 @@ fn locate(text: &str, field: &str) -> Option<Range<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_constructors_give_what_a_file_of_only_the_required_fields_gives() {
+        let text = r#"
+[scenario]
+name = "c"
+duration = 5.0
+
+[robot]
+urdf = "r.urdf"
+
+[[robot.spm]]
+name = "s"
+sensor = "ir"
+detects = "motion"
+link = "l"
+
+[[source]]
+name = "p"
+kind = "person"
+
+[[task]]
+name = "t"
+words = ["person"]
+"#;
+        let parsed = Scenario::parse(text, Path::new("/nowhere/c.toml")).unwrap();
+        assert_eq!(parsed.scenario, ScenarioSection::new("c", 5.0));
+        let robot = parsed.robot.clone().unwrap();
+        let mut built = RobotSpec::new(robot.urdf.clone());
+        built.spm.push(SpmSpec::new("s", "ir", Detects::Motion, "l"));
+        assert_eq!(robot, built);
+        assert_eq!(parsed.sources, vec![SourceSpec::new("p", "person")]);
+        assert_eq!(parsed.tasks, vec![TaskSpec::new("t", vec!["person".into()], 0.0)]);
+    }
 
     const SMALLEST: &str = r#"
 [scenario]

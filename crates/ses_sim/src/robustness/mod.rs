@@ -14,7 +14,7 @@ use ses_core::Dome;
 use crate::results::Counts;
 use crate::runner::{self, NoObserver};
 use crate::scenario::Scenario;
-pub use generate::{GenerateOptions, Generated, generate};
+pub use generate::{GenerateOptions, Generated, generate, generate_value};
 pub use invariants::{InvariantChecker, Violation};
 
 /// How hard [`check_scenario`] looks.

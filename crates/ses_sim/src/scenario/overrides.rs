@@ -12,7 +12,16 @@ impl Scenario {
         // Serialising plain data to TOML fails only on types TOML lacks (none here: no maps
         // with non-string keys, no top-level arrays); an empty string would then fail to parse
         // and say so, rather than panic.
-        toml::to_string(&self.raw()).unwrap_or_default()
+        toml::to_string(&Written {
+            scenario: &self.scenario,
+            ses: &self.ses,
+            binding: &self.binding,
+            robot: self.robot.as_ref(),
+            source: &self.sources,
+            task: &self.tasks,
+            event: &self.events,
+        })
+        .unwrap_or_default()
     }
 
     fn raw(&self) -> RawScenario {
@@ -61,6 +70,23 @@ impl Scenario {
             other => other,
         })
     }
+}
+
+/// A scenario as written: the file's sections in its order, an empty list left out (TOML
+/// would put `source = []` above `[scenario]`).
+#[derive(serde::Serialize)]
+struct Written<'a> {
+    scenario: &'a super::ScenarioSection,
+    ses: &'a ses_core::SesOptions,
+    binding: &'a ses_core::BindingOptions,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    robot: Option<&'a super::RobotSpec>,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    source: &'a [super::SourceSpec],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    task: &'a [super::TaskSpec],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    event: &'a [super::ReplayEvent],
 }
 
 /// The parts of a dotted key, `a.b[2].c` -> `a`, `b`, 2, `c`.

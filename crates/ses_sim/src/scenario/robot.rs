@@ -214,6 +214,40 @@ impl FaultSpec {
     }
 }
 
+impl SpmSpec {
+    /// An SPM named `name` on `link`, every other field as a file that gives only these four
+    /// gets it: for scenarios built in code (`ses generate`, a sweep written as a program).
+    #[must_use]
+    pub fn new(name: &str, sensor: &str, detects: Detects, link: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            sensor: sensor.to_owned(),
+            detects,
+            link: link.to_owned(),
+            offset: [0.0; 3],
+            rpy: [0.0; 3],
+            resolution: None,
+            noise: NoiseSpec::default(),
+            bias: 0.0,
+            latency: None,
+            jitter: default_jitter(),
+            age_limit: None,
+            detection_probability: one(),
+            false_alarm_rate: 0.0,
+            fov: full_circle(),
+            range: ten(),
+            rate: ten(),
+            needs_gaze: false,
+            acquire: 0.0,
+            one_d: None,
+            tags: Vec::new(),
+            joints: Vec::new(),
+            threshold: None,
+            faults: FaultSpec::default(),
+        }
+    }
+}
+
 fn default_jitter() -> f64 {
     0.02
 }
@@ -418,6 +452,27 @@ pub struct RobotSpec {
     /// Scripted joints.
     #[serde(default)]
     pub script: Vec<JointScript>,
+}
+
+impl RobotSpec {
+    /// The robot of the URDF at `urdf`, with no SPMs and every other field as a file that
+    /// gives only `urdf` gets it.
+    #[must_use]
+    pub fn new(urdf: PathBuf) -> Self {
+        Self {
+            urdf,
+            search_path: Vec::new(),
+            ses_frame: base_link(),
+            ses_frame_offset: [0.0; 3],
+            ses_frame_rpy: [0.0; 3],
+            pose: PoseSpec::default(),
+            mode: RobotModeSpec::default(),
+            head: HeadSpec::default(),
+            gaze: GazeSpec::default(),
+            spm: Vec::new(),
+            script: Vec::new(),
+        }
+    }
 }
 
 fn base_link() -> String {

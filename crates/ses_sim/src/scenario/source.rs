@@ -75,6 +75,29 @@ pub struct Hinge {
     pub angles: Vec<HingeAngle>,
 }
 
+impl SourceSpec {
+    /// A source named `name` of kind `kind`: a still, silent sphere of 0.1 m at the origin,
+    /// every other field as a file that gives only these two gets it.
+    #[must_use]
+    pub fn new(name: &str, kind: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            kind: kind.to_owned(),
+            shape: ShapeSpec::default(),
+            position: [0.0; 3],
+            path: Vec::new(),
+            wave: None,
+            hinge: None,
+            solid: false,
+            colour: None,
+            face: None,
+            sound: Vec::new(),
+            present: None,
+            tags: Vec::new(),
+        }
+    }
+}
+
 fn up() -> [f64; 3] {
     [0.0, 0.0, 1.0]
 }
