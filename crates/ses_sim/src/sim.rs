@@ -3,9 +3,6 @@
 //! detection model they are configured with, and a head controller that the focus of
 //! attention drives.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -15,10 +12,8 @@ use ses_core::EventInput;
 use ses_dome::{az_el_from_unit, unit_from_az_el};
 
 use crate::robot::{JointKind, RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
-use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario, ShapeSpec, SourceSpec, SpmSpec};
-use crate::world::{
-    ColliderTag, HitFilter, ObjectHandle, ObjectMotion, PhysicsWorld, SimpleShape, WorldError, WorldOptions,
-};
+use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario, SpmSpec};
+use crate::world::{ColliderTag, HitFilter, PhysicsWorld, WorldError, WorldOptions};
 
 /// Why the simulation could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -60,9 +55,16 @@ fn model_joint_moves(model: &RobotModel, j: usize) -> bool {
 
 pub use crate::robot::ShapeKind;
 
+mod delivery;
+mod faults;
 mod head;
 mod noise;
+mod sources;
 mod views;
+
+use delivery::Delivery;
+use faults::{Faults, Gate};
+use sources::{SourceState, shape_of, source_motion, source_pose};
 
 /// Head targets closer than this to the current ones are left alone (0.5 deg).
 const HEAD_DEADBAND_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
@@ -89,16 +91,6 @@ struct ScriptedJoint {
     points: Vec<crate::scenario::JointPoint>,
 }
 
-struct SourceState {
-    spec: SourceSpec,
-    object: Option<ObjectHandle>,
-    position: Vector3<f64>,
-    velocity: Vector3<f64>,
-    /// Bounding radius, for proximity and line-of-sight checks.
-    radius_m: f64,
-    tag: u64,
-}
-
 struct SpmState {
     spec: SpmSpec,
     rng: StdRng,
@@ -110,10 +102,8 @@ struct SpmState {
     latency_secs: f64,
     age_limit_secs: f64,
     one_d: bool,
-    /// Faults draw from their own stream, so that adding one leaves the working reports alone.
-    fault_rng: StdRng,
-    /// The last report, which a stuck sensor repeats.
-    last_report: Option<EventInput>,
+    /// Its injected faults, around what it senses.
+    faults: Faults,
     /// A proprioceptive module's state at its last sample (moving, closed, loaded), `None`
     /// before the first.
     active: Option<bool>,
@@ -122,39 +112,14 @@ struct SpmState {
     in_view_since: Vec<Option<f64>>,
 }
 
-/// An input waiting out its latency.
-struct Pending {
-    release: f64,
-    seq: u64,
-    input: EventInput,
-}
-
-impl PartialEq for Pending {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Pending {}
-impl PartialOrd for Pending {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Pending {
-    // Reversed: the earliest release on top of the max-heap; ties in posting order.
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.release.total_cmp(&self.release).then(other.seq.cmp(&self.seq))
-    }
-}
-
 /// The world, the robot and the SPMs of one run.
 pub struct Simulation {
     world: PhysicsWorld,
     robot: Option<SimRobot>,
     sources: Vec<SourceState>,
     spms: Vec<SpmState>,
-    pending: BinaryHeap<Pending>,
-    seq: u64,
+    /// Reports waiting out their latency.
+    delivery: Delivery,
     head: crate::scenario::HeadSpec,
     gaze: crate::scenario::GazeSpec,
     gaze_spms: Vec<usize>,
@@ -187,77 +152,6 @@ pub(crate) fn iso_from(offset: &[f64; 3], rpy_deg: &[f64; 3]) -> Isometry3<f64> 
         Translation3::new(offset[0], offset[1], offset[2]),
         UnitQuaternion::from_euler_angles(rpy_deg[0].to_radians(), rpy_deg[1].to_radians(), rpy_deg[2].to_radians()),
     )
-}
-
-fn shape_of(spec: &ShapeSpec) -> (SimpleShape, f64) {
-    match *spec {
-        ShapeSpec::Sphere { radius } => (SimpleShape::Sphere { radius_m: radius }, radius),
-        ShapeSpec::Box { size } => (
-            SimpleShape::Box { half_extents_m: Vector3::new(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0) },
-            Vector3::new(size[0], size[1], size[2]).norm() / 2.0,
-        ),
-        ShapeSpec::Cylinder { radius, height } => {
-            (SimpleShape::Cylinder { radius_m: radius, half_length_m: height / 2.0 }, radius.hypot(height / 2.0))
-        }
-    }
-}
-
-/// Where a source is at time `t` (path, then wave).
-fn source_position(spec: &SourceSpec, t: f64) -> Vector3<f64> {
-    let mut p = Vector3::from(spec.position);
-    if let (Some(first), Some(last)) = (spec.path.first(), spec.path.last()) {
-        p = if t <= first.at {
-            Vector3::from(first.position)
-        } else if t >= last.at {
-            Vector3::from(last.position)
-        } else {
-            let i = spec.path.partition_point(|w| w.at <= t).max(1);
-            let (a, b) = (&spec.path[i - 1], &spec.path[i]);
-            let u = if b.at > a.at { (t - a.at) / (b.at - a.at) } else { 1.0 };
-            Vector3::from(a.position) * (1.0 - u) + Vector3::from(b.position) * u
-        };
-    }
-    if let Some(wave) = &spec.wave {
-        let phase = (t / wave.period * std::f64::consts::TAU).sin();
-        p += Vector3::from(wave.amplitude) * phase;
-    }
-    p
-}
-
-/// How a source's object moves in the world: a solid source is a kinematic body that takes
-/// part in contacts (it pushes the robot's links in dynamic mode); the others are passive
-/// colliders that only the sensors' scene queries see, so a crowd costs no contact pairs
-/// and no solver work.
-fn source_motion(spec: &SourceSpec) -> ObjectMotion {
-    if spec.solid { ObjectMotion::Kinematic } else { ObjectMotion::Passive }
-}
-
-/// Where a source is and how it is turned at time `t`: its position, then its hinge.
-fn source_pose(spec: &SourceSpec, t: f64) -> Isometry3<f64> {
-    let p = source_position(spec, t);
-    let mut pose = Isometry3::translation(p.x, p.y, p.z);
-    if let Some(hinge) = &spec.hinge
-        && let (Some(first), Some(last)) = (hinge.angles.first(), hinge.angles.last())
-    {
-        let angle = if t <= first.at {
-            first.angle
-        } else if t >= last.at {
-            last.angle
-        } else {
-            let i = hinge.angles.partition_point(|a| a.at <= t).max(1);
-            let (a, b) = (&hinge.angles[i - 1], &hinge.angles[i]);
-            let u = if b.at > a.at { (t - a.at) / (b.at - a.at) } else { 1.0 };
-            a.angle * (1.0 - u) + b.angle * u
-        };
-        let axis = nalgebra::Unit::new_normalize(Vector3::from(hinge.axis));
-        let origin = Vector3::from(hinge.origin);
-        let turn = UnitQuaternion::from_axis_angle(&axis, angle.to_radians());
-        // About the hinge line: to the origin, turn, back.
-        pose = Isometry3::from_parts(Translation3::from(origin), turn)
-            * Isometry3::translation(-origin.x, -origin.y, -origin.z)
-            * pose;
-    }
-    pose
 }
 
 fn quantise(x_deg: f64, resolution_deg: f64) -> f64 {
@@ -370,8 +264,10 @@ impl Simulation {
                 let (resolution, latency, age_limit) = s.detects.defaults();
                 spms.push(SpmState {
                     rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
-                    fault_rng: StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
-                    last_report: None,
+                    faults: Faults::new(
+                        s.faults.clone(),
+                        StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
+                    ),
                     active: None,
                     in_view_since: Vec::new(),
                     next_sample: 0.0,
@@ -398,8 +294,7 @@ impl Simulation {
             robot,
             sources,
             spms,
-            pending: BinaryHeap::new(),
-            seq: 0,
+            delivery: Delivery::default(),
             head,
             gaze,
             gaze_spms,
@@ -598,17 +493,20 @@ impl Simulation {
     }
 
     fn sample(&mut self, i: usize, t: f64) {
-        let faults = &self.spms[i].spec.faults;
-        if faults.dropout.iter().any(|iv| iv.contains(t)) {
-            // A dead sensor sees nothing: a target is acquired afresh after it.
-            self.spms[i].in_view_since.clear();
-            return;
-        }
-        if faults.stuck.iter().any(|iv| iv.contains(t)) {
-            if let Some(input) = self.spms[i].last_report.clone() {
-                self.enqueue(t + self.spms[i].latency_secs, input);
+        match self.spms[i].faults.gate(t) {
+            Gate::Working => {}
+            Gate::Dropped => {
+                // A dead sensor sees nothing: a target is acquired afresh after it.
+                self.spms[i].in_view_since.clear();
+                return;
             }
-            return;
+            Gate::Stuck => {
+                if let Some(input) = self.spms[i].faults.last_report().cloned() {
+                    let release = t + self.spms[i].latency_secs;
+                    self.delivery.push(release, input);
+                }
+                return;
+            }
         }
         let Some(pose) = self.sensor_pose(i) else { return };
         if self.spms[i].spec.detects.is_proprioceptive() {
@@ -676,7 +574,9 @@ impl Simulation {
                 detections.push(((world_from_sensor * Point3::from(in_sensor)).coords, None));
             }
         }
-        Self::storm(&mut self.spms[i], t, &world_from_sensor, &mut detections);
+        let spm = &mut self.spms[i];
+        let storm = spm.faults.storm(t, spm.spec.rate, spm.spec.fov, spm.spec.range, &world_from_sensor);
+        detections.extend(storm.into_iter().map(|p| (p, None)));
         for (position, source) in detections {
             let input = self.measure(i, t, &pose, &position, source);
             self.report(i, t, input);
@@ -689,15 +589,10 @@ impl Simulation {
         let spm = &mut self.spms[i];
         let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
         let mut release = t + (spm.latency_secs + jitter).max(0.0);
-        spm.last_report = Some(input.clone());
-        for input in Self::corrupt(spm, &mut release, input) {
-            self.enqueue(release, input);
+        spm.faults.remember(&input);
+        for input in spm.faults.corrupt(&mut release, input) {
+            self.delivery.push(release, input);
         }
-    }
-
-    fn enqueue(&mut self, release: f64, input: EventInput) {
-        self.seq += 1;
-        self.pending.push(Pending { release, seq: self.seq, input });
     }
 
     /// A module that reads the robot's own joints (grasp: the arm stopping, the hand closing
@@ -782,57 +677,6 @@ impl Simulation {
         self.report(i, t, input);
     }
 
-    /// False alarms of a storm fault in progress: directions in the field of view.
-    fn storm(
-        spm: &mut SpmState,
-        t: f64,
-        world_from_sensor: &Isometry3<f64>,
-        detections: &mut Vec<(Vector3<f64>, Option<usize>)>,
-    ) {
-        let rate: f64 = spm.spec.faults.storm.iter().filter(|s| s.from <= t && t < s.to).map(|s| s.rate).sum();
-        let Ok(poisson) = Poisson::new(rate / spm.spec.rate) else { return };
-        let count = poisson.sample(&mut spm.fault_rng) as u64;
-        let half = (spm.spec.fov / 2.0).min(180.0);
-        for _ in 0..count.min(100_000) {
-            let az = spm.fault_rng.random_range(-half..=half);
-            let el = spm.fault_rng.random_range(-half.min(90.0)..=half.min(90.0));
-            let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
-            detections.push(((world_from_sensor * Point3::from(in_sensor)).coords, None));
-        }
-    }
-
-    /// What a faulty SPM makes of a report: non-finite directions, detection times in the
-    /// future, late delivery (out of order), duplicates. Returns the copies to post.
-    fn corrupt(spm: &mut SpmState, release: &mut f64, mut input: EventInput) -> Vec<EventInput> {
-        let f = &spm.spec.faults;
-        if !f.any() {
-            return vec![input];
-        }
-        let rng = &mut spm.fault_rng;
-        if f.non_finite > 0.0 && rng.random_bool(f.non_finite) {
-            let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..3)];
-            if input.el_deg.is_some() && rng.random_bool(0.5) {
-                input.el_deg = Some(bad);
-            } else {
-                input.az_deg = bad;
-            }
-        }
-        if f.future > 0.0 && rng.random_bool(f.future) {
-            input.latency_secs = -rng.random_range(0.01..5.0);
-        }
-        if f.disorder > 0.0
-            && let Ok(n) = Normal::new(0.0, f.disorder)
-        {
-            // Delivered late but stamped with when it was sensed: detection times out of order.
-            let extra = n.sample(rng).abs();
-            *release += extra;
-            if input.latency_secs >= 0.0 {
-                input.latency_secs += extra;
-            }
-        }
-        if f.duplicate > 0.0 && rng.random_bool(f.duplicate) { vec![input.clone(), input] } else { vec![input] }
-    }
-
     fn detectable(&self, i: usize, source: &SourceState, t: f64) -> bool {
         match self.spms[i].spec.detects {
             Detects::Motion => source.velocity.norm() > MOTION_SPEED_M_PER_S,
@@ -912,14 +756,11 @@ impl Simulation {
     /// Release time of the next input waiting out its latency.
     #[must_use]
     pub fn next_release(&self) -> Option<f64> {
-        self.pending.peek().map(|p| p.release)
+        self.delivery.next_release()
     }
 
     /// The next input whose latency has passed by `t`.
     pub fn pop_release(&mut self, t: f64) -> Option<(f64, EventInput)> {
-        if self.pending.peek().is_some_and(|p| p.release <= t) {
-            return self.pending.pop().map(|p| (p.release, p.input));
-        }
-        None
+        self.delivery.pop_until(t)
     }
 }
