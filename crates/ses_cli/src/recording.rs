@@ -130,10 +130,10 @@ impl Recording {
             // A link the URDF draws with nothing is drawn by its collision shapes.
             let drawn: Vec<bool> = per_link.iter().map(|&n| n > 0).collect();
             let names = sim.link_names().iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
-            for (name, kind, link, link_from_drawn) in sim.robot_shapes() {
-                let Some(index) = names.iter().position(|n| *n == link) else { continue };
-                let shape = link_shape(kind);
-                let shape_index = name.rsplit('#').next().and_then(|i| i.parse().ok()).unwrap_or(0);
+            for drawn_shape in sim.robot_shapes() {
+                let Some(index) = names.iter().position(|n| *n == drawn_shape.link) else { continue };
+                let shape = link_shape(drawn_shape.shape);
+                let (shape_index, link_from_drawn) = (drawn_shape.index, drawn_shape.link_from_drawn);
                 if self.collision {
                     self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
                 }
@@ -152,8 +152,10 @@ impl Recording {
         if let Some((link, link_from_ses)) = sim.ses_frame_mount() {
             self.recorder.log_ses_frame(link, &link_from_ses).map_err(err)?;
         }
-        for (name, link, link_from_sensor, fov, range) in sim.sensor_mounts() {
-            self.recorder.log_sensor_mount(&name, link, &link_from_sensor, fov, range.min(2.0)).map_err(err)?;
+        for m in sim.sensor_mounts() {
+            self.recorder
+                .log_sensor_mount(&m.name, m.link, &m.link_from_sensor, m.fov_deg, m.range_m.min(2.0))
+                .map_err(err)?;
         }
         // The world view framed on the robot and the sources around it, with the SES origin.
         let mut points: Vec<nalgebra::Vector3<f64>> =

@@ -62,6 +62,8 @@ mod noise;
 mod sources;
 mod views;
 
+pub use views::{RobotShape, SensorMount};
+
 use delivery::Delivery;
 use faults::{Faults, Gate};
 use sources::{SourceState, shape_of, source_motion, source_pose};

@@ -5,6 +5,34 @@ use nalgebra::{Isometry3, Point3, Vector3};
 
 use super::{ShapeKind, Simulation};
 
+/// One collision shape of a robot link, to draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotShape {
+    /// The link's name.
+    pub link: String,
+    /// Which of the link's collision shapes (0, 1, ...).
+    pub index: usize,
+    /// The shape. Cylinders and capsules lie along the z axis of `link_from_drawn`.
+    pub shape: ShapeKind,
+    /// The shape's frame in the link's.
+    pub link_from_drawn: Isometry3<f64>,
+}
+
+/// Where an SPM is mounted on the robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorMount {
+    /// The SPM's name.
+    pub name: String,
+    /// The index of its link, in the robot model's order.
+    pub link: usize,
+    /// The sensor's frame in the link's.
+    pub link_from_sensor: Isometry3<f64>,
+    /// Its full field-of-view angle, degrees.
+    pub fov_deg: f64,
+    /// Its range, metres.
+    pub range_m: f64,
+}
+
 impl Simulation {
     /// How far, in degrees, each head's camera points from a point in the SES frame with the
     /// joints where they are now (for tests and tuning): one figure per head chain.
@@ -30,11 +58,9 @@ impl Simulation {
         self.robot.as_ref()?.joint_position(joint).ok().map(f64::to_degrees)
     }
 
-    /// Drawable shapes of the robot's links: `(name, shape, link, link_from_drawn)`, one
-    /// entry per collision shape, named `link#i`. Cylinders and capsules are drawn along the
-    /// z axis of `link_from_drawn`.
+    /// Drawable shapes of the robot's links, one per collision shape.
     #[must_use]
-    pub fn robot_shapes(&self) -> Vec<(String, ShapeKind, String, Isometry3<f64>)> {
+    pub fn robot_shapes(&self) -> Vec<RobotShape> {
         let Some(robot) = &self.robot else { return Vec::new() };
         // Rapier's cylinders and capsules lie along y; the drawing's along z.
         let z_along_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
@@ -63,7 +89,7 @@ impl Simulation {
                 } else {
                     continue;
                 };
-                out.push((format!("{}#{i}", link.name), kind, link.name.clone(), drawn));
+                out.push(RobotShape { link: link.name.clone(), index: i, shape: kind, link_from_drawn: drawn });
             }
         }
         out
@@ -143,16 +169,21 @@ impl Simulation {
         Some((link, self.link_from_ses))
     }
 
-    /// Every SPM's mount: its name, the index of its link (model order), its frame in the
-    /// link, its full field-of-view angle (deg) and range (m).
+    /// Every SPM's mount on the robot.
     #[must_use]
-    pub fn sensor_mounts(&self) -> Vec<(String, usize, Isometry3<f64>, f64, f64)> {
+    pub fn sensor_mounts(&self) -> Vec<SensorMount> {
         let Some(robot) = &self.robot else { return Vec::new() };
         self.spms
             .iter()
             .filter_map(|s| {
                 let link = robot.model().link_index(&s.spec.link).ok()?;
-                Some((s.spec.name.clone(), link, s.link_from_sensor, s.spec.fov, s.spec.range))
+                Some(SensorMount {
+                    name: s.spec.name.clone(),
+                    link,
+                    link_from_sensor: s.link_from_sensor,
+                    fov_deg: s.spec.fov,
+                    range_m: s.spec.range,
+                })
             })
             .collect()
     }
@@ -163,14 +194,11 @@ impl Simulation {
         self.robot.as_ref().map_or_else(Vec::new, |r| r.model().links().iter().map(|l| l.name.as_str()).collect())
     }
 
-    /// Current pose, full field-of-view angle (deg) and range (m) of every SPM.
+    /// Every SPM's sensor frame in the SES frame now, by name.
     #[must_use]
-    pub fn sensor_poses(&self) -> Vec<(String, Isometry3<f64>, f64, f64)> {
+    pub fn sensor_poses(&self) -> Vec<(&str, Isometry3<f64>)> {
         (0..self.spms.len())
-            .filter_map(|i| {
-                let spm = &self.spms[i].spec;
-                self.sensor_pose(i).map(|p| (spm.name.clone(), p.ses, spm.fov, spm.range))
-            })
+            .filter_map(|i| self.sensor_pose(i).map(|p| (self.spms[i].spec.name.as_str(), p.ses)))
             .collect()
     }
 
