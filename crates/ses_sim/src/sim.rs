@@ -4,16 +4,15 @@
 //! attention drives.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
-use rand_distr::{Distribution, Normal, Poisson};
-use rapier3d::geometry::ColliderHandle;
+use rand_distr::{Distribution, Normal};
 use ses_core::EventInput;
-use ses_dome::{az_el_from_unit, unit_from_az_el};
+use ses_dome::unit_from_az_el;
 
 use crate::robot::{JointKind, RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
-use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario, SpmSpec};
-use crate::world::{ColliderTag, HitFilter, PhysicsWorld, WorldError, WorldOptions};
+use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario};
+use crate::world::{PhysicsWorld, WorldError, WorldOptions};
 
 /// Why the simulation could not be set up.
 #[derive(Debug, thiserror::Error)]
@@ -60,6 +59,7 @@ mod faults;
 mod head;
 mod noise;
 mod sources;
+mod spm;
 mod views;
 
 pub use views::{RobotShape, SensorMount};
@@ -67,6 +67,7 @@ pub use views::{RobotShape, SensorMount};
 use delivery::Delivery;
 use faults::{Faults, Gate};
 use sources::{SourceState, shape_of, source_motion, source_pose};
+use spm::{Scene, Sensing, SpmCore};
 
 /// Head targets closer than this to the current ones are left alone (0.5 deg).
 const HEAD_DEADBAND_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
@@ -84,34 +85,29 @@ struct SensorPose {
     ses: Isometry3<f64>,
 }
 
-/// Speed above which a source counts as moving for motion detection, m/s.
-const MOTION_SPEED_M_PER_S: f64 = 0.02;
-
 /// A joint script with its joint resolved to an index of the robot's model.
 struct ScriptedJoint {
     joint: usize,
     points: Vec<crate::scenario::JointPoint>,
 }
 
+/// Queues a report of an SPM sensed at `t`: released after its latency and jitter,
+/// remembered for a stuck fault, and passed through its other faults.
+fn report(core: &mut SpmCore, faults: &mut Faults, delivery: &mut Delivery, t: f64, input: EventInput) {
+    let jitter = Normal::new(0.0, core.spec.jitter).map_or(0.0, |n| n.sample(&mut core.rng));
+    let mut release = t + (core.latency_secs + jitter).max(0.0);
+    faults.remember(&input);
+    for input in faults.corrupt(&mut release, input) {
+        delivery.push(release, input);
+    }
+}
+
+/// An SPM: what it has, what it senses, and its faults around both.
 struct SpmState {
-    spec: SpmSpec,
-    rng: StdRng,
-    next_sample: f64,
-    link_from_sensor: Isometry3<f64>,
-    exclude: Vec<ColliderHandle>,
-    resolution_deg: f64,
-    noise: noise::ErrorModel,
-    latency_secs: f64,
-    age_limit_secs: f64,
-    one_d: bool,
+    core: SpmCore,
     /// Its injected faults, around what it senses.
     faults: Faults,
-    /// A proprioceptive module's state at its last sample (moving, closed, loaded), `None`
-    /// before the first.
-    active: Option<bool>,
-    /// By source index, since when the source has been detectable without a break (kept
-    /// only for an SPM with an `acquire` time).
-    in_view_since: Vec<Option<f64>>,
+    sensing: Box<dyn Sensing>,
 }
 
 /// The world, the robot and the SPMs of one run.
@@ -265,22 +261,23 @@ impl Simulation {
                 }
                 let (resolution, latency, age_limit) = s.detects.defaults();
                 spms.push(SpmState {
-                    rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
+                    core: SpmCore {
+                        rng: StdRng::seed_from_u64(stream_seed(seed, &s.name)),
+                        next_sample: 0.0,
+                        link_from_sensor: iso_from(&s.offset, &s.rpy),
+                        exclude,
+                        resolution_deg: s.resolution.unwrap_or(resolution),
+                        noise: noise::ErrorModel::new(&s.noise, s.detects, seed, &s.name),
+                        latency_secs: s.latency.unwrap_or(latency),
+                        age_limit_secs: s.age_limit.unwrap_or(age_limit),
+                        one_d: s.one_d.unwrap_or(s.detects == Detects::Sound),
+                        spec: s.clone(),
+                    },
                     faults: Faults::new(
                         s.faults.clone(),
                         StdRng::seed_from_u64(stream_seed(seed, &format!("{}/faults", s.name))),
                     ),
-                    active: None,
-                    in_view_since: Vec::new(),
-                    next_sample: 0.0,
-                    link_from_sensor: iso_from(&s.offset, &s.rpy),
-                    exclude,
-                    resolution_deg: s.resolution.unwrap_or(resolution),
-                    noise: noise::ErrorModel::new(&s.noise, s.detects, seed, &s.name),
-                    latency_secs: s.latency.unwrap_or(latency),
-                    age_limit_secs: s.age_limit.unwrap_or(age_limit),
-                    one_d: s.one_d.unwrap_or(s.detects == Detects::Sound),
-                    spec: s.clone(),
+                    sensing: spm::sensing_for(s.detects),
                 });
             }
             head = spec.head.clone();
@@ -290,7 +287,7 @@ impl Simulation {
             robot = Some(sim_robot);
         }
         world.refresh_queries();
-        let gaze_spms = spms.iter().enumerate().filter(|(_, s)| s.spec.needs_gaze).map(|(i, _)| i).collect();
+        let gaze_spms = spms.iter().enumerate().filter(|(_, s)| s.core.spec.needs_gaze).map(|(i, _)| i).collect();
         Ok(Self {
             world,
             robot,
@@ -392,16 +389,16 @@ impl Simulation {
         self.time_secs = t;
         let sensing = std::time::Instant::now();
         for i in 0..self.spms.len() {
-            if self.spms[i].next_sample <= t {
-                let period = 1.0 / self.spms[i].spec.rate;
-                while self.spms[i].next_sample <= t {
-                    self.spms[i].next_sample += period;
+            if self.spms[i].core.next_sample <= t {
+                let period = 1.0 / self.spms[i].core.spec.rate;
+                while self.spms[i].core.next_sample <= t {
+                    self.spms[i].core.next_sample += period;
                 }
                 if self.holds_gaze(i, t) {
                     self.sample(i, t);
                 } else {
                     // Without the head it sees nothing: a target is acquired afresh.
-                    self.spms[i].in_view_since.clear();
+                    self.spms[i].sensing.reset();
                 }
             }
         }
@@ -432,8 +429,11 @@ impl Simulation {
         }
         self.recoveries += 1;
         for spm in &mut self.spms {
-            spm.exclude =
-                self.robot.as_ref().and_then(|r| r.rigidly_attached_colliders(&spm.spec.link).ok()).unwrap_or_default();
+            spm.core.exclude = self
+                .robot
+                .as_ref()
+                .and_then(|r| r.rigidly_attached_colliders(&spm.core.spec.link).ok())
+                .unwrap_or_default();
         }
         self.world.refresh_queries();
     }
@@ -461,7 +461,7 @@ impl Simulation {
     /// Whether SPM `i` may detect now: SPMs that need the gaze take turns holding the head,
     /// with a hand-over gap between holders.
     fn holds_gaze(&self, i: usize, t: f64) -> bool {
-        if !self.spms[i].spec.needs_gaze {
+        if !self.spms[i].core.spec.needs_gaze {
             return true;
         }
         let n = self.gaze_spms.len();
@@ -489,7 +489,7 @@ impl Simulation {
     fn sensor_pose(&self, i: usize) -> Option<SensorPose> {
         let robot = self.robot.as_ref()?;
         let spm = &self.spms[i];
-        let world_from_sensor = robot.frame_pose_in_world(&spm.spec.link, &spm.link_from_sensor).ok()?;
+        let world_from_sensor = robot.frame_pose_in_world(&spm.core.spec.link, &spm.core.link_from_sensor).ok()?;
         let ses_from_world = self.world_from_ses().inverse();
         Some(SensorPose { world: world_from_sensor, ses: ses_from_world * world_from_sensor })
     }
@@ -499,260 +499,28 @@ impl Simulation {
             Gate::Working => {}
             Gate::Dropped => {
                 // A dead sensor sees nothing: a target is acquired afresh after it.
-                self.spms[i].in_view_since.clear();
+                self.spms[i].sensing.reset();
                 return;
             }
             Gate::Stuck => {
                 if let Some(input) = self.spms[i].faults.last_report().cloned() {
-                    let release = t + self.spms[i].latency_secs;
+                    let release = t + self.spms[i].core.latency_secs;
                     self.delivery.push(release, input);
                 }
                 return;
             }
         }
         let Some(pose) = self.sensor_pose(i) else { return };
-        if self.spms[i].spec.detects.is_proprioceptive() {
-            self.sample_proprioceptive(i, t, &pose);
-            return;
-        }
-        // Geometry in the world's frame, where the sources and the colliders are.
-        let world_from_sensor = pose.world;
-        let sensor_origin = Point3::from(world_from_sensor.translation.vector);
-        let axis = world_from_sensor.rotation * Vector3::x();
-        let mut detections: Vec<(Vector3<f64>, Option<usize>)> = Vec::new();
-        let mut seen = Vec::new();
-        for (s, source) in self.sources.iter().enumerate() {
-            if source.object.is_none() || !self.detectable(i, source, t) {
-                continue;
-            }
-            let offset = source.position - sensor_origin.coords;
-            let distance = offset.norm();
-            let spec = &self.spms[i].spec;
-            let surface_distance = (distance - source.radius_m).max(0.0);
-            let in_range = match spec.detects {
-                Detects::Touch => surface_distance <= 0.01,
-                _ => surface_distance <= spec.range,
-            };
-            if !in_range || distance <= 1e-9 {
-                continue;
-            }
-            let cos_half = (spec.fov / 2.0).to_radians().cos();
-            if spec.fov < 360.0 && offset.dot(&axis) < cos_half * distance {
-                continue;
-            }
-            // Sound goes round obstacles; light does not.
-            if spec.detects != Detects::Sound && !self.line_of_sight(i, &sensor_origin, &offset, source) {
-                continue;
-            }
-            if self.spms[i].spec.acquire > 0.0 {
-                seen.push(s);
-            }
-            detections.push((source.position, Some(s)));
-        }
-        let spm = &mut self.spms[i];
-        if spm.spec.acquire > 0.0 {
-            // A target is reported once it has stayed in view for `acquire` seconds.
-            let since = &mut spm.in_view_since;
-            since.resize(self.sources.len(), None);
-            // `seen` is in source order: one pass, not a search per source.
-            let mut in_view = seen.iter().copied().peekable();
-            for (k, slot) in since.iter_mut().enumerate() {
-                *slot = if in_view.next_if_eq(&k).is_some() { Some(slot.unwrap_or(t)) } else { None };
-            }
-            let acquire = spm.spec.acquire;
-            detections.retain(|d| d.1.is_some_and(|k| since[k].is_some_and(|from| t - from >= acquire - 1e-9)));
-        }
-        detections.retain(|_| spm.rng.random_bool(spm.spec.detection_probability));
-        if spm.spec.false_alarm_rate > 0.0
-            && let Ok(poisson) = Poisson::new(spm.spec.false_alarm_rate / spm.spec.rate)
-        {
-            let count = poisson.sample(&mut spm.rng) as u64;
-            for _ in 0..count.min(10_000) {
-                // A direction inside the field of view, at a nominal range.
-                let half = (spm.spec.fov / 2.0).min(180.0);
-                let az = spm.rng.random_range(-half..=half);
-                let el = spm.rng.random_range(-half.min(90.0)..=half.min(90.0));
-                let in_sensor = unit_from_az_el(az, el) * spm.spec.range.min(3.0);
-                detections.push(((world_from_sensor * Point3::from(in_sensor)).coords, None));
-            }
-        }
-        let spm = &mut self.spms[i];
-        let storm = spm.faults.storm(t, spm.spec.rate, spm.spec.fov, spm.spec.range, &world_from_sensor);
-        detections.extend(storm.into_iter().map(|p| (p, None)));
-        for (position, source) in detections {
-            let input = self.measure(i, t, &pose, &position, source);
-            self.report(i, t, input);
-        }
-    }
-
-    /// Queues a report of SPM `i` sensed at `t`: released after its latency and jitter,
-    /// remembered for a stuck fault, and passed through its other faults.
-    fn report(&mut self, i: usize, t: f64, input: EventInput) {
-        let spm = &mut self.spms[i];
-        let jitter = Normal::new(0.0, spm.spec.jitter).map_or(0.0, |n| n.sample(&mut spm.rng));
-        let mut release = t + (spm.latency_secs + jitter).max(0.0);
-        spm.faults.remember(&input);
-        for input in spm.faults.corrupt(&mut release, input) {
-            self.delivery.push(release, input);
-        }
-    }
-
-    /// A module that reads the robot's own joints (grasp: the arm stopping, the hand closing
-    /// or opening; arm force): an event at its mount when its state changes. The source is
-    /// the one nearest the mount within 0.3 m (what the hand is grasping), if any.
-    fn sample_proprioceptive(&mut self, i: usize, t: f64, pose: &SensorPose) {
-        let Some(robot) = &self.robot else { return };
-        let spec = &self.spms[i].spec;
-        let threshold = spec.threshold.unwrap_or_else(|| spec.detects.default_threshold());
-        let joints = spec.joints.iter().filter_map(|j| robot.model().joint_index(j).ok());
-        let (now, fires_on) = match spec.detects {
-            Detects::ArmStopped => {
-                let fastest = joints.map(|j| robot.joint_velocities()[j].abs()).fold(0.0, f64::max);
-                // Fires when the arm stops: moving -> still.
-                (fastest > threshold, Some(false))
-            }
-            Detects::Gripper => {
-                let (sum, n) = joints.fold((0.0, 0usize), |(sum, n), j| {
-                    let info = &robot.model().joints()[j];
-                    let span = info.upper - info.lower;
-                    let share = if span > 0.0 { (robot.joint_positions()[j] - info.lower) / span } else { 0.0 };
-                    (sum + share, n + 1)
-                });
-                // Fires on closing and on opening.
-                (n > 0 && sum / n as f64 >= threshold, None)
-            }
-            Detects::Force => {
-                let names = spec.joints.iter();
-                let largest = names
-                    .filter_map(|j| robot.joint_effort_estimate(j).ok().flatten())
-                    .map(f64::abs)
-                    .fold(0.0, f64::max);
-                // Hysteresis: loaded above the threshold, unloaded only below half of it, so
-                // the swing of a moving arm's effort around the threshold is one event.
-                let was_loaded = self.spms[i].active.unwrap_or(false);
-                let loaded = if was_loaded { largest > threshold / 2.0 } else { largest > threshold };
-                (loaded, Some(true))
-            }
-            _ => return,
+        let Self { spms, sources, world, robot, delivery, .. } = self;
+        let Some(robot) = robot.as_ref() else { return };
+        let SpmState { core, faults, sensing } = &mut spms[i];
+        let storm = if sensing.has_field_of_view() {
+            faults.storm(t, core.spec.rate, core.spec.fov, core.spec.range, &pose.world)
+        } else {
+            Vec::new()
         };
-        let before = self.spms[i].active.replace(now);
-        let changed = before.is_some_and(|b| b != now);
-        if !changed || fires_on.is_some_and(|f| f != now) {
-            return;
-        }
-        let mount = pose.ses.translation.vector;
-        let mount_in_world = pose.world.translation.vector;
-        let source = self
-            .sources
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.object.is_some())
-            .map(|(k, s)| (k, ((s.position - mount_in_world).norm() - s.radius_m).max(0.0)))
-            .filter(|&(_, d)| d <= 0.3)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(k, _)| k);
-        let spm = &mut self.spms[i];
-        let (az, el) = az_el_from_unit(&mount);
-        // The event is located at the mount, not at the source: no per-source bias.
-        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, None, t);
-        let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
-        let el = quantise(el + el_noise, spm.resolution_deg).clamp(-90.0, 90.0);
-        let mut input = EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az, Some(el));
-        let word = match spm.spec.detects {
-            Detects::ArmStopped => "arm_stopped",
-            Detects::Gripper if now => "closed",
-            Detects::Gripper => "opened",
-            _ => "force",
-        };
-        input.identifier = Some(word.to_owned());
-        input.tags = spm.spec.tags.clone();
-        input.tags.extend(["grasp".to_owned(), word.to_owned()]);
-        input.range_m = Some(mount.norm());
-        input.latency_secs = spm.latency_secs;
-        input.age_limit_secs = spm.age_limit_secs;
-        if let Some(k) = source {
-            let src = &self.sources[k].spec;
-            input.tags.extend(src.tags.iter().cloned());
-            input.source = Some(src.name.clone());
-        }
-        input.attributes.insert("t_sampled".into(), format!("{t}"));
-        self.report(i, t, input);
-    }
-
-    fn detectable(&self, i: usize, source: &SourceState, t: f64) -> bool {
-        match self.spms[i].spec.detects {
-            Detects::Motion => source.velocity.norm() > MOTION_SPEED_M_PER_S,
-            Detects::Sound => source.spec.sound.iter().any(|iv| iv.contains(t)),
-            Detects::Face => source.spec.face.is_some(),
-            Detects::Colour => source.spec.colour.is_some(),
-            Detects::Object => source.spec.kind != "occluder",
-            Detects::Proximity | Detects::Touch => true,
-            Detects::ArmStopped | Detects::Gripper | Detects::Force => false,
-        }
-    }
-
-    /// Whether the first thing a ray from the sensor toward the source hits is the source.
-    fn line_of_sight(&self, i: usize, origin: &Point3<f64>, offset: &Vector3<f64>, source: &SourceState) -> bool {
-        let filter = HitFilter::excluding(&self.spms[i].exclude);
-        match self.world.cast_ray(origin, offset, offset.norm() + source.radius_m, &filter) {
-            Some(hit) => matches!(hit.tag, Some(ColliderTag::Object(tag)) if tag == source.tag),
-            None => true,
-        }
-    }
-
-    /// What the SPM reports of a point (in the world): the direction in its own frame with
-    /// bias, noise and quantisation, brought into the SES frame with the sensor's pose at
-    /// detection time and the range (spec 7, known range).
-    fn measure(
-        &mut self,
-        i: usize,
-        t: f64,
-        pose: &SensorPose,
-        position: &Vector3<f64>,
-        source: Option<usize>,
-    ) -> EventInput {
-        let ses_from_sensor = &pose.ses;
-        let in_sensor = pose.world.inverse() * Point3::from(*position);
-        let range = in_sensor.coords.norm();
-        let (az, el) = az_el_from_unit(&in_sensor.coords);
-        let spm = &mut self.spms[i];
-        let named = source.map(|k| (k, self.sources[k].spec.name.as_str()));
-        let (az_noise, el_noise) = spm.noise.sample(&mut spm.rng, named, t);
-        let az = quantise(az + spm.spec.bias + az_noise, spm.resolution_deg);
-        let el = quantise((el + el_noise).clamp(-90.0, 90.0), spm.resolution_deg).clamp(-90.0, 90.0);
-        let measured = ses_core::frames::known_range(ses_from_sensor, &Point3::from(unit_from_az_el(az, el) * range));
-        let (az_ses, el_ses) = az_el_from_unit(&measured.coords);
-        // The range of the point the event stands for, from the SES frame's origin (as its
-        // direction is), not from the sensor.
-        let range = measured.coords.norm();
-        let mut tags = spm.spec.tags.clone();
-        let mut identifier = None;
-        let mut source_name = None;
-        if let Some(s) = source {
-            let src = &self.sources[s].spec;
-            tags.extend(src.tags.iter().cloned());
-            tags.push(src.kind.clone());
-            identifier = match spm.spec.detects {
-                Detects::Face => src.face.clone(),
-                Detects::Colour => src.colour.clone(),
-                Detects::Object => Some(src.kind.clone()),
-                _ => None,
-            };
-            source_name = Some(src.name.clone());
-        }
-        if spm.spec.detects == Detects::Face {
-            tags.push("face".into());
-        }
-        let mut input =
-            EventInput::new(spm.spec.name.clone(), spm.spec.sensor.clone(), az_ses, (!spm.one_d).then_some(el_ses));
-        input.identifier = identifier;
-        input.tags = tags;
-        input.range_m = Some(range);
-        input.latency_secs = spm.latency_secs;
-        input.age_limit_secs = spm.age_limit_secs;
-        input.source = source_name;
-        input.attributes.insert("t_sampled".into(), format!("{t}"));
-        input
+        let scene = Scene { sources, world, robot };
+        sensing.sense(core, &scene, t, &pose, storm, &mut |core, input| report(core, faults, delivery, t, input));
     }
 
     /// Release time of the next input waiting out its latency.

@@ -176,13 +176,13 @@ impl Simulation {
         self.spms
             .iter()
             .filter_map(|s| {
-                let link = robot.model().link_index(&s.spec.link).ok()?;
+                let link = robot.model().link_index(&s.core.spec.link).ok()?;
                 Some(SensorMount {
-                    name: s.spec.name.clone(),
+                    name: s.core.spec.name.clone(),
                     link,
-                    link_from_sensor: s.link_from_sensor,
-                    fov_deg: s.spec.fov,
-                    range_m: s.spec.range,
+                    link_from_sensor: s.core.link_from_sensor,
+                    fov_deg: s.core.spec.fov,
+                    range_m: s.core.spec.range,
                 })
             })
             .collect()
@@ -198,7 +198,7 @@ impl Simulation {
     #[must_use]
     pub fn sensor_poses(&self) -> Vec<(&str, Isometry3<f64>)> {
         (0..self.spms.len())
-            .filter_map(|i| self.sensor_pose(i).map(|p| (self.spms[i].spec.name.as_str(), p.ses)))
+            .filter_map(|i| self.sensor_pose(i).map(|p| (self.spms[i].core.spec.name.as_str(), p.ses)))
             .collect()
     }
 
