@@ -271,7 +271,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             let reason = match &e {
                 Failure::BadInput(e) | Failure::Run(e) => format!("{e:#}"),
             };
-            db.fail(&reason).map_err(db_failure)?;
+            // The run's error is the one to report; a writer that cannot record it (it is
+            // what stopped the run: a full disk) says so beside it.
+            if let Err(db_err) = db.fail(&reason) {
+                eprintln!("warning: {db_err}");
+            }
             return Err(e);
         }
         (Err(e), None) => return Err(e),

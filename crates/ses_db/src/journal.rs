@@ -19,7 +19,7 @@ pub(crate) enum Msg {
     Purge(i64, f64),
     /// Commit what came since the last commit (a scan's end).
     Commit,
-    /// Commit, set these `meta` rows, make the indexes, and stop.
+    /// Commit, make the indexes, set these `meta` rows and checkpoint: the run's end.
     End(Vec<(String, String)>),
 }
 
@@ -90,12 +90,13 @@ pub(crate) fn apply(
             if !conn.is_autocommit() {
                 conn.execute_batch("COMMIT").at(path)?;
             }
+            // The indexes first: a file that says `complete` has them.
+            schema::make_indexes(conn, path)?;
             let tx = conn.transaction().at(path)?;
             for (key, value) in meta {
                 tx.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?1, ?2)", [key, value]).at(path)?;
             }
             tx.commit().at(path)?;
-            schema::make_indexes(conn, path)?;
             conn.execute_batch("PRAGMA wal_checkpoint(TRUNCATE)").at(path)?;
         }
     }

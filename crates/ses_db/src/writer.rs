@@ -76,8 +76,9 @@ pub struct DbWriter {
     conn: Connection,
     /// Rows gathered to be inserted at once.
     pending: Pending,
-    /// The writer met an error (its transaction was rolled back): nothing more is written.
-    stopped: bool,
+    /// The first error the writer met (its transaction was rolled back), which every later
+    /// call repeats: nothing more is written.
+    stopped: Option<String>,
     /// An error from a hook that cannot fail, returned by the next one that can.
     deferred: Option<DbError>,
     /// Per live event, its multipliers as last written (bits of incidence, task relevance).
@@ -161,7 +162,7 @@ impl DbWriter {
             info,
             conn,
             pending,
-            stopped: false,
+            stopped: None,
             deferred: None,
             factors: FxHashMap::default(),
             changes: FxHashMap::default(),
@@ -184,9 +185,10 @@ impl DbWriter {
         self
     }
 
-    /// Caps the file at about `bytes` (SQLite's `max_page_count`): once a write would grow it
-    /// further, the run stops with an error naming the file, as on a full disk, and every
-    /// scan committed before stays readable. For a service left running on a small disk.
+    /// Caps the database at about `bytes` (SQLite's `max_page_count`; the `-wal` file beside
+    /// it, emptied at checkpoints, is not counted): once a write would grow it further, the run
+    /// stops with an error naming the file, as on a full disk, and every scan committed before
+    /// stays readable. For a service left running on a small disk.
     ///
     /// # Errors
     /// SQLite's, naming the file.
@@ -220,8 +222,8 @@ impl DbWriter {
         &self.info
     }
 
-    /// Ends the run: its counts and `status = 'complete'` in `meta`, the last commit, the
-    /// indexes; waits for the writer.
+    /// Ends the run: the last commit, the indexes, then its counts and `status = 'complete'`
+    /// in `meta`, and a checkpoint that leaves the file whole without its `-wal`.
     ///
     /// # Errors
     /// The first error the writer met, naming the file.
@@ -250,20 +252,20 @@ impl DbWriter {
 
     /// Applies a message to the file. On the first error the open transaction is rolled
     /// back (what was committed stays) and the writer stops: every later message gets an
-    /// error naming the file.
+    /// error naming the file and repeating the first.
     fn send(&mut self, msg: Msg) -> Result<(), DbError> {
         if let Some(e) = self.deferred.take() {
             return Err(e);
         }
-        if self.stopped {
+        if let Some(first) = &self.stopped {
             return Err(DbError::Data {
                 path: self.path.clone(),
-                what: "the database writer stopped on an error".into(),
+                what: format!("the database writer stopped on an earlier error: {first}"),
             });
         }
         let applied = journal::apply(&mut self.conn, &self.path, msg, &mut self.pending);
-        if applied.is_err() {
-            self.stopped = true;
+        if let Err(e) = &applied {
+            self.stopped = Some(e.to_string());
             if !self.conn.is_autocommit() {
                 self.conn.execute_batch("ROLLBACK").ok();
             }
@@ -328,7 +330,7 @@ impl DbWriter {
         let shared = ses.shared_spread(id);
         let key = shared.map_or(-(id.get() as i64) - 1, |k| k as i64);
         let new_rows = shared.is_none_or(|k| self.kernels.insert(k));
-        if let Some(spread) = ses.spread(id).filter(|_| new_rows) {
+        if new_rows && let Some(spread) = ses.spread(id) {
             for (node, w) in &spread.weights {
                 self.row(
                     "INSERT OR IGNORE INTO kernels (spread, node, weight) VALUES (?1, ?2, ?3)",
@@ -446,8 +448,8 @@ impl DbWriter {
         }
         if json.len() > 1 {
             json.push(b'}');
-            let json =
-                String::from_utf8(json).map_err(|e| DbError::Data { path: self.path.clone(), what: e.to_string() })?;
+            // Digits, quotes and punctuation only: always UTF-8.
+            let json = String::from_utf8_lossy(&json).into_owned();
             self.row(
                 "INSERT OR REPLACE INTO attention_scans (t, saliences) VALUES (?1, ?2)",
                 vec![real(t), Value::Text(json)],

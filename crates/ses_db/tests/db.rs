@@ -399,9 +399,9 @@ fn a_run_that_fills_its_disk_stops_with_an_error_naming_the_file_and_keeps_what_
     let err = runner::run(&scenario, 1, None, std::io::sink(), &mut writer).unwrap_err().to_string();
     assert!(err.contains("full.sqlite"), "{err}");
     assert!(err.contains("disk is full"), "SQLite's reason is kept: {err}");
-    // Ending a writer that stopped gives its error again, and touches nothing.
-    let err = writer.fail("disk full").unwrap_err();
-    assert!(err.to_string().contains("full.sqlite"), "{err}");
+    // Ending a writer that stopped gives its first error again, and touches nothing.
+    let err = writer.fail("disk full").unwrap_err().to_string();
+    assert!(err.contains("full.sqlite") && err.contains("disk is full"), "{err}");
     let db = Database::open_read_only(&path).unwrap();
     let scans: i64 = db.connection().query_row("SELECT count(*) FROM scans", [], |r| r.get(0)).unwrap();
     assert!(scans > 10, "the scans committed before the disk filled are there: {scans}");

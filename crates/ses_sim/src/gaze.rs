@@ -16,8 +16,6 @@ use crate::scenario::{HeadSpec, OpticalAxis, SpmSpec};
 pub(crate) struct HeadChain {
     /// Indices of the chain's joints in the robot model, from the SES frame outwards.
     pub joints: Vec<usize>,
-    /// The joints' names, for commands.
-    pub names: Vec<String>,
     /// The link the camera frame is on.
     pub camera_link: usize,
     /// The camera frame in that link, turned so that its +x is the optical axis.
@@ -167,7 +165,7 @@ pub(crate) fn chains(
                 ));
             }
         }
-        out.push(HeadChain { joints, names, camera_link, link_from_camera });
+        out.push(HeadChain { joints, camera_link, link_from_camera });
     }
     Ok(out)
 }

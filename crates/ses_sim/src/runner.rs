@@ -143,7 +143,7 @@ pub trait Observer {
     }
     /// Simulated time reached `t` of `duration`.
     fn progress(&mut self, _t: f64, _duration: f64) {}
-    /// Makes what was observed so far durable (a database journal commits and waits): a live
+    /// Makes what was observed so far durable (a database journal commits): a live
     /// service calls it before it publishes.
     ///
     /// # Errors

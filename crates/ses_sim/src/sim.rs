@@ -14,7 +14,7 @@ use crate::robot::{JointKind, RobotError, RobotMode, RobotModel, SimRobot, SimRo
 use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario};
 use crate::world::{PhysicsWorld, WorldError, WorldOptions};
 
-/// Why the simulation could not be set up.
+/// Why the simulation could not be set up, or a step could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// The robot could not be loaded or a sensor or joint does not exist on it.
@@ -160,7 +160,8 @@ impl Simulation {
     /// Sets up the world, the robot and the SPMs of `scenario` with `seed`.
     ///
     /// # Errors
-    /// [`SimError`] naming the scenario field that refers to something missing.
+    /// [`SimError`] naming the scenario field that refers to something missing, or holds a
+    /// value a file would have been refused for (a script's target that is not a number).
     pub fn new(scenario: &Scenario, seed: u64) -> Result<Self, SimError> {
         let timestep = 1.0 / scenario.scenario.physics_hz;
         let mut world = PhysicsWorld::new(WorldOptions { timestep_secs: timestep, ..WorldOptions::default() })
@@ -184,7 +185,7 @@ impl Simulation {
                 tag,
             };
             if !present {
-                Self::hide(&mut world, &mut state, 0.0)
+                Self::hide(&mut world, &mut state)
                     .map_err(|e| SimError::World { field: format!("source[{i}]"), message: e.to_string() })?;
             }
             sources.push(state);
@@ -309,15 +310,8 @@ impl Simulation {
     }
 
     /// Takes a source out of the world (it left, or its `present` interval ended).
-    fn hide(world: &mut PhysicsWorld, source: &mut SourceState, t: f64) -> Result<(), SimError> {
-        match source.object.take() {
-            Some(object) => world.remove_object(object).map_err(|error| SimError::Step {
-                t,
-                what: format!("removing source `{}`", source.spec.name),
-                error,
-            }),
-            None => Ok(()),
-        }
+    fn hide(world: &mut PhysicsWorld, source: &mut SourceState) -> Result<(), WorldError> {
+        source.object.take().map_or(Ok(()), |object| world.remove_object(object))
     }
 
     /// The physics step, seconds.
@@ -358,7 +352,11 @@ impl Simulation {
                         error,
                     })?);
                 }
-                (false, Some(_)) => Self::hide(&mut self.world, source, t)?,
+                (false, Some(_)) => Self::hide(&mut self.world, source).map_err(|error| SimError::Step {
+                    t,
+                    what: format!("removing source `{}`", source.spec.name),
+                    error,
+                })?,
                 (false, None) => {}
             }
         }

@@ -194,7 +194,8 @@ fn options_section(g: &mut Gen) -> (SesOptions, BindingOptions) {
 }
 
 fn robot(g: &mut Gen, urdf: &Path, duration: f64, options: &GenerateOptions) -> RobotSpec {
-    let mut robot = RobotSpec::new(urdf.to_path_buf());
+    // As text, so that a path that is not UTF-8 cannot stop the file being written.
+    let mut robot = RobotSpec::new(PathBuf::from(urdf.to_string_lossy().into_owned()));
     robot.mode = if g.chance(0.15) { RobotModeSpec::Dynamic } else { RobotModeSpec::Kinematic };
     robot.head.controller =
         *g.pick(&[HeadController::Follow, HeadController::Follow, HeadController::Fixed, HeadController::Scripted]);

@@ -9,9 +9,9 @@ impl Scenario {
     /// the same [`Scenario::path`], so relative paths resolve the same) gives an equal scenario.
     #[must_use]
     pub fn to_toml(&self) -> String {
-        // Serialising plain data to TOML fails only on types TOML lacks (none here: no maps
-        // with non-string keys, no top-level arrays); an empty string would then fail to parse
-        // and say so, rather than panic.
+        // Serialising plain data to TOML fails only on what TOML cannot hold: a path that is
+        // not UTF-8 (a scenario parsed from a file never has one); an empty string would then
+        // fail to parse and say so, rather than panic.
         toml::to_string(&Written {
             scenario: &self.scenario,
             ses: &self.ses,

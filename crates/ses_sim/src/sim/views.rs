@@ -194,14 +194,6 @@ impl Simulation {
         self.robot.as_ref().map_or_else(Vec::new, |r| r.model().links().iter().map(|l| l.name.as_str()).collect())
     }
 
-    /// Every SPM's sensor frame in the SES frame now, by name.
-    #[must_use]
-    pub fn sensor_poses(&self) -> Vec<(&str, Isometry3<f64>)> {
-        (0..self.spms.len())
-            .filter_map(|i| self.sensor_pose(i).map(|p| (self.spms[i].core.spec.name.as_str(), p.ses)))
-            .collect()
-    }
-
     /// True position of every present source in the SES frame, by name (the world's
     /// positions seen from the robot).
     #[must_use]
