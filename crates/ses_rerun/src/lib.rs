@@ -30,10 +30,13 @@
 //! assert!(path.exists());
 //! ```
 
+mod attention;
 mod blueprint;
 mod colour;
 mod columns;
 mod error;
+mod events;
+mod lifecycle;
 pub mod paths;
 mod robot;
 mod shapes;
@@ -53,6 +56,8 @@ use ses_dome::Dome;
 pub use blueprint::{WorldView, send_blueprint, send_default_blueprint};
 pub use columns::COLUMN_ROWS_EVERY_SECS;
 pub use error::RecordError;
+use events::{LiveEvent, event_label};
+use lifecycle::blueprint_to;
 pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
 pub use shapes::{LinkShape, frustum_strips};
 
@@ -112,13 +117,6 @@ impl RecordStats {
     }
 }
 
-/// A live event as the recorder draws it.
-#[derive(Debug, Clone, Copy)]
-struct LiveEvent {
-    position: [f32; 3],
-    class: u16,
-}
-
 /// Label class of an event: its modality, module and identity.
 type ClassKey = (String, String, Option<String>);
 
@@ -171,14 +169,6 @@ fn scaled(unit: [f32; 3], r: f64) -> [f32; 3] {
 fn unit_of(az_deg: f64, el_deg: f64) -> [f32; 3] {
     let u = ses_dome::unit_from_az_el(az_deg, el_deg);
     [u.x as f32, u.y as f32, u.z as f32]
-}
-
-/// An event's label: `"spm identifier"`, or `"spm"` without an identifier.
-fn event_label(spm: &str, identifier: Option<&str>) -> String {
-    match identifier {
-        Some(id) => format!("{spm} {id}"),
-        None => spm.to_owned(),
-    }
 }
 
 /// Writes one Sensory Ego-Sphere run to a `.rrd` file; see the crate docs for the layout.
@@ -249,77 +239,6 @@ impl std::fmt::Debug for Recorder {
 }
 
 impl Recorder {
-    /// Starts a recording that [`Recorder::finish`] will leave at `path`. Rows go to a
-    /// temporary file beside it (`.<name>.<pid>-<n>.part`) until then.
-    ///
-    /// # Errors
-    /// [`RecordError::MissingFolder`] naming the path and its folder when the folder does not
-    /// exist, [`RecordError::NotAFile`] when `path` is a folder, [`RecordError::ApplicationId`]
-    /// for an empty id, [`RecordError::Create`] when rerun cannot open the file.
-    pub fn create(path: &Path, application_id: &str) -> Result<Self, RecordError> {
-        Self::open(Some(path), None, application_id)
-    }
-
-    /// Starts a recording to a file (as [`Recorder::create`]), to a running Rerun viewer or
-    /// server at `live` (its gRPC proxy URL, `rerun+http://127.0.0.1:9876/proxy` for a viewer
-    /// started with `rerun`), or to both. With a viewer the blueprint is sent at once and the
-    /// rows of each scan go out with the scan, so the viewer follows the run.
-    ///
-    /// # Errors
-    /// Those of [`Recorder::create`]; [`RecordError::Url`] when `live` is not a proxy URL;
-    /// [`RecordError::NoSink`] when neither is given.
-    pub fn open(file: Option<&Path>, live: Option<&str>, application_id: &str) -> Result<Self, RecordError> {
-        // `enabled(true)`: the caller asked for a recording, whatever RERUN=off says.
-        let app = rerun::ApplicationId::try_new(application_id).map_err(|_| RecordError::ApplicationId)?;
-        let (stream, temp) = sink::open_stream(&app, file, live)?;
-        let streaming = live.is_some();
-        Ok(Self {
-            stream: Some(stream),
-            application_id: app,
-            target: file.map(Path::to_owned),
-            temp_file: temp.as_ref().map(|t| t.to_path_buf()),
-            temp,
-            streaming,
-            columns: columns::Columns::every(if streaming { 0.0 } else { COLUMN_ROWS_EVERY_SECS }),
-            pending_error: None,
-            dome_units: None,
-            dome_frequency: 0,
-            last_colours: Default::default(),
-            colour_scratch: Vec::new(),
-            live: BTreeMap::new(),
-            events_dirty: false,
-            time_secs: f64::NEG_INFINITY,
-            events_written_at: f64::NEG_INFINITY,
-            classes: BTreeMap::new(),
-            class_descriptions: Vec::new(),
-            classes_dirty: false,
-            palette: colour::ModalityPalette::default(),
-            last_focus: None,
-            last_binding: None,
-            named_series: BTreeSet::new(),
-            last_counts: BTreeMap::new(),
-            event_radius_logged: false,
-            world_view: None,
-            sources_styled: BTreeSet::new(),
-            frusta: BTreeMap::new(),
-            robot_paths: Vec::new(),
-            robot_transforms: Vec::new(),
-            stats: RecordStats::default(),
-        })
-    }
-
-    /// The path [`Recorder::finish`] will leave the recording at (`None`: a viewer only).
-    #[must_use]
-    pub fn target(&self) -> Option<&Path> {
-        self.target.as_deref()
-    }
-
-    /// The temporary file being written (`None`: a viewer only).
-    #[must_use]
-    pub fn temp_path(&self) -> Option<&Path> {
-        self.temp_file.as_deref()
-    }
-
     /// What has been logged so far.
     #[must_use]
     pub fn stats(&self) -> &RecordStats {
@@ -364,87 +283,7 @@ impl Recorder {
         self.pending_error.take().map_or(Ok(()), Err)
     }
 
-    /// Writes the live events as one row if they changed since the last write.
-    fn flush_events(&mut self) -> Result<(), RecordError> {
-        if !self.events_dirty {
-            return Ok(());
-        }
-        let path = EntityPath::from(paths::EVENTS);
-        if !self.event_radius_logged {
-            self.log_row(&path, &Points3D::update_fields().with_radii([0.012]), true)?;
-            self.event_radius_logged = true;
-        }
-        if self.classes_dirty {
-            // Static, and a superset of every earlier one: class ids never change meaning.
-            let context = AnnotationContext::new(
-                self.class_descriptions
-                    .iter()
-                    .map(|(id, label, c)| (*id, label.as_str(), rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2]))),
-            );
-            self.log_row(&path, &context, true)?;
-            self.classes_dirty = false;
-        }
-        let count = self.live.len() as u64;
-        self.columns.push_points(&path, self.time_secs, self.live.values().map(|e| (e.position, e.class)));
-        self.count_row(&path);
-        self.stats.event_points += count;
-        self.events_dirty = false;
-        self.events_written_at = self.time_secs;
-        Ok(())
-    }
-
-    fn class_of(&mut self, e: &Event) -> u16 {
-        let key: ClassKey = (e.sensor.clone(), e.spm.clone(), e.identifier.clone());
-        if let Some(&id) = self.classes.get(&key) {
-            return id;
-        }
-        // Class 0 is left out (it means "background" to segmentation images); past u16::MAX
-        // classes, new ones share the last.
-        let Ok(id) = u16::try_from(self.classes.len() + 1) else { return u16::MAX };
-        let colour = self.palette.rgb(&e.sensor);
-        self.class_descriptions.push((id, event_label(&e.spm, e.identifier.as_deref()), colour));
-        self.classes.insert(key, id);
-        self.classes_dirty = true;
-        id
-    }
-
     // ----- the API ------------------------------------------------------------------------
-
-    /// Logs the dome as static meshes of the unit sphere ([`paths::DOME`] and one per layer,
-    /// sharing its geometry) and the root's view coordinates (x forward, y left, z up); the
-    /// blueprint ([`send_blueprint`]) follows at [`Recorder::finish`]. Call once; a second call with a dome of the same frequency does
-    /// nothing, one with another dome replaces the geometry. [`Recorder::log_scan`] calls it
-    /// with the SES's dome if nothing was logged yet.
-    ///
-    /// # Errors
-    /// [`RecordError::Log`] when rerun refuses a row.
-    pub fn log_dome(&mut self, dome: &Dome) -> Result<(), RecordError> {
-        self.take_pending()?;
-        if self.dome_units.is_some() && self.dome_frequency == dome.frequency().get() {
-            return Ok(());
-        }
-        let units: Vec<[f32; 3]> =
-            dome.nodes().iter().map(|n| [n.unit.x as f32, n.unit.y as f32, n.unit.z as f32]).collect();
-        let triangles: Vec<[u32; 3]> = dome.faces().iter().map(|f| f.map(ses_core::NodeId::get)).collect();
-        self.log_row(&EntityPath::from(paths::ROOT), &ViewCoordinates::FLU(), true)?;
-        // Geometry only: vertex colours are temporal, and static colours would shadow them.
-        let mesh = Mesh3D::new(units.iter().copied())
-            .with_triangle_indices(triangles.iter().copied())
-            .with_vertex_normals(units.iter().copied());
-        for layer in Layer::ALL {
-            self.log_row(&EntityPath::from(layer.path()), &mesh, true)?;
-        }
-        if self.streaming
-            && let Some(stream) = &self.stream
-        {
-            // A viewer gets its layout now (a file's comes at `finish`, framed).
-            blueprint_to(stream, &self.application_id, &WorldView::default())?;
-        }
-        self.dome_units = Some(units);
-        self.dome_frequency = dome.frequency().get();
-        self.last_colours = Default::default();
-        Ok(())
-    }
 
     /// Sets the time of the rows that follow, on [`TIMELINE`], in seconds. Event changes
     /// pending at the old time are written first when the last row of event points is at
@@ -472,196 +311,6 @@ impl Recorder {
         if let Some(stream) = &self.stream {
             stream.set_duration_secs(TIMELINE, t_secs);
         }
-    }
-
-    /// Logs one attention scan: the vertex colours of the dome (salience) and of each layer
-    /// mesh (incidence, task relevance, `1 - H`) from [`Ses::layers`]; the focus arrow and
-    /// node, and the binding strip, when they change; the focus salience on
-    /// [`paths::FOCUS_SALIENCE`] (0 without a focus), every scan; and a [`paths::LOG`] line for
-    /// each change of focus and each new binding. A layer whose colours did not change since
-    /// its last row is not logged again.
-    ///
-    /// # Errors
-    /// [`RecordError::DomeMismatch`] when the SES's dome is not the one logged;
-    /// [`RecordError::Log`] when rerun refuses a row.
-    pub fn log_scan(&mut self, ses: &Ses, scan: &Scan) -> Result<(), RecordError> {
-        self.take_pending()?;
-        self.flush_events()?;
-        if self.dome_units.is_none() {
-            self.log_dome(ses.dome())?;
-        }
-        let logged = self.dome_units.as_ref().map_or(0, Vec::len);
-        if logged != ses.dome().node_count() {
-            return Err(RecordError::DomeMismatch { logged, ses: ses.dome().node_count() });
-        }
-
-        // Salience every scan, from the SES's incremental map (O(nodes)); the toggled layers
-        // (incidence, task relevance, habituation) need a pass over every live event, so
-        // they are recomputed every LAYER_EVERY-th scan.
-        let all_layers = self.stats.scans.is_multiple_of(LAYER_EVERY);
-        let layers = if all_layers { Some(ses.layers()) } else { None };
-        let salience = match &layers {
-            Some(l) => std::borrow::Cow::Borrowed(&l.salience),
-            None => std::borrow::Cow::Owned(ses.salience()),
-        };
-        let mut scratch = std::mem::take(&mut self.colour_scratch);
-        for (i, layer) in Layer::ALL.into_iter().enumerate() {
-            let values: &[f64] = match (layer, &layers) {
-                (Layer::Salience, _) => &salience,
-                (Layer::Incidence, Some(l)) => &l.incidence,
-                (Layer::TaskRelevance, Some(l)) => &l.task_relevance,
-                (Layer::Habituation, Some(l)) => &l.habituation,
-                (_, None) => continue,
-            };
-            scratch.clear();
-            if layer == Layer::Habituation {
-                scratch.extend(values.iter().map(|&h| colour::ramp_table(1.0 - h)));
-            } else {
-                scratch.extend(values.iter().map(|&x| colour::ramp_table(colour::saturate(x, SALIENCE_HALF))));
-            }
-            if self.last_colours[i] != scratch {
-                let path = EntityPath::from(layer.path());
-                self.columns.push_colours(&path, self.time_secs, &scratch);
-                self.count_row(&path);
-                std::mem::swap(&mut self.last_colours[i], &mut scratch);
-            }
-        }
-        self.colour_scratch = scratch;
-
-        self.log_focus(ses, scan)?;
-        self.log_binding(ses, scan)?;
-
-        if self.named_series.insert(paths::FOCUS_SALIENCE.to_owned()) {
-            let names = SeriesLines::new().with_names(["focus salience"]);
-            self.log_row(&EntityPath::from(paths::FOCUS_SALIENCE), &names, true)?;
-        }
-        let salience = scan.focus.as_ref().map_or(0.0, |f| f.salience);
-        let path = EntityPath::from(paths::FOCUS_SALIENCE);
-        self.columns.push_scalar(&path, self.time_secs, salience);
-        self.count_row(&path);
-        self.stats.scans += 1;
-        if self.columns.due(self.time_secs) {
-            self.send_columns()?;
-        }
-        Ok(())
-    }
-
-    fn log_focus(&mut self, ses: &Ses, scan: &Scan) -> Result<(), RecordError> {
-        let node = scan.focus.as_ref().map(|f| f.node);
-        if node == self.last_focus && self.stats.scans > 0 {
-            return Ok(());
-        }
-        let first_scan = self.stats.scans == 0;
-        self.last_focus = node;
-        match &scan.focus {
-            Some(focus) => {
-                let unit = ses.dome().node(focus.node).unit;
-                let unit = [unit.x as f32, unit.y as f32, unit.z as f32];
-                let arrow = Arrows3D::from_vectors([scaled(unit, FOCUS_ARROW_LENGTH)])
-                    .with_origins([[0.0, 0.0, 0.0]])
-                    .with_colors([rgb(FOCUS_COLOUR)])
-                    .with_radii([0.01]);
-                self.log_at(paths::FOCUS, &arrow)?;
-                let label = format!("node {} (az {:.1}, el {:.1})", focus.node, focus.az_deg, focus.el_deg);
-                let point = Points3D::new([scaled(unit, FOCUS_POINT_RADIUS)])
-                    .with_colors([rgb(FOCUS_COLOUR)])
-                    .with_radii([0.035])
-                    .with_labels([label]);
-                self.log_at(paths::FOCUS_NODE, &point)?;
-                let text = format!(
-                    "focus: node {} at az {:.1} el {:.1} deg, salience {:.3}, {} contributing events",
-                    focus.node,
-                    focus.az_deg,
-                    focus.el_deg,
-                    focus.salience,
-                    focus.contributors.len()
-                );
-                self.log_at(paths::LOG, &TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?;
-            }
-            None => {
-                self.log_at(paths::FOCUS, &Arrows3D::clear_fields())?;
-                self.log_at(paths::FOCUS_NODE, &Points3D::clear_fields())?;
-                if !first_scan {
-                    let text = "focus: none (nothing salient)";
-                    self.log_at(paths::LOG, &TextLog::new(text).with_level(rerun::TextLogLevel::INFO))?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn log_binding(&mut self, ses: &Ses, scan: &Scan) -> Result<(), RecordError> {
-        let events = scan.binding.as_ref().map(|b| b.events.clone());
-        if events == self.last_binding && self.stats.scans > 0 {
-            return Ok(());
-        }
-        self.last_binding.clone_from(&events);
-        let Some(binding) = &scan.binding else {
-            return self.log_at(paths::BINDING, &LineStrips3D::clear_fields());
-        };
-        let mut strip = Vec::with_capacity(binding.events.len() + 1);
-        let mut names = Vec::with_capacity(binding.events.len());
-        for id in &binding.events {
-            if let Some(e) = ses.event(*id) {
-                strip.push(scaled(unit_of(e.az_deg, e.el_deg.unwrap_or(0.0)), BINDING_RADIUS));
-                names.push(format!("#{id} {}", event_label(&e.spm, e.identifier.as_deref())));
-            } else if let Some(live) = self.live.get(id) {
-                strip.push(scaled(live.position, BINDING_RADIUS / EVENT_RADIUS));
-                names.push(format!("#{id}"));
-            }
-        }
-        if strip.len() == 1 {
-            // One event: draw it from the focus node, so the group is still visible.
-            let unit = ses.dome().node(binding.node).unit;
-            strip.insert(0, scaled([unit.x as f32, unit.y as f32, unit.z as f32], BINDING_RADIUS));
-        }
-        let label = format!("bound: {}", names.join(" + "));
-        let strips = LineStrips3D::new([strip])
-            .with_colors([rgb(BINDING_COLOUR)])
-            .with_radii([0.006])
-            .with_labels([label.clone()]);
-        self.log_at(paths::BINDING, &strips)?;
-        let text =
-            format!("{label} at node {}, detected {:.2}..{:.2} s", binding.node, binding.t_first, binding.t_last);
-        self.log_at(paths::LOG, &TextLog::new(text).with_level(rerun::TextLogLevel::INFO))
-    }
-
-    /// Adds an event to the live set drawn on [`paths::EVENTS`]: a point at its actual
-    /// (az, el) (el 0 for one-dimensional events), coloured by modality and labelled
-    /// `"spm identifier"` through the entity's annotation context. Written at the next
-    /// `set_time`, `log_scan` or `finish`. Logging the same id again moves its point.
-    ///
-    /// # Errors
-    /// An error left pending by [`Recorder::set_time`].
-    pub fn log_event(&mut self, e: &Event) -> Result<(), RecordError> {
-        self.take_pending()?;
-        let el_deg = e.el_deg.unwrap_or(0.0);
-        if !e.az_deg.is_finite() || !el_deg.is_finite() {
-            self.stats.skipped_invalid += 1;
-            return Ok(());
-        }
-        let class = self.class_of(e);
-        let position = scaled(unit_of(e.az_deg, el_deg), EVENT_RADIUS);
-        self.live.insert(e.id, LiveEvent { position, class });
-        self.events_dirty = true;
-        self.stats.events_logged += 1;
-        Ok(())
-    }
-
-    /// Removes purged events from the live set (ids not in it are ignored); the next write of
-    /// [`paths::EVENTS`] leaves them out, which is how a purge shows.
-    ///
-    /// # Errors
-    /// An error left pending by [`Recorder::set_time`].
-    pub fn log_purge(&mut self, ids: &[EventId]) -> Result<(), RecordError> {
-        self.take_pending()?;
-        for id in ids {
-            if self.live.remove(id).is_some() {
-                self.stats.events_purged += 1;
-                self.events_dirty = true;
-            }
-        }
-        Ok(())
     }
 
     /// A line on [`paths::LOG`] (task changes, say) at `level` (`"INFO"`, `"WARN"`, ...;
@@ -725,68 +374,6 @@ impl Recorder {
         self.count_row(&path);
         Ok(())
     }
-
-    /// Writes pending events, flushes, drops the stream (rerun writes the footer then) and
-    /// renames the temporary file to the target. Returns the target.
-    ///
-    /// # Errors
-    /// A pending or logging error, [`RecordError::Flush`] when the rows could not be
-    /// written, [`RecordError::Io`] when the file is missing or cannot be renamed. The
-    /// temporary file is removed on every error.
-    pub fn finish(mut self) -> Result<Option<PathBuf>, RecordError> {
-        self.take_pending()?;
-        self.flush_events()?;
-        self.send_columns()?;
-        let flush_path = || self.temp_file.clone().or_else(|| self.target.clone()).unwrap_or_default();
-        if let Some(stream) = self.stream.take() {
-            if !self.streaming {
-                // Once, at the end: each blueprint is a few dozen chunks of its own.
-                let view = self.world_view.take().unwrap_or_default();
-                blueprint_to(&stream, &self.application_id, &view)?;
-            }
-            let flushed = if self.streaming {
-                stream.flush_with_timeout(sink::LIVE_FLUSH_TIMEOUT)
-            } else {
-                stream.flush_blocking()
-            };
-            flushed.map_err(|source| RecordError::Flush { path: flush_path(), source })?;
-            drop(stream);
-        }
-        let (Some(target), Some(temp_file)) = (self.target.clone(), self.temp_file.clone()) else {
-            return Ok(None);
-        };
-        std::fs::metadata(&temp_file).map_err(|source| RecordError::Io {
-            action: "find the recording written to",
-            path: temp_file.clone(),
-            source,
-        })?;
-        if let Some(temp) = self.temp.take() {
-            // On failure the temporary file comes back and is removed with it.
-            temp.persist(&target).map_err(|e| RecordError::Io {
-                action: "rename the finished recording to",
-                path: target.clone(),
-                source: e.error,
-            })?;
-        }
-        Ok(Some(target))
-    }
-}
-
-impl Drop for Recorder {
-    /// Without a successful `finish`: closes the stream first, so that the temporary file,
-    /// removed as `temp` drops after this, is not written to again.
-    fn drop(&mut self) {
-        drop(self.stream.take());
-    }
-}
-
-/// Sends the blueprint with `view` into `stream`.
-fn blueprint_to(
-    stream: &rerun::RecordingStream,
-    app: &rerun::ApplicationId,
-    view: &WorldView,
-) -> Result<(), RecordError> {
-    send_blueprint(stream, app.clone(), view).map_err(|source| RecordError::Log { entity: "blueprint".into(), source })
 }
 
 /// Smallest change of a pose, metres or radians, that is written again.
