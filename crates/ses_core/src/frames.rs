@@ -20,6 +20,7 @@ pub fn known_range(base_from_sensor: &Isometry3<f64>, p_in_sensor: &Point3<f64>)
 
 /// Why two views could not give a direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum TriangulationError {
     /// A ray or a sensor position is zero or not finite.
     #[error("a ray or sensor position is zero or not finite")]

@@ -11,6 +11,7 @@ pub use ses_dome::{Frequency, Metric};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Decay {
     /// `I(t) = I(t0) * (1 - Age)` (eq 4.3, default).
     #[default]
@@ -38,6 +39,7 @@ impl Decay {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum OneD {
     /// Spread from every distinct nearest node along el in [-45, 10] at the event's azimuth,
     /// with `a_I` halved; registered once at el = 0 (the seed's first design, default).
@@ -64,6 +66,7 @@ impl OneD {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum SalienceForm {
     /// `S = (I + TR) * H` (eq 4.8, default).
     #[default]
@@ -80,6 +83,7 @@ pub enum SalienceForm {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum TaskRelevanceForm {
     /// `TR = a_TR * g(E) * exp(-D^2 / a_I)` added to the incidence (the spec's decision: a_TR is
     /// a weight; default). TR does not decay.
@@ -88,6 +92,18 @@ pub enum TaskRelevanceForm {
     /// The matching event's incidence multiplied by `a_TR` (when `a_TR > 0`), with no
     /// separate term: `S = a_TR * I * H`. It decays with the incidence.
     Multiplicative,
+}
+
+impl TaskRelevanceForm {
+    /// The task weight `a_TR` that leaves a matching event's salience as it is without the
+    /// task: 0 when the weight adds, 1 when it multiplies.
+    #[must_use]
+    pub fn neutral_weight(self) -> f64 {
+        match self {
+            Self::Additive => 0.0,
+            Self::Multiplicative => 1.0,
+        }
+    }
 }
 
 /// Habituation of repeated events (spec 5, eq 4.7).
@@ -218,6 +234,7 @@ impl Default for SesOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum TemporalBinder {
     /// The seed's k-th difference algorithm (Fig. 9) (default: spec 6 makes another binder
     /// the default only once it measurably beats this one on the seed's own experiments).

@@ -148,6 +148,22 @@ fn multiplicative_task_relevance_scales_the_decaying_incidence() {
 }
 
 #[test]
+fn a_task_at_its_forms_neutral_weight_leaves_the_salience_as_without_it() {
+    for form in [ses_core::TaskRelevanceForm::Additive, ses_core::TaskRelevanceForm::Multiplicative] {
+        let mut ses = ses(SesOptions { task_relevance: form, ..SesOptions::default() });
+        ses.define_task("look at person", &["person"]);
+        let id = ses.post(EventInput::new("face", "visual", 10.0, Some(0.0)).with_tags(["person"]), 1.0).unwrap();
+        let node = ses.event(id).unwrap().node;
+        ses.advance(2.0).unwrap();
+        let without = ses.node_salience(node);
+        ses.set_task_value("look at person", form.neutral_weight(), 2.0).unwrap();
+        assert!(close(ses.node_salience(node), without, 1e-12), "{form:?}: {} vs {without}", ses.node_salience(node));
+        ses.set_task_value("look at person", form.neutral_weight() + 0.5, 2.0).unwrap();
+        assert!(ses.node_salience(node) > without + 1e-6, "{form:?}: a larger weight raises it");
+    }
+}
+
+#[test]
 fn habituation_counts_repeats_and_resets_by_the_rules() {
     let mut ses = ses(SesOptions::default());
     let post = |ses: &mut Ses, t: f64, az: f64, id: Option<&str>| {

@@ -162,10 +162,7 @@ fn drill_boundary(
 /// helps), 1 when it multiplies (below 1 a current task can only lower the target's
 /// incidence, and 0 means no current task at all, so the predicate is not monotone there).
 pub(crate) fn lower_end(form: TaskRelevanceForm) -> f64 {
-    match form {
-        TaskRelevanceForm::Additive => 0.0,
-        TaskRelevanceForm::Multiplicative => 1.0,
-    }
+    form.neutral_weight()
 }
 
 fn wrench_only(drill_events: &[ReplayEvent]) -> Vec<ReplayEvent> {
