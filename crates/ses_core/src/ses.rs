@@ -581,6 +581,9 @@ impl Ses {
     /// shorten its events' age limits (once per rule and event), and under the habit-boost
     /// form a group of two or more boosts its habitual events (eq 6.3).
     fn apply_binding_effects(&mut self, binding: &Binding) {
+        if !self.bindings_change_events() {
+            return;
+        }
         let rules = self.binding_options.age_rules.clone();
         // `BindingOptions::validate` keeps the rules within the mask's 64 bits.
         for (i, rule) in rules.iter().enumerate() {

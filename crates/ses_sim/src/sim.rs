@@ -10,7 +10,7 @@ use rand_distr::{Distribution, Normal};
 use ses_core::EventInput;
 use ses_dome::unit_from_az_el;
 
-use crate::robot::{JointKind, RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
+use crate::robot::{RobotError, RobotMode, RobotModel, SimRobot, SimRobotOptions};
 use crate::scenario::{Detects, HeadController, RobotModeSpec, Scenario};
 use crate::world::{PhysicsWorld, WorldError, WorldOptions};
 
@@ -45,11 +45,6 @@ pub enum SimError {
         #[source]
         error: WorldError,
     },
-}
-
-/// Whether joint `j` of `model` can be commanded (is not fixed).
-fn model_joint_moves(model: &RobotModel, j: usize) -> bool {
-    model.joints().get(j).is_some_and(|joint| joint.kind != JointKind::Fixed)
 }
 
 pub use crate::robot::ShapeKind;
@@ -418,10 +413,9 @@ impl Simulation {
         let options = SimRobotOptions { mode, world_from_base, ..SimRobotOptions::default() };
         if let Ok(mut robot) = SimRobot::new(model, &mut self.world, &options) {
             for (j, target) in targets.into_iter().enumerate() {
-                // A fixed joint has no target to keep, and a diverged one none worth keeping.
-                if model_joint_moves(robot.model(), j) && target.is_finite() {
-                    robot.set_joint_target_at(j, target).ok();
-                }
+                // Refused for a fixed joint (no target to keep) and a diverged one (none worth
+                // keeping): the others keep theirs.
+                robot.set_joint_target_at(j, target).ok();
             }
             self.robot = Some(robot);
         }

@@ -333,14 +333,6 @@ impl SimRobot {
         Ok(index)
     }
 
-    /// Whether `name` is a joint that can be commanded.
-    ///
-    /// # Errors
-    /// [`RobotError::UnknownJoint`], [`RobotError::FixedJoint`].
-    pub fn check_actuated(&self, name: &str) -> Result<(), RobotError> {
-        self.actuated_joint(name).map(|_| ())
-    }
-
     /// The index (of [`RobotModel::joints`]) of a joint that can be commanded.
     ///
     /// # Errors

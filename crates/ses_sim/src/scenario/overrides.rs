@@ -73,7 +73,8 @@ impl Scenario {
 }
 
 /// A scenario as written: the file's sections in its order, an empty list left out (TOML
-/// would put `source = []` above `[scenario]`).
+/// would put `source = []` above `[scenario]`). Not `RawScenario` with `skip_serializing_if`:
+/// schemars would then drop the lists' `default: []` from the published schema.
 #[derive(serde::Serialize)]
 struct Written<'a> {
     scenario: &'a super::ScenarioSection,
