@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ses_cli::recording::Recording;
+use ses_cli::recording::RerunObserver;
 use ses_sim::runner::{self, NoObserver};
 use ses_sim::scenario::Scenario;
 
@@ -89,7 +89,7 @@ fn bench(c: &mut Criterion, name: &str, s: &Scenario) {
     });
     group.bench_function("with_rrd", |b| {
         b.iter(|| {
-            let mut recording = Recording::create(&rrd).expect("a recording");
+            let mut recording = RerunObserver::create(&rrd).expect("a recording");
             let summary = runner::run(&s, seed, None, std::io::sink(), &mut recording).expect("the run succeeds");
             recording.finish().expect("the recording closes");
             black_box(summary)
@@ -106,7 +106,7 @@ fn bench(c: &mut Criterion, name: &str, s: &Scenario) {
             black_box(runner::run(&s, seed, None, std::io::sink(), &mut NoObserver).expect("the run succeeds"));
             let without = start.elapsed().as_secs_f64();
             let start = Instant::now();
-            let mut recording = Recording::create(&rrd).expect("a recording");
+            let mut recording = RerunObserver::create(&rrd).expect("a recording");
             black_box(runner::run(&s, seed, None, std::io::sink(), &mut recording).expect("the run succeeds"));
             recording.finish().expect("the recording closes");
             start.elapsed().as_secs_f64() / without

@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use ses_core::{EventId, Scan, Ses};
-use ses_rerun::{LinkShape, RecordError, Recorder, RobotLink, VisualShape, moved};
+use ses_rerun::{RecordError, Recorder, RobotLink, VisualShape, moved};
 use ses_sim::robot::VisualGeometry;
 use ses_sim::runner::{Observer, ObserverError};
-use ses_sim::sim::{ShapeKind, Simulation};
+use ses_sim::sim::Simulation;
 
 /// Logs what the runner reports into a recording.
-pub struct Recording {
+pub struct RerunObserver {
     recorder: Recorder,
     per_modality: BTreeMap<String, u64>,
     /// Whether the robot's tree, visuals, collision shapes and sensor mounts were logged.
@@ -26,7 +26,7 @@ fn err(e: RecordError) -> ObserverError {
     ObserverError::new(e)
 }
 
-impl Recording {
+impl RerunObserver {
     /// Starts a recording at `path` (written beside it, renamed into place by `finish`).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         Self::open(Some(path), None)
@@ -105,7 +105,7 @@ impl Recording {
                 match &visual.geometry {
                     VisualGeometry::Primitive(kind) => {
                         let index = next(&mut per_link, link);
-                        let shape = VisualShape::Shape(link_shape(*kind));
+                        let shape = VisualShape::Shape(*kind);
                         self.recorder
                             .log_link_visual(link, index, &visual.link_from_visual, shape, visual.rgba)
                             .map_err(err)?;
@@ -132,7 +132,7 @@ impl Recording {
             let names = sim.link_names().iter().map(|n| (*n).to_owned()).collect::<Vec<_>>();
             for drawn_shape in sim.robot_shapes() {
                 let Some(index) = names.iter().position(|n| *n == drawn_shape.link) else { continue };
-                let shape = link_shape(drawn_shape.shape);
+                let shape = drawn_shape.shape;
                 let (shape_index, link_from_drawn) = (drawn_shape.index, drawn_shape.link_from_drawn);
                 if self.collision {
                     self.recorder.log_link_collision(index, shape_index, &link_from_drawn, shape).map_err(err)?;
@@ -194,17 +194,6 @@ impl Recording {
     }
 }
 
-/// The recorder's primitive for the simulation's (the same four shapes, the recorder knowing
-/// nothing of the simulation).
-fn link_shape(kind: ShapeKind) -> LinkShape {
-    match kind {
-        ShapeKind::Box { half_extents } => LinkShape::Box { half_extents },
-        ShapeKind::Sphere { radius } => LinkShape::Sphere { radius },
-        ShapeKind::Cylinder { radius, half_length } => LinkShape::Cylinder { radius, half_length },
-        ShapeKind::Capsule { radius, half_length } => LinkShape::Capsule { radius, half_length },
-    }
-}
-
 /// The next free visual index of `link`.
 fn next(per_link: &mut [usize], link: usize) -> usize {
     let index = per_link[link];
@@ -212,23 +201,23 @@ fn next(per_link: &mut [usize], link: usize) -> usize {
     index
 }
 
-impl Observer for Recording {
+impl Observer for RerunObserver {
     fn start(&mut self, ses: &Ses) -> Result<(), ObserverError> {
-        Recording::start(self, ses)
+        RerunObserver::start(self, ses)
     }
     fn event(&mut self, t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
-        Recording::event(self, t, ses, id)
+        RerunObserver::event(self, t, ses, id)
     }
     fn purge(&mut self, t: f64, ids: &[EventId]) -> Result<(), ObserverError> {
-        Recording::purge(self, t, ids)
+        RerunObserver::purge(self, t, ids)
     }
     fn task(&mut self, t: f64, _ses: &Ses, name: &str, value: f64) -> Result<(), ObserverError> {
-        Recording::task(self, t, name, value)
+        RerunObserver::task(self, t, name, value)
     }
     fn scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), ObserverError> {
-        Recording::scan(self, t, ses, scan)
+        RerunObserver::scan(self, t, ses, scan)
     }
     fn world(&mut self, t: f64, sim: &Simulation) -> Result<(), ObserverError> {
-        Recording::world(self, t, sim)
+        RerunObserver::world(self, t, sim)
     }
 }

@@ -10,7 +10,7 @@ use ses_sim::runner::{self, Observer, ObserverError, RunSummary};
 use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
-use ses_cli::recording::Recording;
+use ses_cli::recording::RerunObserver;
 
 use crate::Failure;
 
@@ -142,7 +142,7 @@ pub fn plain<'b, 'p, 's>(
 struct CliObserver {
     bar: Option<indicatif::ProgressBar>,
     recorded: Option<Vec<(f64, EventInput)>>,
-    recording: Option<Recording>,
+    recording: Option<RerunObserver>,
     db: Option<ses_db::DbWriter>,
     quiet: bool,
 }
@@ -152,7 +152,7 @@ impl CliObserver {
     fn both(
         &mut self,
         mut db: impl FnMut(&mut ses_db::DbWriter) -> Result<(), ObserverError>,
-        mut recording: impl FnMut(&mut Recording) -> Result<(), ObserverError>,
+        mut recording: impl FnMut(&mut RerunObserver) -> Result<(), ObserverError>,
     ) -> Result<(), ObserverError> {
         self.db.as_mut().map_or(Ok(()), &mut db)?;
         self.recording.as_mut().map_or(Ok(()), &mut recording)
@@ -230,7 +230,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let recording = match (&args.rrd, &args.rerun_connect) {
         (None, None) => None,
         (path, live) => Some(
-            Recording::open(path.as_deref(), live.as_deref())
+            RerunObserver::open(path.as_deref(), live.as_deref())
                 .map_err(|e| {
                     Failure::BadInput(match path {
                         Some(p) => anyhow!("{}: {e}", p.display()),

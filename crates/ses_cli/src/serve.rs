@@ -114,12 +114,14 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
     };
     let mut recording = match (&args.rrd, &args.rerun_connect) {
         (None, None) => None,
-        (path, live) => Some(ses_cli::recording::Recording::open(path.as_deref(), live.as_deref()).map_err(|e| {
-            Failure::BadInput(match path {
-                Some(p) => anyhow!("{}: {e}", p.display()),
-                None => anyhow!(e),
-            })
-        })?),
+        (path, live) => {
+            Some(ses_cli::recording::RerunObserver::open(path.as_deref(), live.as_deref()).map_err(|e| {
+                Failure::BadInput(match path {
+                    Some(p) => anyhow!("{}: {e}", p.display()),
+                    None => anyhow!(e),
+                })
+            })?)
+        }
     };
     let observer: &mut dyn ses_sim::runner::Observer = match &mut recording {
         Some(recording) => recording,

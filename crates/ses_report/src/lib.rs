@@ -23,7 +23,7 @@ use ses_sim::scenario::Scenario;
 pub mod experiments;
 mod markdown;
 pub mod plot;
-pub mod record;
+pub mod run_log;
 pub mod score;
 pub mod stats;
 

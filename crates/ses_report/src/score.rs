@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use serde::Serialize;
 use ses_core::EventId;
 
-use crate::record::Recording;
+use crate::run_log::RunLog;
 
 /// Pair counts of the bound groups of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -53,7 +53,7 @@ impl BindingScore {
 /// the results stream reports it): its pairs against ground truth, and against all the
 /// same-source pairs it could have bound among the live events of its sources.
 #[must_use]
-pub fn binding(rec: &Recording) -> BindingScore {
+pub fn binding(rec: &RunLog) -> BindingScore {
     let (mut true_pairs, mut false_pairs, mut possible) = (0, 0, 0);
     let mut previous: Option<&Vec<EventId>> = None;
     for scan in &rec.scans {
@@ -78,7 +78,7 @@ pub fn binding(rec: &Recording) -> BindingScore {
             let live = rec
                 .events
                 .iter()
-                .filter(|e| e.source.as_deref() == Some(source) && crate::record::live_at(e, scan.t))
+                .filter(|e| e.source.as_deref() == Some(source) && crate::run_log::live_at(e, scan.t))
                 .count();
             possible += live * live.saturating_sub(1) / 2;
         }
@@ -100,7 +100,7 @@ pub struct Onset {
 
 /// Onset-to-focus times of every source, in order of onset.
 #[must_use]
-pub fn onsets(rec: &Recording) -> Vec<Onset> {
+pub fn onsets(rec: &RunLog) -> Vec<Onset> {
     let mut out: Vec<Onset> = Vec::new();
     for e in &rec.events {
         let Some(source) = &e.source else { continue };
@@ -121,7 +121,7 @@ pub fn onsets(rec: &Recording) -> Vec<Onset> {
 
 /// The share of scans in `[from, to)` whose focus was on `source`.
 #[must_use]
-pub fn dwell(rec: &Recording, source: &str, from: f64, to: f64) -> f64 {
+pub fn dwell(rec: &RunLog, source: &str, from: f64, to: f64) -> f64 {
     let scans: Vec<_> = rec.scans.iter().filter(|s| from <= s.t && s.t < to).collect();
     if scans.is_empty() {
         return 0.0;

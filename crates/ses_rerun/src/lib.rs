@@ -59,7 +59,7 @@ pub use error::RecordError;
 use events::{LiveEvent, event_label};
 use lifecycle::blueprint_to;
 pub use robot::{COLLISION, RobotLink, SENSORS as SENSOR_GROUP, VISUAL, VisualShape};
-pub use shapes::{LinkShape, frustum_strips};
+pub use shapes::{Shape, frustum_strips};
 
 /// The time line every temporal row is logged on: simulated time in seconds.
 pub const TIMELINE: &str = "sim_time";

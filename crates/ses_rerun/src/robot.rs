@@ -9,7 +9,7 @@ use nalgebra::Isometry3;
 use rerun::{AsComponents, EntityPath, EntityPathPart, LineStrips3D, Mesh3D, TransformAxes3D};
 
 use crate::paths;
-use crate::shapes::{LinkShape, frustum_strips};
+use crate::shapes::{Shape, archetype, frustum_strips};
 use crate::{FRUSTUM_COLOUR, LINK_COLOUR, RecordError, Recorder, SENSOR_AXIS_LENGTH, rgb, transform_of};
 
 /// One link of the robot's tree.
@@ -34,7 +34,7 @@ pub enum VisualShape<'a> {
         triangles: &'a [[u32; 3]],
     },
     /// A primitive.
-    Shape(LinkShape),
+    Shape(Shape),
 }
 
 /// Path part under a link for its visuals.
@@ -152,7 +152,7 @@ impl Recorder {
         link: usize,
         index: usize,
         link_from_shape: &Isometry3<f64>,
-        shape: LinkShape,
+        shape: Shape,
     ) -> Result<(), RecordError> {
         self.take_pending()?;
         let Some(path) = self.under(link, COLLISION, &index.to_string()) else { return Ok(()) };
@@ -181,7 +181,7 @@ impl Recorder {
                     self.stats.skipped_invalid += 1;
                     return Ok(());
                 }
-                let row = s.archetype(colour);
+                let row = archetype(&s, colour);
                 self.log_row(path, &[&transform as &dyn AsComponents, row.as_ref()], true)
             }
             VisualShape::Mesh { positions, normals, triangles } => {
@@ -310,13 +310,13 @@ impl Recorder {
     ///
     /// # Errors
     /// [`RecordError::Log`] when rerun refuses the row.
-    pub fn log_link_geometry(&mut self, link: &str, shape: LinkShape) -> Result<(), RecordError> {
+    pub fn log_link_geometry(&mut self, link: &str, shape: Shape) -> Result<(), RecordError> {
         self.take_pending()?;
         if !shape.is_valid() {
             self.stats.skipped_invalid += 1;
             return Ok(());
         }
-        let row = shape.archetype(rgb(LINK_COLOUR));
+        let row = archetype(&shape, rgb(LINK_COLOUR));
         self.log_row(&paths::link(link), row.as_ref(), true)
     }
 

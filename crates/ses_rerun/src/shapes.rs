@@ -2,75 +2,31 @@
 
 use rerun::{AsComponents, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, FillMode};
 
-/// The shape of a robot link in the link's own frame, centred on its origin. Axial shapes
-/// lie along the link's z axis, as URDF cylinders do.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LinkShape {
-    /// A box with the given half extents along x, y and z, metres.
-    Box {
-        /// Half extents along x, y and z, metres.
-        half_extents: [f64; 3],
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, metres.
-        radius: f64,
-    },
-    /// A cylinder along z from `-half_length` to `+half_length`.
-    Cylinder {
-        /// Radius, metres.
-        radius: f64,
-        /// Half the axial length, metres.
-        half_length: f64,
-    },
-    /// A capsule along z: a cylinder from `-half_length` to `+half_length` with hemispherical
-    /// caps of `radius` beyond each end.
-    Capsule {
-        /// Radius, metres.
-        radius: f64,
-        /// Half the length of the cylindrical part, metres.
-        half_length: f64,
-    },
-}
+pub use ses_shape::Shape;
 
-impl LinkShape {
-    /// Whether every dimension is finite and not negative.
-    #[must_use]
-    pub fn is_valid(&self) -> bool {
-        let ok = |x: f64| x.is_finite() && x >= 0.0;
-        match *self {
-            Self::Box { half_extents } => half_extents.iter().all(|&x| ok(x)),
-            Self::Sphere { radius } => ok(radius),
-            Self::Cylinder { radius, half_length } | Self::Capsule { radius, half_length } => {
-                ok(radius) && ok(half_length)
-            }
+/// The rerun archetype that draws `shape`, solid, in `colour`.
+pub(crate) fn archetype(shape: &Shape, colour: Color) -> Box<dyn AsComponents> {
+    match *shape {
+        Shape::Box { half_extents: [x, y, z] } => Box::new(
+            Boxes3D::from_half_sizes([[x as f32, y as f32, z as f32]])
+                .with_colors([colour])
+                .with_fill_mode(FillMode::Solid),
+        ),
+        Shape::Sphere { radius } => {
+            Box::new(Ellipsoids3D::from_radii([radius as f32]).with_colors([colour]).with_fill_mode(FillMode::Solid))
         }
-    }
-
-    /// The rerun archetype that draws the shape, solid, in `colour`.
-    pub(crate) fn archetype(&self, colour: Color) -> Box<dyn AsComponents> {
-        match *self {
-            Self::Box { half_extents: [x, y, z] } => Box::new(
-                Boxes3D::from_half_sizes([[x as f32, y as f32, z as f32]])
-                    .with_colors([colour])
-                    .with_fill_mode(FillMode::Solid),
-            ),
-            Self::Sphere { radius } => Box::new(
-                Ellipsoids3D::from_radii([radius as f32]).with_colors([colour]).with_fill_mode(FillMode::Solid),
-            ),
-            Self::Cylinder { radius, half_length } => Box::new(
-                Cylinders3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
-                    .with_colors([colour])
-                    .with_fill_mode(FillMode::Solid),
-            ),
-            // Rerun's capsule runs from the origin along +z: shift it back by half its length.
-            Self::Capsule { radius, half_length } => Box::new(
-                Capsules3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
-                    .with_translations([[0.0, 0.0, -half_length as f32]])
-                    .with_colors([colour])
-                    .with_fill_mode(FillMode::Solid),
-            ),
-        }
+        Shape::Cylinder { radius, half_length } => Box::new(
+            Cylinders3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
+                .with_colors([colour])
+                .with_fill_mode(FillMode::Solid),
+        ),
+        // Rerun's capsule runs from the origin along +z: shift it back by half its length.
+        Shape::Capsule { radius, half_length } => Box::new(
+            Capsules3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
+                .with_translations([[0.0, 0.0, -half_length as f32]])
+                .with_colors([colour])
+                .with_fill_mode(FillMode::Solid),
+        ),
     }
 }
 
@@ -118,12 +74,5 @@ mod tests {
                 assert!((r - 2.0).abs() < 1e-4, "fov {fov}: r {r}");
             }
         }
-    }
-
-    #[test]
-    fn invalid_shapes_are_refused() {
-        assert!(LinkShape::Sphere { radius: 0.1 }.is_valid());
-        assert!(!LinkShape::Sphere { radius: f64::NAN }.is_valid());
-        assert!(!LinkShape::Box { half_extents: [0.1, -1.0, 0.1] }.is_valid());
     }
 }

@@ -15,7 +15,7 @@ use std::process::Command;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde_json::Value;
 use ses_core::{BindingOptions, EventInput, Ses, SesOptions};
-use ses_rerun::{LinkShape, RecordError, RecordStats, Recorder, paths};
+use ses_rerun::{RecordError, RecordStats, Recorder, Shape, paths};
 
 /// A fresh, empty folder for one test.
 fn scratch(name: &str) -> PathBuf {
@@ -51,10 +51,10 @@ fn record_small_run(rec: &mut Recorder) -> Logged {
     let mut ses = Ses::new(SesOptions::default(), BindingOptions::default()).expect("test set-up");
     ses.define_task("look_at_person", &["person"]);
     rec.log_dome(ses.dome()).expect("test set-up");
-    rec.log_link_geometry("base", LinkShape::Box { half_extents: [0.2, 0.2, 0.4] }).expect("test set-up");
-    rec.log_link_geometry("head", LinkShape::Sphere { radius: 0.12 }).expect("test set-up");
-    rec.log_link_geometry("arm", LinkShape::Capsule { radius: 0.05, half_length: 0.2 }).expect("test set-up");
-    rec.log_link_geometry("mic", LinkShape::Cylinder { radius: 0.02, half_length: 0.05 }).expect("test set-up");
+    rec.log_link_geometry("base", Shape::Box { half_extents: [0.2, 0.2, 0.4] }).expect("test set-up");
+    rec.log_link_geometry("head", Shape::Sphere { radius: 0.12 }).expect("test set-up");
+    rec.log_link_geometry("arm", Shape::Capsule { radius: 0.05, half_length: 0.2 }).expect("test set-up");
+    rec.log_link_geometry("mic", Shape::Cylinder { radius: 0.02, half_length: 0.05 }).expect("test set-up");
 
     let posts: Vec<(u32, EventInput)> = vec![
         (0, EventInput::new("ir_motion", "ir", 20.0, Some(0.0)).with_latency(0.2).with_age_limit(2.0)),
@@ -185,7 +185,7 @@ fn invalid_input_is_skipped_and_counted() {
     let mut rec = Recorder::create(&dir.join("run.rrd"), "ses_rerun_test").unwrap();
     rec.set_time(f64::NAN);
     rec.log_source("ghost", [f64::INFINITY, 0.0, 0.0]).unwrap();
-    rec.log_link_geometry("bad", LinkShape::Sphere { radius: -1.0 }).unwrap();
+    rec.log_link_geometry("bad", Shape::Sphere { radius: -1.0 }).unwrap();
     let mut pose = Isometry3::identity();
     pose.translation.vector.z = f64::NAN;
     rec.log_link_poses(&[("bad".into(), pose)]).unwrap();

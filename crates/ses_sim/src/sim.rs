@@ -47,7 +47,7 @@ pub enum SimError {
     },
 }
 
-pub use crate::robot::ShapeKind;
+pub use ses_shape::Shape;
 
 mod delivery;
 mod faults;

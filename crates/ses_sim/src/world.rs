@@ -88,54 +88,27 @@ impl ColliderTag {
     }
 }
 
-/// A primitive shape for world objects.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum SimpleShape {
-    /// A box with these half extents (m).
-    Box {
-        /// Half the edge lengths along x, y, z (m).
-        half_extents_m: Vector3<f64>,
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius (m).
-        radius_m: f64,
-    },
-    /// A cylinder along its local z axis (as in URDF).
-    Cylinder {
-        /// Radius (m).
-        radius_m: f64,
-        /// Half the length along z (m).
-        half_length_m: f64,
-    },
-}
+pub use ses_shape::Shape;
 
-impl SimpleShape {
-    /// The rapier shape and the pose of that shape in the object's frame (rapier cylinders
-    /// are along y, so a z cylinder is rotated).
-    fn to_rapier(self) -> Result<(SharedShape, Isometry3<f64>), WorldError> {
-        let check = |what: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(to_f32(v)) } else { Err(WorldError::InvalidShape { what, value: v }) }
-        };
-        Ok(match self {
-            Self::Box { half_extents_m: h } => (
-                SharedShape::cuboid(
-                    check("box half extent x", h.x)?,
-                    check("box half extent y", h.y)?,
-                    check("box half extent z", h.z)?,
-                ),
-                Isometry3::identity(),
-            ),
-            Self::Sphere { radius_m } => (SharedShape::ball(check("sphere radius", radius_m)?), Isometry3::identity()),
-            Self::Cylinder { radius_m, half_length_m } => (
-                SharedShape::cylinder(
-                    check("cylinder half length", half_length_m)?,
-                    check("cylinder radius", radius_m)?,
-                ),
-                Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2),
-            ),
-        })
+/// The rapier shape of `shape` and its pose in the object's frame (rapier's axial shapes lie
+/// along y, so a z cylinder or capsule is rotated).
+fn to_rapier(shape: &Shape) -> Result<(SharedShape, Isometry3<f64>), WorldError> {
+    if let Some(&(what, value)) = shape.dimensions().iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        return Err(WorldError::InvalidShape { what, value });
     }
+    let along_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+    Ok(match *shape {
+        Shape::Box { half_extents: [x, y, z] } => {
+            (SharedShape::cuboid(to_f32(x), to_f32(y), to_f32(z)), Isometry3::identity())
+        }
+        Shape::Sphere { radius } => (SharedShape::ball(to_f32(radius)), Isometry3::identity()),
+        Shape::Cylinder { radius, half_length } => {
+            (SharedShape::cylinder(to_f32(half_length), to_f32(radius)), along_z)
+        }
+        Shape::Capsule { radius, half_length } => {
+            (SharedShape::capsule_y(to_f32(half_length), to_f32(radius)), along_z)
+        }
+    })
 }
 
 /// How a world object moves.
@@ -288,11 +261,11 @@ pub struct Contact {
 /// # Example
 /// ```
 /// use nalgebra::{Isometry3, Point3, Vector3};
-/// use ses_sim::world::{HitFilter, ObjectMotion, PhysicsWorld, SimpleShape, WorldOptions};
+/// use ses_sim::world::{HitFilter, ObjectMotion, PhysicsWorld, Shape, WorldOptions};
 ///
 /// let mut world = PhysicsWorld::new(WorldOptions::default())?;
 /// let ball = world.add_object(
-///     &SimpleShape::Sphere { radius_m: 0.1 },
+///     &Shape::Sphere { radius: 0.1 },
 ///     &Isometry3::translation(2.0, 0.0, 0.0),
 ///     ObjectMotion::Static,
 ///     7,
@@ -413,7 +386,7 @@ impl PhysicsWorld {
     /// A non-finite pose, a non-positive size or density.
     pub fn add_object(
         &mut self,
-        shape: &SimpleShape,
+        shape: &Shape,
         world_from_object: &Isometry3<f64>,
         motion: ObjectMotion,
         tag: u64,
@@ -421,7 +394,7 @@ impl PhysicsWorld {
         if !is_finite_iso(world_from_object) {
             return Err(WorldError::NonFinitePose { what: "object" });
         }
-        let (rapier_shape, object_from_shape) = shape.to_rapier()?;
+        let (rapier_shape, object_from_shape) = to_rapier(shape)?;
         let (body, density) = match motion {
             ObjectMotion::Passive => {
                 let collider = ColliderBuilder::new(rapier_shape)
@@ -607,7 +580,7 @@ impl PhysicsWorld {
     /// An invalid shape or a non-finite pose.
     pub fn closest_to_shape(
         &self,
-        shape: &SimpleShape,
+        shape: &Shape,
         world_from_shape: &Isometry3<f64>,
         max_dist_m: f64,
         filter: &HitFilter<'_>,
@@ -615,7 +588,7 @@ impl PhysicsWorld {
         if !is_finite_iso(world_from_shape) {
             return Err(WorldError::NonFinitePose { what: "query shape" });
         }
-        let (rapier_shape, object_from_shape) = shape.to_rapier()?;
+        let (rapier_shape, object_from_shape) = to_rapier(shape)?;
         let pose = pose_to_rapier(&(world_from_shape * object_from_shape));
         let margin = to_f32(max_dist_m.max(0.0));
         let aabb = rapier_shape.compute_aabb(&pose).loosened(margin);
@@ -762,7 +735,7 @@ mod tests {
         let mut world = PhysicsWorld::new(WorldOptions::default()).unwrap();
         let ball = world
             .add_object(
-                &SimpleShape::Sphere { radius_m: 0.05 },
+                &Shape::Sphere { radius: 0.05 },
                 &Isometry3::translation(0.0, 0.0, 1.0),
                 ObjectMotion::Dynamic { density_kg_per_m3: 1000.0 },
                 1,
@@ -776,19 +749,37 @@ mod tests {
         assert!((z - 0.951).abs() < 0.01, "z = {z}");
     }
 
+    /// Axial shapes lie along z, as the shared `Shape` says: a ray down onto a capsule
+    /// meets its top cap at `half_length + radius`, one across it meets its side at `radius`;
+    /// a shape with a zero or non-finite dimension is refused, naming the dimension.
+    #[test]
+    fn capsules_lie_along_z_and_bad_shapes_are_named() {
+        let mut world = PhysicsWorld::new(WorldOptions::default()).unwrap();
+        let capsule = Shape::Capsule { radius: 0.1, half_length: 0.3 };
+        world.add_object(&capsule, &Isometry3::translation(0.0, 0.0, 0.0), ObjectMotion::Passive, 9).unwrap();
+        world.refresh_queries();
+        let down = world.cast_ray(&Point3::new(0.0, 0.0, 2.0), &-Vector3::z(), 5.0, &HitFilter::default()).unwrap();
+        assert!((down.distance_m - 1.6).abs() < 1e-5, "top of the cap at 0.4 m: {}", down.distance_m);
+        let across = world.cast_ray(&Point3::new(2.0, 0.0, 0.25), &-Vector3::x(), 5.0, &HitFilter::default()).unwrap();
+        assert!((across.distance_m - 1.9).abs() < 1e-5, "side at 0.1 m: {}", across.distance_m);
+        let flat = Shape::Capsule { radius: 0.1, half_length: 0.0 };
+        let err = world.add_object(&flat, &Isometry3::identity(), ObjectMotion::Passive, 10).unwrap_err();
+        assert_eq!(err, WorldError::InvalidShape { what: "capsule half length", value: 0.0 });
+    }
+
     /// A passive object (a source that is not solid) is a collider without a body: rays see
     /// it where it was last put, with its shape's offset; it takes part in no contact, even
     /// with a solid object it overlaps; and it is removed cleanly.
     #[test]
     fn passive_objects_are_seen_by_queries_and_touch_nothing() {
         let mut world = PhysicsWorld::new(WorldOptions::default()).unwrap();
-        let upright = SimpleShape::Cylinder { radius_m: 0.1, half_length_m: 0.4 };
+        let upright = Shape::Cylinder { radius: 0.1, half_length: 0.4 };
         let person =
             world.add_object(&upright, &Isometry3::translation(2.0, 0.0, 0.0), ObjectMotion::Passive, 5).unwrap();
         assert_eq!(person.body, None);
         let wall = world
             .add_object(
-                &SimpleShape::Box { half_extents_m: Vector3::new(0.5, 0.5, 0.5) },
+                &Shape::Box { half_extents: [0.5, 0.5, 0.5] },
                 &Isometry3::translation(2.0, 0.0, 0.0),
                 ObjectMotion::Kinematic,
                 6,
@@ -824,7 +815,7 @@ mod tests {
         let mut world = PhysicsWorld::new(WorldOptions::default()).unwrap();
         let near = world
             .add_object(
-                &SimpleShape::Box { half_extents_m: Vector3::new(0.1, 0.1, 0.1) },
+                &Shape::Box { half_extents: [0.1, 0.1, 0.1] },
                 &Isometry3::translation(1.0, 0.0, 0.0),
                 ObjectMotion::Static,
                 11,
@@ -832,7 +823,7 @@ mod tests {
             .unwrap();
         let far = world
             .add_object(
-                &SimpleShape::Cylinder { radius_m: 0.1, half_length_m: 0.5 },
+                &Shape::Cylinder { radius: 0.1, half_length: 0.5 },
                 &Isometry3::translation(3.0, 0.0, 0.0),
                 ObjectMotion::Kinematic,
                 22,
@@ -851,7 +842,7 @@ mod tests {
         let close = world.closest_to_point(&Point3::new(1.0, 0.5, 0.0), 1.0, &HitFilter::default()).unwrap();
         assert_eq!(close.collider, near.collider);
         assert!((close.distance_m - 0.4).abs() < 1e-5);
-        let sphere = SimpleShape::Sphere { radius_m: 0.1 };
+        let sphere = Shape::Sphere { radius: 0.1 };
         let close = world
             .closest_to_shape(&sphere, &Isometry3::translation(3.0, 0.5, 0.0), 1.0, &HitFilter::default())
             .unwrap()

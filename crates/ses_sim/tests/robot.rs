@@ -10,7 +10,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use ses_sim::robot::{
     JointKind, LoadWarning, LoadedModel, RobotError, RobotMode, RobotModel, ShapeSource, SimRobot, SimRobotOptions,
 };
-use ses_sim::world::{ColliderTag, HitFilter, ObjectMotion, PhysicsWorld, SimpleShape, WorldOptions};
+use ses_sim::world::{ColliderTag, HitFilter, ObjectMotion, PhysicsWorld, Shape, WorldOptions};
 
 const RATE_HZ: f64 = 240.0;
 
@@ -600,12 +600,7 @@ fn colliders_map_back_to_links() {
 fn camera_rays_see_the_world_and_the_robots_own_hand() {
     let (mut world, mut robot) = spawn("isac", RobotMode::Kinematic);
     let ball = world
-        .add_object(
-            &SimpleShape::Sphere { radius_m: 0.1 },
-            &Isometry3::translation(1.5, 0.7, 0.11),
-            ObjectMotion::Static,
-            42,
-        )
+        .add_object(&Shape::Sphere { radius: 0.1 }, &Isometry3::translation(1.5, 0.7, 0.11), ObjectMotion::Static, 42)
         .unwrap();
     // Look at the ball: it is at azimuth atan2(0.7 - 0.14, 1.5 - 0.05) from the left head.
     let az = (0.7_f64 - 0.14).atan2(1.5 - 0.05);
@@ -640,17 +635,12 @@ fn hand_proximity_and_touch_see_objects() {
     // proximity sensor of the other hand.
     let block_pose = touch * Translation3::new(0.008, 0.0, 0.0);
     let block = world
-        .add_object(
-            &SimpleShape::Box { half_extents_m: Vector3::new(0.01, 0.02, 0.02) },
-            &block_pose,
-            ObjectMotion::Static,
-            7,
-        )
+        .add_object(&Shape::Box { half_extents: [0.01, 0.02, 0.02] }, &block_pose, ObjectMotion::Static, 7)
         .unwrap();
     let r_sensor = robot.frame_pose_in_world("r_palm_proximity_link", &Isometry3::identity()).unwrap();
     let far_block = world
         .add_object(
-            &SimpleShape::Box { half_extents_m: Vector3::new(0.01, 0.02, 0.02) },
+            &Shape::Box { half_extents: [0.01, 0.02, 0.02] },
             &(r_sensor * Translation3::new(0.06, 0.0, 0.0)),
             ObjectMotion::Kinematic,
             8,
@@ -674,7 +664,7 @@ fn hand_proximity_and_touch_see_objects() {
     assert!((near.distance_m - 0.05).abs() < 1e-4, "{}", near.distance_m);
     let ray = world.cast_ray(&origin, &(r_sensor.rotation * Vector3::x()), 0.2, &not_me).unwrap();
     assert!((ray.distance_m - 0.05).abs() < 1e-4, "{}", ray.distance_m);
-    let palm_volume = SimpleShape::Sphere { radius_m: 0.02 };
+    let palm_volume = Shape::Sphere { radius: 0.02 };
     let near = world.closest_to_shape(&palm_volume, &r_sensor, 0.2, &not_me).unwrap().unwrap();
     assert!((near.distance_m - 0.03).abs() < 1e-3, "{}", near.distance_m);
 }

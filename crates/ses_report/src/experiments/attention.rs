@@ -15,7 +15,7 @@ use ses_core::{Dome, OneD};
 use ses_sim::scenario::Scenario;
 
 use super::perturb;
-use crate::record::{Recording, live_at, record};
+use crate::run_log::{RunLog, live_at, log_run};
 use crate::score::{self, BindingScore, Onset};
 use crate::stats::Rate;
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
@@ -57,7 +57,7 @@ impl AttentionResult {
 impl Timeline {
     /// The focus sources of a recording.
     #[must_use]
-    pub fn of(rec: &Recording) -> Self {
+    pub fn of(rec: &RunLog) -> Self {
         Self { points: rec.focus_sources().into_iter().map(|(t, s)| (t, s.map(str::to_owned))).collect() }
     }
 
@@ -119,7 +119,7 @@ pub struct AttentionResult {
 
 /// The seed's database search over a recorded run, scan by scan.
 #[must_use]
-pub fn database_search(scenario: &Scenario, rec: &Recording) -> Timeline {
+pub fn database_search(scenario: &Scenario, rec: &RunLog) -> Timeline {
     let mut held: Option<(String, usize)> = None;
     let mut points = Vec::new();
     for scan in &rec.scans {
@@ -170,7 +170,7 @@ fn is_seeds(seq: &[String]) -> bool {
     seq.iter().map(String::as_str).eq(EXPECTED_SEED)
 }
 
-fn dwell_on_tasks(scenario: &Scenario, network: &Recording, database: &Timeline) -> Vec<(String, String, f64, f64)> {
+fn dwell_on_tasks(scenario: &Scenario, network: &RunLog, database: &Timeline) -> Vec<(String, String, f64, f64)> {
     let periods = [
         ("look at person", "person B", 17.0, 28.0),
         ("look at green block", "green block", 28.0, 34.0),
@@ -203,7 +203,7 @@ fn task_weight(scenario: &Scenario, event: &ses_core::Event, t: f64) -> f64 {
 
 /// The most salience `source`'s live events could give one node at `t`: each event's
 /// incidence at its own node (1) plus its task relevance, times its habituation.
-fn ceiling(scenario: &Scenario, rec: &Recording, source: &str, t: f64) -> f64 {
+fn ceiling(scenario: &Scenario, rec: &RunLog, source: &str, t: f64) -> f64 {
     rec.events
         .iter()
         .filter(|e| e.source.as_deref() == Some(source) && live_at(e, t))
@@ -218,13 +218,13 @@ fn ceiling(scenario: &Scenario, rec: &Recording, source: &str, t: f64) -> f64 {
 pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult, ReportError> {
     let base = load_scenario("attention-vs-database.toml")?;
     let seed = trial_seed(options.seed, "attention", 0);
-    let rec = record(&base, seed, dome)?;
+    let rec = log_run(&base, seed, dome)?;
     let database = database_search(&base, &rec);
     let mut sequence_band = [Vec::new(), Vec::new()];
     for (k, one_d) in [OneD::Band, OneD::NormalisedBand].into_iter().enumerate() {
         let mut s = base.clone();
         s.ses.one_d = one_d;
-        sequence_band[k] = record(&s, seed, dome)?.focus_sequence();
+        sequence_band[k] = log_run(&s, seed, dome)?.focus_sequence();
     }
     let dwell = dwell_on_tasks(&base, &rec, &database);
     let variants = par_map(options.trials.variants, options.jobs, |i| {
@@ -232,7 +232,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<AttentionResult,
         let mut rng = StdRng::seed_from_u64(seed);
         let mut s = base.clone();
         s.events = perturb(&base.events, &mut rng, 5.0, 0.5, true);
-        let rec = record(&s, seed, dome)?;
+        let rec = log_run(&s, seed, dome)?;
         let seq = rec.focus_sequence();
         let db = database_search(&s, &rec).sequence();
         Ok((seq, db, score::binding(&rec)))

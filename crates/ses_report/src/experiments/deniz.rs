@@ -12,7 +12,7 @@ use ses_sim::scenario::{GazePoint, Scenario};
 
 use super::attention::Timeline;
 use super::position_m;
-use crate::record::{Recording, record};
+use crate::run_log::{RunLog, log_run};
 use crate::score::{self, BindingScore};
 use crate::stats::{Rate, mean};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
@@ -61,7 +61,7 @@ impl Outcome {
 }
 
 impl Outcome {
-    fn of(rec: &Recording) -> Self {
+    fn of(rec: &RunLog) -> Self {
         let onset = rec.events.iter().find(|e| e.sensor == "sound").map_or(f64::INFINITY, |e| e.t_detect);
         let before = rec
             .scans
@@ -70,7 +70,7 @@ impl Outcome {
             .and_then(|s| s.focus.as_ref())
             .and_then(|f| rec.focus_source(f))
             .map(str::to_owned);
-        let on_person = |scan: &crate::record::ScanRecord| {
+        let on_person = |scan: &crate::run_log::ScanRecord| {
             scan.focus.as_ref().is_some_and(|f| {
                 rec.focus_source(f) == Some("person")
                     && f.contributors.iter().any(|(id, _)| rec.event(*id).is_some_and(|e| e.spm == "face_detection"))
@@ -189,10 +189,10 @@ pub fn place(base: &Scenario, seed: u64) -> Scenario {
 pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, ReportError> {
     let base = load_scenario("deniz.toml")?;
     let seed = trial_seed(options.seed, "deniz", 0);
-    let rec = record(&base, seed, dome)?;
+    let rec = log_run(&base, seed, dome)?;
     let variants = par_map(options.trials.variants, options.jobs, |i| {
         let seed = trial_seed(options.seed, "deniz-variant", i);
-        Ok(Outcome::of(&record(&place(&base, seed), seed, dome)?))
+        Ok(Outcome::of(&log_run(&place(&base, seed), seed, dome)?))
     })?;
     let object_before = Outcome::object_before;
     let reached: Vec<f64> = variants.iter().filter_map(|o| o.to_person_secs).collect();

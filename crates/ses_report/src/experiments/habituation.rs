@@ -15,7 +15,7 @@ use std::sync::Arc;
 use serde::Serialize;
 use ses_core::Dome;
 
-use crate::record::record;
+use crate::run_log::log_run;
 use crate::stats::mean;
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -118,7 +118,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<HabituationResul
                     Some(b) => s.ses.habituation.b_h = *b,
                     None => s.ses.habituation.on = false,
                 }
-                let rec = record(&s, seed, dome)?;
+                let rec = log_run(&s, seed, dome)?;
                 let first = rec.events.first();
                 let spm = first.map(|e| e.spm.clone());
                 let t0 = first.map_or(0.0, |e| e.t_posted);

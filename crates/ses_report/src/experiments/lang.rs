@@ -16,7 +16,7 @@ use ses_sim::scenario::Scenario;
 
 use super::attention::Timeline;
 use super::perturb;
-use crate::record::{Recording, record};
+use crate::run_log::{RunLog, log_run};
 use crate::score::{self, BindingScore};
 use crate::stats::{Rate, mean};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
@@ -38,7 +38,7 @@ pub struct Intervals {
 }
 
 impl Intervals {
-    fn of(rec: &Recording) -> Self {
+    fn of(rec: &RunLog) -> Self {
         let mut out = Self { dwell: [0.0; 4], to_focus_secs: [None; 4], face_and_sound_bound: [false; 4] };
         for (k, &(who, _, from, to)) in INTERVALS.iter().enumerate() {
             out.dwell[k] = score::dwell(rec, who, from, to);
@@ -126,15 +126,15 @@ fn with_binder(base: &Scenario, binder: TemporalBinder) -> Scenario {
 pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<LangResult, ReportError> {
     let base = load_scenario("lang.toml")?;
     let seed = trial_seed(options.seed, "lang", 0);
-    let rec = record(&base, seed, dome)?;
-    let gated = record(&with_binder(&base, TemporalBinder::Gated), seed, dome)?;
+    let rec = log_run(&base, seed, dome)?;
+    let gated = log_run(&with_binder(&base, TemporalBinder::Gated), seed, dome)?;
     let n = options.trials.variants;
     let runs = par_map(2 * n, options.jobs, |i| {
         let seed = trial_seed(options.seed, "lang-variant", i);
         let mut rng = StdRng::seed_from_u64(seed);
         let mut s = base.clone();
         s.events = perturb(&base.events, &mut rng, 0.0, 0.1, i >= n);
-        Ok(Intervals::of(&record(&s, seed, dome)?))
+        Ok(Intervals::of(&log_run(&s, seed, dome)?))
     })?;
     Ok(LangResult {
         network: Timeline::of(&rec),

@@ -12,7 +12,7 @@ use ses_core::{Dome, TaskRelevanceForm, TemporalBinder};
 use ses_sim::scenario::{ReplayEvent, Scenario};
 
 use super::attention::Timeline;
-use crate::record::{Recording, record};
+use crate::run_log::{RunLog, log_run};
 use crate::score::{self, BindingScore};
 use crate::stats::{Boundary, Rate, bisect, mean, sd};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
@@ -36,7 +36,7 @@ pub struct WrenchChecks {
 }
 
 impl WrenchChecks {
-    fn of(rec: &Recording) -> Self {
+    fn of(rec: &RunLog) -> Self {
         let t0 = rec.events.first().map_or(0.0, |e| e.t_posted);
         let focus_on_wrench = rec
             .scans
@@ -149,7 +149,7 @@ fn drill_boundary(
         for task in &mut s.tasks {
             task.value = a;
         }
-        let rec = record(&s, seed, dome)?;
+        let rec = log_run(&s, seed, dome)?;
         Ok(rec
             .scans
             .iter()
@@ -179,9 +179,9 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
     let seed = trial_seed(options.seed, "robonaut", 0);
     let mut gated = wrench.clone();
     gated.binding.temporal = TemporalBinder::Gated;
-    let rec = record(&wrench, seed, dome)?;
-    let rec_gated = record(&gated, seed, dome)?;
-    let drill_rec = record(&drill, seed, dome)?;
+    let rec = log_run(&wrench, seed, dome)?;
+    let rec_gated = log_run(&gated, seed, dome)?;
+    let drill_rec = log_run(&drill, seed, dome)?;
     let boundary = drill_boundary(&drill, &drill.events, dome, seed, TaskRelevanceForm::Additive)?;
     let boundary_multiplicative = drill_boundary(&drill, &drill.events, dome, seed, TaskRelevanceForm::Multiplicative)?;
     let variants = par_map(options.trials.variants, options.jobs, |i| {
@@ -192,7 +192,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<RobonautResult, 
             let mut s = (*scenario).clone();
             s.events = wrench_only(&events);
             s.scenario.duration = s.events.iter().map(|e| e.t).fold(0.0, f64::max) + 2.0;
-            checks[k] = WrenchChecks::of(&record(&s, seed, dome)?).all();
+            checks[k] = WrenchChecks::of(&log_run(&s, seed, dome)?).all();
         }
         let additive = drill_boundary(&drill, &events, dome, seed, TaskRelevanceForm::Additive)?;
         let multiplicative = drill_boundary(&drill, &events, dome, seed, TaskRelevanceForm::Multiplicative)?;

@@ -19,7 +19,7 @@ use super::{angle_diff_deg, position_m};
 use ses_core::Event;
 use ses_sim::scenario::ReplayEvent;
 
-use crate::record::{record, replay_scenario};
+use crate::run_log::{log_run, replay_scenario};
 use crate::stats::{Rate, mean, normal_cdf, sd};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -121,7 +121,7 @@ fn collect_a(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
         source.position = position_m(r, az, el);
     }
     aim_head(&mut s, az, el);
-    let rec = record(&s, seed, dome)?;
+    let rec = log_run(&s, seed, dome)?;
     Ok(match (first(&rec.events, "ir", None), first(&rec.events, "sound", None), first(&rec.events, "visual", None)) {
         (Some(ir), Some(sound), Some(visual)) => Some(Collected { ir, sound, visual }),
         _ => None,
@@ -166,7 +166,7 @@ fn collect_b(base: &Scenario, dome: &Arc<Dome>, seed: u64) -> Result<Option<Coll
         source.position = position_m(r, az, el);
     }
     aim_head(&mut s, colour_az, colour_el);
-    let rec = record(&s, seed, dome)?;
+    let rec = log_run(&s, seed, dome)?;
     Ok(
         match (
             first(&rec.events, "ir", Some("rattle ir")),
@@ -194,7 +194,7 @@ fn bind(
         let mut s = replay_scenario(base, "spatial-binding-replay", events, Vec::new(), 0.0);
         s.ses.max_edges = m as u32 + 1;
         s.ses.one_d = one_d;
-        let rec = record(&s, seed, dome)?;
+        let rec = log_run(&s, seed, dome)?;
         let bound: Vec<&str> = rec
             .last_scan()
             .map(|scan| scan.binding.iter().filter_map(|&id| rec.event(id).map(|e| e.sensor.as_str())).collect())

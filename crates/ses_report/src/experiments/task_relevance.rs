@@ -21,7 +21,7 @@ use super::position_m;
 use ses_core::Event;
 use ses_sim::scenario::ReplayEvent;
 
-use crate::record::{record, replay_scenario};
+use crate::run_log::{log_run, replay_scenario};
 use crate::stats::{Boundary, bisect, mean, sd};
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -258,7 +258,7 @@ fn collect(
     if let Some(robot) = &mut s.robot {
         robot.head.script = vec![GazePoint { at: 0.0, az: aim.0, el: aim.1 }];
     }
-    let rec = record(&s, seed, dome)?;
+    let rec = log_run(&s, seed, dome)?;
     let mut events = Vec::new();
     for (name, thing) in [("task-relevant", row.tr_thing), ("other", row.other_thing)] {
         for sensor in thing.sensors() {
@@ -289,7 +289,7 @@ fn wins(
     if let Some(one_d) = one_d {
         s.ses.one_d = one_d;
     }
-    let rec = record(&s, seed, dome)?;
+    let rec = log_run(&s, seed, dome)?;
     Ok(rec.last_scan().and_then(|scan| scan.focus.as_ref()).and_then(|f| rec.focus_source(f)) == Some("task-relevant"))
 }
 

@@ -20,7 +20,7 @@ use super::position_m;
 use ses_core::Event;
 use ses_sim::scenario::ReplayEvent;
 
-use crate::record::{record, replay_scenario};
+use crate::run_log::{log_run, replay_scenario};
 use crate::stats::Rate;
 use crate::{ReportError, ReportOptions, load_scenario, par_map, trial_seed};
 
@@ -170,7 +170,7 @@ fn collect(base: &Scenario, dome: &Arc<Dome>, seed: u64, sep: f64) -> Result<Opt
     if let Some(robot) = &mut s.robot {
         robot.head.script = vec![GazePoint { at: 0.0, az: (az_a + az_b) / 2.0, el }];
     }
-    let rec = record(&s, seed, dome)?;
+    let rec = log_run(&s, seed, dome)?;
     let mut events = Vec::new();
     for person in ["person A", "person B"] {
         for spm in [Some("ir"), Some("sound"), None] {
@@ -205,7 +205,7 @@ fn bind(base: &Scenario, dome: &Arc<Dome>, seed: u64, trial: &mut Trial, events:
         // The seed ran Table 6 before it had habituation; with it on, A's IR and sound events
         // are habituated whenever they land on the node B's did within the window.
         s.ses.habituation.on = false;
-        let rec = record(&s, seed, dome)?;
+        let rec = log_run(&s, seed, dome)?;
         let Some(scan) = rec.last_scan() else { continue };
         let count = |person: &str| scan.binding.iter().filter(|&&id| rec.source_of(id) == Some(person)).count();
         trial.bound[k] = Bound { a: count("person A"), b: count("person B") };

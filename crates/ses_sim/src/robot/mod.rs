@@ -10,7 +10,7 @@ mod locate;
 mod mesh;
 mod model;
 mod sanitize;
-mod sim;
+mod sim_robot;
 mod visual;
 
 pub use error::{LoadWarning, RobotError};
@@ -18,5 +18,6 @@ pub use model::{
     CollisionShape, JointInfo, JointKind, LinkInfo, LoadedModel, MIN_LINK_INERTIA_KG_M2, MIN_LINK_MASS_KG, RobotModel,
     ShapeSource,
 };
-pub use sim::{RobotMode, SimRobot, SimRobotOptions};
-pub use visual::{LinkVisual, ShapeKind, VisualGeometry, VisualMesh, Visuals};
+pub use ses_shape::Shape;
+pub use sim_robot::{RobotMode, SimRobot, SimRobotOptions};
+pub use visual::{LinkVisual, VisualGeometry, VisualMesh, Visuals};

@@ -5,6 +5,7 @@
 
 use nalgebra::Isometry3;
 use rapier3d_meshloader::mesh_loader;
+use ses_shape::Shape;
 use urdf_rs::Geometry;
 
 use super::model::{RobotModel, iso_from_urdf};
@@ -22,41 +23,11 @@ pub struct VisualMesh {
     pub rgba: Option<[f32; 4]>,
 }
 
-/// A drawable primitive: a link's visual or collision shape (see
-/// [`crate::sim::Simulation::robot_shapes`]); axial shapes lie along z.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ShapeKind {
-    /// A box with these half extents, metres.
-    Box {
-        /// Half extents along x, y, z.
-        half_extents: [f64; 3],
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, metres.
-        radius: f64,
-    },
-    /// A cylinder along z.
-    Cylinder {
-        /// Radius, metres.
-        radius: f64,
-        /// Half its length, metres.
-        half_length: f64,
-    },
-    /// A capsule along z.
-    Capsule {
-        /// Radius, metres.
-        radius: f64,
-        /// Half the length of its cylindrical part, metres.
-        half_length: f64,
-    },
-}
-
 /// What a visual draws.
 #[derive(Debug, Clone, PartialEq)]
 pub enum VisualGeometry {
     /// A box, sphere, cylinder or capsule.
-    Primitive(ShapeKind),
+    Primitive(Shape),
     /// The meshes of one mesh file.
     Meshes(Vec<VisualMesh>),
 }
@@ -146,15 +117,15 @@ impl RobotModel {
                     .as_ref()
                     .and_then(|m| m.color.as_ref().map(rgba_of).or_else(|| named.get(m.name.as_str()).copied()));
                 let geometry = match &visual.geometry {
-                    Geometry::Box { size } => VisualGeometry::Primitive(ShapeKind::Box {
+                    Geometry::Box { size } => VisualGeometry::Primitive(Shape::Box {
                         half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0],
                     }),
-                    Geometry::Sphere { radius } => VisualGeometry::Primitive(ShapeKind::Sphere { radius: *radius }),
+                    Geometry::Sphere { radius } => VisualGeometry::Primitive(Shape::Sphere { radius: *radius }),
                     Geometry::Cylinder { radius, length } => {
-                        VisualGeometry::Primitive(ShapeKind::Cylinder { radius: *radius, half_length: length / 2.0 })
+                        VisualGeometry::Primitive(Shape::Cylinder { radius: *radius, half_length: length / 2.0 })
                     }
                     Geometry::Capsule { radius, length } => {
-                        VisualGeometry::Primitive(ShapeKind::Capsule { radius: *radius, half_length: length / 2.0 })
+                        VisualGeometry::Primitive(Shape::Capsule { radius: *radius, half_length: length / 2.0 })
                     }
                     Geometry::Mesh { filename, scale } => {
                         // The loader has already put the resolved path in place of the URI

@@ -2,8 +2,10 @@
 //! paths, waves and hinges, and when they sound or are present.
 
 use serde::Deserialize;
+use ses_shape::Shape;
 
-/// A source's shape.
+/// A source's shape as a scenario file writes it (edge lengths and heights); [`ShapeSpec::shape`]
+/// gives the [`Shape`] the simulation builds.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
 pub enum ShapeSpec {
@@ -24,6 +26,18 @@ pub enum ShapeSpec {
         /// Height, metres.
         height: f64,
     },
+}
+
+impl ShapeSpec {
+    /// The shape this describes, centred on the source's position (a cylinder upright).
+    #[must_use]
+    pub fn shape(&self) -> Shape {
+        match *self {
+            Self::Sphere { radius } => Shape::Sphere { radius },
+            Self::Box { size } => Shape::Box { half_extents: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] },
+            Self::Cylinder { radius, height } => Shape::Cylinder { radius, half_length: height / 2.0 },
+        }
+    }
 }
 
 impl Default for ShapeSpec {

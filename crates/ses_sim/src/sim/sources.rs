@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::scenario::{ShapeSpec, SourceSpec};
-use crate::world::{ObjectHandle, ObjectMotion, SimpleShape};
+use crate::world::{ObjectHandle, ObjectMotion, Shape};
 
 /// A source as the simulation keeps it.
 pub(super) struct SourceState {
@@ -18,17 +18,9 @@ pub(super) struct SourceState {
 }
 
 /// The world's shape of a source, and its bounding radius, metres.
-pub(super) fn shape_of(spec: &ShapeSpec) -> (SimpleShape, f64) {
-    match *spec {
-        ShapeSpec::Sphere { radius } => (SimpleShape::Sphere { radius_m: radius }, radius),
-        ShapeSpec::Box { size } => (
-            SimpleShape::Box { half_extents_m: Vector3::new(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0) },
-            Vector3::new(size[0], size[1], size[2]).norm() / 2.0,
-        ),
-        ShapeSpec::Cylinder { radius, height } => {
-            (SimpleShape::Cylinder { radius_m: radius, half_length_m: height / 2.0 }, radius.hypot(height / 2.0))
-        }
-    }
+pub(super) fn shape_of(spec: &ShapeSpec) -> (Shape, f64) {
+    let shape = spec.shape();
+    (shape, shape.bounding_radius())
 }
 
 /// Where a source is at time `t` (path, then wave).

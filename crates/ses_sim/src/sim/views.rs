@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::{ShapeKind, Simulation};
+use super::{Shape, Simulation};
 
 /// One collision shape of a robot link, to draw.
 #[derive(Debug, Clone, PartialEq)]
@@ -13,7 +13,7 @@ pub struct RobotShape {
     /// Which of the link's collision shapes (0, 1, ...).
     pub index: usize,
     /// The shape. Cylinders and capsules lie along the z axis of `link_from_drawn`.
-    pub shape: ShapeKind,
+    pub shape: Shape,
     /// The shape's frame in the link's.
     pub link_from_drawn: Isometry3<f64>,
 }
@@ -70,22 +70,16 @@ impl Simulation {
                 let shape = &c.shape;
                 let (kind, drawn) = if let Some(b) = shape.as_cuboid() {
                     let h = b.half_extents;
-                    (
-                        ShapeKind::Box { half_extents: [f64::from(h.x), f64::from(h.y), f64::from(h.z)] },
-                        c.link_from_shape,
-                    )
+                    (Shape::Box { half_extents: [f64::from(h.x), f64::from(h.y), f64::from(h.z)] }, c.link_from_shape)
                 } else if let Some(b) = shape.as_ball() {
-                    (ShapeKind::Sphere { radius: f64::from(b.radius) }, c.link_from_shape)
+                    (Shape::Sphere { radius: f64::from(b.radius) }, c.link_from_shape)
                 } else if let Some(cyl) = shape.as_cylinder() {
                     let kind =
-                        ShapeKind::Cylinder { radius: f64::from(cyl.radius), half_length: f64::from(cyl.half_height) };
+                        Shape::Cylinder { radius: f64::from(cyl.radius), half_length: f64::from(cyl.half_height) };
                     (kind, c.link_from_shape * z_along_y)
                 } else if let Some(cap) = shape.as_capsule() {
                     let half = f64::from((cap.segment.b - cap.segment.a).length()) / 2.0;
-                    (
-                        ShapeKind::Capsule { radius: f64::from(cap.radius), half_length: half },
-                        c.link_from_shape * z_along_y,
-                    )
+                    (Shape::Capsule { radius: f64::from(cap.radius), half_length: half }, c.link_from_shape * z_along_y)
                 } else {
                     continue;
                 };

@@ -47,7 +47,7 @@ pub struct ScanRecord {
 
 /// A whole run.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Recording {
+pub struct RunLog {
     /// Registered events in posting order.
     pub events: Vec<Event>,
     /// Every scan in time order.
@@ -57,7 +57,7 @@ pub struct Recording {
     index: BTreeMap<EventId, usize>,
 }
 
-impl Recording {
+impl RunLog {
     /// The event with this id.
     #[must_use]
     pub fn event(&self, id: EventId) -> Option<&Event> {
@@ -117,13 +117,13 @@ impl Recording {
     }
 }
 
-/// The observer that fills a [`Recording`].
+/// The observer that fills a [`RunLog`].
 #[derive(Debug, Default)]
-struct Recorder {
-    recording: Recording,
+struct RunLogger {
+    recording: RunLog,
 }
 
-impl Observer for Recorder {
+impl Observer for RunLogger {
     fn event(&mut self, _t: f64, ses: &Ses, id: EventId) -> Result<(), ObserverError> {
         if let Some(e) = ses.event(id) {
             let r = &mut self.recording;
@@ -160,8 +160,8 @@ impl Observer for Recorder {
 ///
 /// # Errors
 /// [`ReportError::Run`] when the run fails.
-pub fn record(scenario: &Scenario, seed: u64, dome: &Arc<Dome>) -> Result<Recording, ReportError> {
-    let mut recorder = Recorder::default();
+pub fn log_run(scenario: &Scenario, seed: u64, dome: &Arc<Dome>) -> Result<RunLog, ReportError> {
+    let mut recorder = RunLogger::default();
     runner::run(scenario, seed, Some(Arc::clone(dome)), std::io::sink(), &mut recorder)
         .map_err(|e| ReportError::Run { scenario: scenario.scenario.name.clone(), message: e.to_string() })?;
     Ok(recorder.recording)
@@ -208,7 +208,7 @@ mod tests {
             ses.post(EventInput::new(spm, spm, az_deg, Some(0.0)), t).expect("valid event");
         }
         let scan = ses.scan(5.0).expect("time moves forward");
-        let mut recorder = Recorder::default();
+        let mut recorder = RunLogger::default();
         recorder.scan(5.0, &ses, &scan).expect("recorded");
         let focus = recorder.recording.scans[0].focus.as_ref().expect("a focus");
         let shares: Vec<f64> = focus.contributors.iter().map(|c| c.1).collect();
