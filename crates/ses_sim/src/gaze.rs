@@ -6,6 +6,7 @@
 //! axis onto the direction to the target), with a numerical Jacobian of the chain's forward
 //! kinematics: a few joints and tens of iterations, run when the focus moves, not every step.
 
+use crate::scenario::FieldError;
 use nalgebra::{DMatrix, DVector, Isometry3, Point3, UnitQuaternion, Vector3};
 
 use crate::robot::{JointKind, RobotModel};
@@ -52,13 +53,9 @@ fn moves(model: &RobotModel, joint: usize, link: usize) -> bool {
 /// a link the chain moves (its mount's +x, as it senses), else the last joint's child link.
 ///
 /// # Errors
-/// `(field, message)`: an unknown joint or link, a joint that cannot turn (fixed, prismatic),
+/// A [`FieldError`]: an unknown joint or link, a joint that cannot turn (fixed, prismatic),
 /// a joint that does not move the camera.
-pub(crate) fn chains(
-    model: &RobotModel,
-    head: &HeadSpec,
-    spms: &[SpmSpec],
-) -> Result<Vec<HeadChain>, (String, String)> {
+pub(crate) fn chains(model: &RobotModel, head: &HeadSpec, spms: &[SpmSpec]) -> Result<Vec<HeadChain>, FieldError> {
     // (field of the joints, field of the camera, joints, camera link, optical axis, camera
     // frame in the camera link)
     type Spec = (Vec<String>, String, Vec<String>, Option<String>, OpticalAxis, Isometry3<f64>);
@@ -66,9 +63,9 @@ pub(crate) fn chains(
     for (i, c) in head.chain.iter().enumerate() {
         let has_frame = c.camera_offset != [0.0; 3] || c.camera_rpy != [0.0; 3] || c.optical_axis.is_some();
         if c.camera.is_none() && has_frame {
-            return Err((
+            return Err(FieldError::new(
                 format!("robot.head.chain[{i}].camera"),
-                "is not given, but camera_offset, camera_rpy or optical_axis is: they place a camera frame in the `camera` link, so name it".into(),
+                "is not given, but camera_offset, camera_rpy or optical_axis is: they place a camera frame in the `camera` link, so name it",
             ));
         }
         let extra = crate::sim::iso_from(&c.camera_offset, &c.camera_rpy);
@@ -83,14 +80,14 @@ pub(crate) fn chains(
         ));
     }
     if head.pan.len() != head.tilt.len() {
-        return Err((
-            "robot.head.tilt".into(),
+        return Err(FieldError::new(
+            "robot.head.tilt",
             format!("{} pan joints and {} tilt joints: expected one tilt per pan", head.pan.len(), head.tilt.len()),
         ));
     }
     if !head.camera.is_empty() && head.camera.len() != head.pan.len() {
-        return Err((
-            "robot.head.camera".into(),
+        return Err(FieldError::new(
+            "robot.head.camera",
             format!(
                 "{} cameras for {} pan/tilt pairs: expected one per pair, or none",
                 head.camera.len(),
@@ -112,14 +109,14 @@ pub(crate) fn chains(
     for (fields, camera_field, names, camera, axis, extra) in specs {
         if names.is_empty() {
             let field = camera_field.trim_end_matches(".camera");
-            return Err((format!("{field}.joints"), "is empty: expected the joints that turn the head".into()));
+            return Err(FieldError::new(format!("{field}.joints"), "is empty: expected the joints that turn the head"));
         }
         let mut joints = Vec::with_capacity(names.len());
         for (name, field) in names.iter().zip(&fields) {
-            let j = model.joint_index(name).map_err(|e| (field.clone(), e.to_string()))?;
+            let j = model.joint_index(name).map_err(|e| FieldError::new(field.clone(), e.to_string()))?;
             let kind = model.joints()[j].kind;
             if !matches!(kind, JointKind::Revolute | JointKind::Continuous) {
-                return Err((
+                return Err(FieldError::new(
                     field.clone(),
                     format!("joint `{name}` is {kind:?}: expected a revolute or continuous joint that turns the head"),
                 ));
@@ -132,14 +129,14 @@ pub(crate) fn chains(
             joints.iter().all(|&k| k == j || moves(model, k, child))
         });
         let Some(last) = distal else {
-            return Err((
+            return Err(FieldError::new(
                 fields[0].clone(),
                 format!("joints {names:?} are not on one chain from the SES frame outwards: each must carry the next"),
             ));
         };
         let (camera_link, link_from_camera) = match &camera {
             Some(link) => {
-                let l = model.link_index(link).map_err(|e| (camera_field.clone(), e.to_string()))?;
+                let l = model.link_index(link).map_err(|e| FieldError::new(camera_field.clone(), e.to_string()))?;
                 (l, extra * axis_to_x(axis))
             }
             None => {
@@ -147,7 +144,7 @@ pub(crate) fn chains(
                 let spm = spms.iter().filter(|s| s.needs_gaze).find(mounted).or_else(|| spms.iter().find(mounted));
                 match spm {
                     Some(s) => (
-                        model.link_index(&s.link).map_err(|e| (camera_field.clone(), e.to_string()))?,
+                        model.link_index(&s.link).map_err(|e| FieldError::new(camera_field.clone(), e.to_string()))?,
                         crate::sim::iso_from(&s.offset, &s.rpy),
                     ),
                     None => (model.joints()[last].child_link, extra * axis_to_x(axis)),
@@ -156,7 +153,7 @@ pub(crate) fn chains(
         };
         for ((&j, name), field) in joints.iter().zip(&names).zip(&fields) {
             if !moves(model, j, camera_link) {
-                return Err((
+                return Err(FieldError::new(
                     field.clone(),
                     format!(
                         "joint `{name}` does not move the camera link `{}`: list joints on the way from the SES frame to the camera",

@@ -58,6 +58,23 @@ pub enum ScenarioError {
     },
 }
 
+/// One field of a scenario that is refused: its dotted name (`robot.spm[2].range`) and what is
+/// wrong with it. [`ScenarioError::Invalid`] adds the file, line and column.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct FieldError {
+    /// Dotted name of the field.
+    pub field: String,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl FieldError {
+    pub(crate) fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { field: field.into(), message: message.into() }
+    }
+}
+
 /// `[scenario]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -346,17 +363,17 @@ impl Scenario {
             tasks: raw.task,
             events: raw.event,
         };
-        scenario.validate().map_err(|(field, message)| {
+        scenario.validate().map_err(|FieldError { field, message }| {
             let (line, column) = locate(text, &field).map_or((1, 1), |span| line_column(text, span.start));
             ScenarioError::Invalid { path: path.to_owned(), line, column, field: format!("{field}: "), message }
         })?;
         Ok(scenario)
     }
 
-    /// Semantic checks; the error is (dotted field, message).
-    fn validate(&self) -> Result<(), (String, String)> {
+    /// Semantic checks; the error names the dotted field.
+    fn validate(&self) -> Result<(), FieldError> {
         let s = &self.scenario;
-        let bad = |field: &str, message: String| Err((field.to_owned(), message));
+        let bad = |field: &str, message: String| Err(FieldError::new(field.to_owned(), message));
         if s.name.trim().is_empty() {
             return bad("scenario.name", "is empty: expected a name".into());
         }
@@ -366,8 +383,12 @@ impl Scenario {
         if !(s.physics_hz.is_finite() && s.physics_hz > 0.0 && s.physics_hz <= 10_000.0) {
             return bad("scenario.physics_hz", format!("is {}: expected a rate in (0, 10000] Hz", s.physics_hz));
         }
-        self.ses.validate().map_err(|e| (e.field.clone(), format!("is {}: expected {}", e.value, e.expected)))?;
-        self.binding.validate().map_err(|e| (e.field.clone(), format!("is {}: expected {}", e.value, e.expected)))?;
+        self.ses
+            .validate()
+            .map_err(|e| FieldError::new(e.field.clone(), format!("is {}: expected {}", e.value, e.expected)))?;
+        self.binding
+            .validate()
+            .map_err(|e| FieldError::new(e.field.clone(), format!("is {}: expected {}", e.value, e.expected)))?;
         let mut names = std::collections::BTreeSet::new();
         for (i, task) in self.tasks.iter().enumerate() {
             if task.name.trim().is_empty() || !names.insert(task.name.as_str()) {
@@ -421,8 +442,8 @@ impl Scenario {
         }
     }
 
-    fn validate_world(&self) -> Result<(), (String, String)> {
-        let bad = |field: String, message: String| Err((field, message));
+    fn validate_world(&self) -> Result<(), FieldError> {
+        let bad = |field: String, message: String| Err(FieldError::new(field, message));
         let finite3 = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
         if let Some(robot) = &self.robot {
             if robot.head.pan.len() != robot.head.tilt.len() {
@@ -564,19 +585,19 @@ impl Scenario {
     }
 }
 
-fn validate_faults(f: &FaultSpec, field: &str) -> Result<(), (String, String)> {
+fn validate_faults(f: &FaultSpec, field: &str) -> Result<(), FieldError> {
     let interval_ok = |iv: &Interval| iv.from.is_finite() && iv.to.is_finite() && iv.from <= iv.to;
     for (name, list) in [("dropout", &f.dropout), ("stuck", &f.stuck)] {
         if let Some(j) = list.iter().position(|iv| !interval_ok(iv)) {
-            return Err((format!("{field}.{name}[{j}]"), "expected finite from <= to".into()));
+            return Err(FieldError::new(format!("{field}.{name}[{j}]"), "expected finite from <= to"));
         }
     }
     for (j, storm) in f.storm.iter().enumerate() {
         if !interval_ok(&Interval { from: storm.from, to: storm.to }) {
-            return Err((format!("{field}.storm[{j}]"), "expected finite from <= to".into()));
+            return Err(FieldError::new(format!("{field}.storm[{j}]"), "expected finite from <= to"));
         }
         if !(storm.rate.is_finite() && (0.0..=1e5).contains(&storm.rate)) {
-            return Err((
+            return Err(FieldError::new(
                 format!("{field}.storm[{j}].rate"),
                 format!("is {}: expected events/s in [0, 1e5]", storm.rate),
             ));
@@ -584,11 +605,14 @@ fn validate_faults(f: &FaultSpec, field: &str) -> Result<(), (String, String)> {
     }
     for (name, p) in [("non_finite", f.non_finite), ("duplicate", f.duplicate), ("future", f.future)] {
         if !(0.0..=1.0).contains(&p) {
-            return Err((format!("{field}.{name}"), format!("is {p}: expected a probability in [0, 1]")));
+            return Err(FieldError::new(
+                format!("{field}.{name}"),
+                format!("is {p}: expected a probability in [0, 1]"),
+            ));
         }
     }
     if !(f.disorder.is_finite() && f.disorder >= 0.0) {
-        return Err((format!("{field}.disorder"), format!("is {}: expected seconds >= 0", f.disorder)));
+        return Err(FieldError::new(format!("{field}.disorder"), format!("is {}: expected seconds >= 0", f.disorder)));
     }
     Ok(())
 }

@@ -215,7 +215,7 @@ impl Simulation {
                 .frame_pose(&spec.ses_frame, &Isometry3::identity())
                 .map_err(|source| SimError::Robot { field: "robot.ses_frame".into(), source })?;
             chains = crate::gaze::chains(sim_robot.model(), &spec.head, &spec.spm)
-                .map_err(|(field, message)| SimError::World { field, message })?;
+                .map_err(|crate::scenario::FieldError { field, message }| SimError::World { field, message })?;
             if spec.head.controller != HeadController::Fixed
                 && let Ok(ses_link) = sim_robot.model().link_index(&spec.ses_frame)
                 && let Some(j) = crate::gaze::moved_by_chains(&chains, sim_robot.model(), ses_link)
