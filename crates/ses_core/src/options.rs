@@ -175,6 +175,12 @@ pub struct SpmAttention {
     /// Standard deviation of this SPM's latency in seconds, used by the gated binder
     /// (default: the binding-wide `default_jitter`).
     pub jitter: Option<f64>,
+    /// Degrees within which the pre-filter counts a reading as the same place as the one that
+    /// began the SPM's current habituation streak, besides the same node (default: 0, the
+    /// spec's "same node" alone). Set it to the module's resolution: a sensor cannot tell
+    /// places closer than that apart, so its jitter across a node boundary is not a new place.
+    /// One-dimensional events compare azimuths only.
+    pub same_place_deg: Option<f64>,
 }
 
 /// The attention network's options (`[ses]` in a scenario file).
@@ -355,6 +361,14 @@ impl SesOptions {
             }
             if let Some(j) = spm.jitter {
                 check(j.is_finite() && j >= 0.0, &format!("ses.spm.{name}.jitter"), j, "seconds >= 0")?;
+            }
+            if let Some(d) = spm.same_place_deg {
+                check(
+                    d.is_finite() && (0.0..=180.0).contains(&d),
+                    &format!("ses.spm.{name}.same_place_deg"),
+                    d,
+                    "degrees in [0, 180]",
+                )?;
             }
         }
         Ok(())

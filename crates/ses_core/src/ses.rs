@@ -211,6 +211,7 @@ impl Ses {
         let spm_options = self.options.spm.get(&input.spm);
         let a_i = spm_options.and_then(|s| s.a_i).unwrap_or(self.options.a_i);
         let jitter_secs = spm_options.and_then(|s| s.jitter).unwrap_or(self.binding_options.default_jitter);
+        let same_place_deg = spm_options.and_then(|s| s.same_place_deg).unwrap_or(0.0);
         let spread = self.spreads.spread(node, az_deg, band, a_i);
         if let Spread::Table(table) = spread {
             self.prefetch_reach(node.index(), table);
@@ -219,7 +220,7 @@ impl Ses {
         let expiry = t_detect + input.age_limit_secs;
         let id = EventId::new(self.next_id);
         self.next_id += 1;
-        let placed = Placed { id, az_deg, node, t_detect, t_posted, spread, jitter_secs };
+        let placed = Placed { id, az_deg, node, t_detect, t_posted, spread, jitter_secs, same_place_deg };
         let with = Insert { tasks: &self.tasks, habituation: &self.options.habituation };
         let slot = self.store.insert(input, placed, with);
         self.expiry.insert(id, expiry);

@@ -82,6 +82,14 @@ pub struct HistoryEntry {
     pub t_posted: f64,
     /// Its habituation count `S`.
     pub count: u32,
+    /// Azimuth of the reading that began the current habituation streak, degrees (for an
+    /// SPM's `same_place_deg`). Absent in snapshots written before it was kept: then only the
+    /// node decides until the next streak begins.
+    #[serde(default)]
+    pub anchor_az_deg: Option<f64>,
+    /// Elevation of that reading, degrees; `None` for a one-dimensional event.
+    #[serde(default)]
+    pub anchor_el_deg: Option<f64>,
 }
 
 /// Inhibition of return in a snapshot.

@@ -127,6 +127,8 @@ pub(crate) struct Placed {
     pub(crate) t_posted: f64,
     pub(crate) spread: Spread,
     pub(crate) jitter_secs: f64,
+    /// The SPM's `same_place_deg` for the pre-filter (0: the same node only).
+    pub(crate) same_place_deg: f64,
 }
 
 /// What a restored record keeps besides its event.
@@ -188,6 +190,7 @@ impl Store {
     /// attention network.
     #[inline]
     pub(crate) fn insert(&mut self, input: EventInput, placed: Placed, with: Insert<'_>) -> u32 {
+        let placed_same_place = placed.same_place_deg;
         let (id, node) = (placed.id, placed.node);
         let mut tags = input.tags;
         tags.sort_unstable();
@@ -232,7 +235,7 @@ impl Store {
         record.a_tr = with.tasks.weight(&record.event);
         let count = with_entry(&mut self.by_spm, &record.event.spm, |spm| {
             spm.ids.push(id, live);
-            prefilter(&mut spm.last, with.tasks, with.habituation, &record.event)
+            prefilter(&mut spm.last, with.tasks, with.habituation, &record.event, placed_same_place)
         });
         let habituation = with.habituation.value(count);
         record.event.habituation_count = count;

@@ -220,6 +220,56 @@ fn habituation_options_off_and_min_repeats() {
     assert!(close(hs[3].1, (-1.0_f64).exp(), 1e-15));
 }
 
+/// `same_place_deg`: a still source whose readings straddle a node boundary keeps habituating
+/// when the readings lie within the radius of the streak's first reading; without it (the
+/// spec's same node) every hop resets. A source drifting in small steps leaves the anchor and
+/// is novel again, and one-dimensional events compare azimuths across the seam.
+#[test]
+fn same_place_within_the_spm_radius_keeps_a_jittering_source_habituating() {
+    let with_radius = |deg: Option<f64>| {
+        let mut options = SesOptions::default();
+        options.spm.insert("ir".into(), SpmAttention { same_place_deg: deg, ..SpmAttention::default() });
+        ses(options)
+    };
+    let counts = |ses: &mut Ses, readings: &[(f64, Option<f64>)]| -> Vec<u32> {
+        readings
+            .iter()
+            .enumerate()
+            .map(|(i, &(az, el))| {
+                let id = ses.post(EventInput::new("ir", "ir", az, el), 1.0 + 0.5 * i as f64).unwrap();
+                ses.event(id).unwrap().habituation_count
+            })
+            .collect()
+    };
+    // Find two azimuths 1 degree apart on either side of a node boundary at el = 0.
+    let probe = with_radius(None);
+    let dome = probe.dome();
+    let node_at = |az: f64| dome.nearest_az_el(az, 0.0, Metric::Sphere).unwrap();
+    let boundary = (0..3600).map(|k| f64::from(k) / 10.0 - 179.9).find(|&az| node_at(az) != node_at(az + 1.0)).unwrap();
+    let (a, b) = (boundary, boundary + 1.0);
+    let hops = [(a, Some(0.0)), (b, Some(0.0)), (a, Some(0.0)), (b, Some(0.0))];
+    assert_eq!(counts(&mut with_radius(None), &hops), vec![0, 0, 0, 0], "same node only: every hop resets");
+    assert_eq!(counts(&mut with_radius(Some(2.0)), &hops), vec![0, 1, 2, 3], "within 2 degrees: one place");
+    assert_eq!(counts(&mut with_radius(Some(0.5)), &hops), vec![0, 0, 0, 0], "a radius below the hop");
+
+    // Drifting 1.5 degrees a reading, within 2 degrees of the last reading every time, but the
+    // anchor is the streak's first reading: the third step is 3 degrees from it.
+    let drift: Vec<(f64, Option<f64>)> = (0..5).map(|k| (10.0 + 1.5 * f64::from(k), Some(40.0))).collect();
+    let drifting = counts(&mut with_radius(Some(2.0)), &drift);
+    assert!(drifting.contains(&0) && drifting[1..].contains(&0), "the drift leaves the place: {drifting:?}");
+
+    // One-dimensional: two azimuths 2 degrees apart across the seam, at different nodes.
+    let p = (0..40).map(|k| 176.0 + 0.1 * f64::from(k)).find(|&p| node_at(p) != node_at(p + 2.0 - 360.0)).unwrap();
+    let seam = [(p, None), (p + 2.0 - 360.0, None), (p, None)];
+    assert_eq!(counts(&mut with_radius(None), &seam), vec![0, 0, 0]);
+    assert_eq!(counts(&mut with_radius(Some(2.5)), &seam), vec![0, 1, 2], "wrapped, not 358 degrees apart");
+
+    let mut bad = SesOptions::default();
+    bad.spm.insert("ir".into(), SpmAttention { same_place_deg: Some(f64::NAN), ..SpmAttention::default() });
+    let err = Ses::new(bad, BindingOptions::default()).err().unwrap().to_string();
+    assert!(err.contains("ses.spm.ir.same_place_deg"), "{err}");
+}
+
 #[test]
 fn the_three_salience_forms() {
     // One habitual (S = 1) task-relevant event: paper (I + TR) H, tr_immune I H + TR,
@@ -418,7 +468,7 @@ fn a_band_spreads_from_every_node_its_samples_are_nearest() {
             metric,
             ..SesOptions::default()
         };
-        let half = SpmAttention { a_i: Some(base.a_i / 2.0), jitter: None };
+        let half = SpmAttention { a_i: Some(base.a_i / 2.0), ..SpmAttention::default() };
         let options = SesOptions { spm: [("probe".to_string(), half)].into(), ..base };
         let mut band = ses(options.clone());
         let mut points = ses(options);

@@ -89,6 +89,13 @@ fn configurations() -> Vec<(SesOptions, BindingOptions)> {
         options.inhibition.on = inhibition;
         options.inhibition.dwell = 0.5;
         options.inhibition.duration = 1.5;
+        if inhibition {
+            // The pre-filter's anchors are part of what a snapshot must carry.
+            for (spm, ..) in SPMS {
+                let same_place = ses_core::SpmAttention { same_place_deg: Some(5.0), ..Default::default() };
+                options.spm.insert((*spm).to_owned(), same_place);
+            }
+        }
         let mut binding = BindingOptions { temporal: TemporalBinder::Dissertation, ..BindingOptions::default() };
         if rules {
             binding.age_rules = vec![

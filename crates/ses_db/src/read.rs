@@ -332,9 +332,21 @@ impl Database {
                 ))
             })
             .at(path)?;
+        // The reading that began each SPM's current streak: its last event with a count of 0.
+        let mut anchors = self
+            .conn
+            .prepare(
+                "SELECT az, el FROM ses WHERE spm = ?1 AND t_registered <= ?2 AND habituation_count = 0 \
+                 ORDER BY id DESC LIMIT 1",
+            )
+            .at(path)?;
         let mut history = Vec::new();
         for row in rows {
             let (spm, node, identifier, confidence, t_detect, t_posted, count) = row.at(path)?;
+            let anchor = anchors
+                .query_row(params![spm, t], |r| Ok((r.get::<_, f64>(0)?, r.get::<_, Option<f64>>(1)?)))
+                .optional()
+                .at(path)?;
             let node = u32::try_from(node)
                 .ok()
                 .and_then(|n| NodeId::try_from(n).ok())
@@ -342,7 +354,18 @@ impl Database {
             // The band exactly as the pre-filter computes it.
             let band = (confidence / options.habituation.confidence_band).floor() as i64;
             let count = u32::try_from(count).map_err(|_| self.data(format!("history of {spm}: count {count}")))?;
-            history.push(HistoryEntry { spm, node, identifier, band, t_detect, t_posted, count });
+            let (anchor_az_deg, anchor_el_deg) = (anchor.map(|(az, _)| az), anchor.and_then(|(_, el)| el));
+            history.push(HistoryEntry {
+                spm,
+                node,
+                identifier,
+                band,
+                t_detect,
+                t_posted,
+                count,
+                anchor_az_deg,
+                anchor_el_deg,
+            });
         }
         Ok(history)
     }

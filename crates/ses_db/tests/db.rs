@@ -239,11 +239,13 @@ fn a_restore_continues_exactly_under_exponential_decay_inhibition_and_habit_boos
 }
 
 /// A replay that exercises what the demo does not: events expiring all through it, band
-/// events, refusals, task changes and an age rule.
+/// events, refusals, task changes, an age rule, and the pre-filter's same-place radius (whose
+/// anchors a restore must find in the `ses` table).
 fn busy_replay(dir: &Path) -> PathBuf {
     use std::fmt::Write as _;
     let mut text = String::from(
-        "[scenario]\nname = \"busy\"\nduration = 30.0\nseed = 3\n\n[ses]\nfrequency = 14\none_d = \"band\"\n\n\
+        "[scenario]\nname = \"busy\"\nduration = 30.0\nseed = 3\n\n[ses]\nfrequency = 14\none_d = \"band\"\n\
+         [ses.spm.ir_motion]\nsame_place_deg = 8.0\n[ses.spm.sound_localization]\nsame_place_deg = 8.0\n\n\
          [binding]\ntemporal = \"dissertation\"\n[[binding.age_rules]]\nwhen = [\"person\"]\nfactor = 1.5\n\n\
          [[task]]\nname = \"look\"\nwords = [\"person\"]\nvalue = 1.0\n[[task.change]]\nat = 11.0\nvalue = 0.0\n\
          [[task.change]]\nat = 17.5\nvalue = 2.5\n",

@@ -58,6 +58,8 @@ impl Ses {
                 t_detect: h.t_detect,
                 t_posted: h.t_posted,
                 count: h.count,
+                anchor_az_deg: h.anchor.map(|(az, _)| az),
+                anchor_el_deg: h.anchor.and_then(|(_, el)| el),
             })
             .collect()
     }
@@ -229,8 +231,13 @@ impl Ses {
                     "expected an SPM name, a node of the dome and finite times",
                 ));
             }
-            let HistoryEntry { spm, node, identifier, band, t_detect, t_posted, count } = h;
-            self.store.set_history(&spm, History { node, identifier, band, t_detect, t_posted, count });
+            let HistoryEntry { spm, node, identifier, band, t_detect, t_posted, count, anchor_az_deg, anchor_el_deg } =
+                h;
+            if anchor_az_deg.is_some_and(|az| !az.is_finite()) || anchor_el_deg.is_some_and(|el| !el.is_finite()) {
+                return Err(entry(format!("history[{i}] ({spm})"), "expected a finite anchor direction"));
+            }
+            let anchor = anchor_az_deg.map(|az| (az, anchor_el_deg));
+            self.store.set_history(&spm, History { node, identifier, band, t_detect, t_posted, count, anchor });
         }
         let InhibitionState { regions, dwell } = inhibition;
         if let Some((node, _)) = dwell
