@@ -151,6 +151,14 @@ fn a_habitual_events_salience_falls_with_time_and_faster_with_a_larger_rate() {
     assert!(off.newest.iter().all(|p| p.1 == 1.0), "with habituation off every event is fresh");
     // The hand is read at one node most of the time: resets are a minority of the events.
     assert!(2 * rated[0].resets < rated[0].events, "{} of {}", rated[0].resets, rated[0].events);
+    // The resolution rule only adds places that count as the same: an event it resets, the
+    // node rule resets too. Here the hand's reading crosses node boundaries, so the node rule
+    // resets more, and its curve climbs back above the resolution rule's.
+    let one = rated.iter().find(|s| s.b_h == Some(1.0)).unwrap();
+    let node = &r.node_only;
+    assert_eq!(node.events, one.events, "the same events, counted two ways");
+    assert!(one.resets < node.resets, "{} vs {} by node alone", one.resets, node.resets);
+    assert!(node.late_h > one.late_h, "{} vs {}", node.late_h, one.late_h);
 }
 
 #[test]
@@ -214,6 +222,7 @@ fn deniz_a_sound_near_the_person_moves_the_focus_from_the_object_to_the_person()
         r.variants_moved_when_far.percent()
     );
     assert!(r.reproduced());
+    assert_eq!(r.node_only_object_before.n, 40, "the same placements by the node rule alone");
 }
 
 #[test]

@@ -142,6 +142,11 @@ pub struct DenizResult {
     pub variants_moved_when_habituated: Rate,
     /// Every variant.
     pub variants: Vec<Outcome>,
+    /// The same placements by the spec's same-node rule alone (`same_place_deg` removed):
+    /// the condition held in this many.
+    pub node_only_object_before: Rate,
+    /// By the same-node rule: the condition held and the sound moved the focus to the face.
+    pub node_only_moved_overall: Rate,
 }
 
 impl DenizResult {
@@ -190,10 +195,16 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
     let base = load_scenario("deniz.toml")?;
     let seed = trial_seed(options.seed, "deniz", 0);
     let rec = log_run(&base, seed, dome)?;
-    let variants = par_map(options.trials.variants, options.jobs, |i| {
+    let mut node_only = base.clone();
+    for spm in node_only.ses.spm.values_mut() {
+        spm.same_place_deg = None;
+    }
+    let pairs = par_map(options.trials.variants, options.jobs, |i| {
         let seed = trial_seed(options.seed, "deniz-variant", i);
-        Ok(Outcome::of(&log_run(&place(&base, seed), seed, dome)?))
+        let with = Outcome::of(&log_run(&place(&base, seed), seed, dome)?);
+        Ok((with, Outcome::of(&log_run(&place(&node_only, seed), seed, dome)?)))
     })?;
+    let (variants, by_node): (Vec<Outcome>, Vec<Outcome>) = pairs.into_iter().unzip();
     let object_before = Outcome::object_before;
     let reached: Vec<f64> = variants.iter().filter_map(|o| o.to_person_secs).collect();
     Ok(DenizResult {
@@ -231,5 +242,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<DenizResult, Rep
                 .map(|o| o.to_person_secs.is_some()),
         ),
         variants,
+        node_only_object_before: Rate::of(by_node.iter().map(Outcome::object_before)),
+        node_only_moved_overall: Rate::of(by_node.iter().map(Outcome::moved_by_sound)),
     })
 }

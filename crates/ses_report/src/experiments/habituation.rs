@@ -7,13 +7,19 @@
 //! new registration of the hand's event brings, I * H with H = exp(-b_H S) (eq 4.7), over
 //! time. That is what [`Series::newest`] holds: at every 0.1 s, the H of the hand's newest
 //! event (its activation at its own node, where the incidence is 1), the median over trials.
-//! It is measured, not computed from the formula: the pre-filter in the loop decides S, and a
-//! reading that moves to another node resets it.
+//! It is measured, not computed from the formula: the pre-filter in the loop decides S.
+//!
+//! The scenario file gives each IR module `same_place_deg` = its 15-deg resolution: the seed's
+//! IR sensors reported a fixed direction each, so a still hand was one place, while ours add
+//! a reading error that moves a reading across a node boundary now and then. The spec's rule
+//! alone (same node) is run beside it at b_H = 1 ([`HabituationResult::node_only`]), so the
+//! report shows what that choice changes.
 
 use std::sync::Arc;
 
 use serde::Serialize;
 use ses_core::Dome;
+use ses_sim::scenario::Scenario;
 
 use crate::run_log::log_run;
 use crate::stats::mean;
@@ -61,6 +67,9 @@ pub struct HabituationResult {
     pub trials: usize,
     /// One series per rate, then habituation off.
     pub series: Vec<Series>,
+    /// b_H = 1 with the spec's same-node rule alone (`same_place_deg` removed): what the
+    /// resets of a reading that moves to another node do to the curve.
+    pub node_only: Series,
 }
 
 impl HabituationResult {
@@ -108,17 +117,30 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<HabituationResul
     let base = load_scenario("habituation.toml")?;
     let trials = (options.trials.variants / 2).max(1);
     let rates: Vec<Option<f64>> = RATES.iter().map(|&b| Some(b)).chain([None]).collect();
+    // The runs of each trial: every rate, habituation off, then b_H = 1 by node alone.
+    let mut node_only = base.clone();
+    node_only.ses.habituation.b_h = 1.0;
+    for spm in node_only.ses.spm.values_mut() {
+        spm.same_place_deg = None;
+    }
+    let variants: Vec<Scenario> = rates
+        .iter()
+        .map(|b_h| {
+            let mut s = base.clone();
+            match b_h {
+                Some(b) => s.ses.habituation.b_h = *b,
+                None => s.ses.habituation.on = false,
+            }
+            s
+        })
+        .chain([node_only])
+        .collect();
     let runs: Vec<Vec<Run>> = par_map(trials, options.jobs, |i| {
         let seed = trial_seed(options.seed, "habituation", i);
-        rates
+        variants
             .iter()
-            .map(|b_h| {
-                let mut s = base.clone();
-                match b_h {
-                    Some(b) => s.ses.habituation.b_h = *b,
-                    None => s.ses.habituation.on = false,
-                }
-                let rec = log_run(&s, seed, dome)?;
+            .map(|s| {
+                let rec = log_run(s, seed, dome)?;
                 let first = rec.events.first();
                 let spm = first.map(|e| e.spm.clone());
                 let t0 = first.map_or(0.0, |e| e.t_posted);
@@ -143,7 +165,9 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<HabituationResul
             summarise(b_h, &of_rate, span)
         })
         .collect();
-    Ok(HabituationResult { trials, series })
+    let of_variant = |k: usize| -> Vec<&Run> { runs.iter().map(|r| &r[k]).collect() };
+    let node_only = summarise(Some(1.0), &of_variant(rates.len()), span);
+    Ok(HabituationResult { trials, series, node_only })
 }
 
 fn median(mut values: Vec<f64>) -> f64 {

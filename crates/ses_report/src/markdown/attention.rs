@@ -89,7 +89,9 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
          (each its own seed, so its own sensor bias for the hand), one run per b_H with the same events. The seed's \
          figure shows one habitual IR event's salience, I * H with H = exp(-b_H S), falling over time, faster as \
          b_H grows, and gone by the next pass above b_H = 1. Ours is measured at the hand's newest event: the \
-         pre-filter in the loop counts S, and a reading that moves to another node resets it.\n\n\
+         pre-filter in the loop counts S. The IR modules count a reading within their 15-deg resolution of the \
+         streak's first reading as the same place (`same_place_deg` in the scenario file, beside the spec's same \
+         node); the last row runs b_H = 1 by the spec's same-node rule alone.\n\n\
          | b_H | newest event's H after 0.5 s | after 1 s | over the last 5 s | below {} after | mean H after 1 s | \
          pre-filter resets | trials without a reset |\n\
          |---|---|---|---|---|---|---|---|\n",
@@ -97,12 +99,11 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
         habituation::HABITUATED
     );
     let at = |s: &habituation::Series, t: f64| format!("{:.3}", s.at(t));
-    for s in &h.series {
+    let row = |out: &mut String, label: String, s: &habituation::Series| {
         let rated = s.b_h.is_some();
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {:.3} | {} | {:.3} | {} | {} |",
-            s.b_h.map_or_else(|| "off".into(), |b| format!("{b}")),
+            "| {label} | {} | {} | {:.3} | {} | {:.3} | {} | {} |",
             at(s, 0.5),
             at(s, 1.0),
             s.late_h,
@@ -111,10 +112,17 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
             if rated { format!("{} of {} events", s.resets, s.events) } else { "-".into() },
             if rated { format!("{} of {}", s.trials_without_reset, h.trials) } else { "-".into() },
         );
+    };
+    for s in &h.series {
+        row(out, s.b_h.map_or_else(|| "off".into(), |b| format!("{b}")), s);
     }
+    row(out, "1, same node only".into(), &h.node_only);
     let rated: Vec<&habituation::Series> = h.rated().collect();
-    let fresh = rated.first().map_or(0.0, |s| s.resets as f64 / s.events.max(1) as f64);
+    let resets = rated.first().map_or(0, |s| s.resets);
     let clean = rated.first().map_or(0, |s| s.trials_without_reset);
+    let node = &h.node_only;
+    let node_fresh = node.resets as f64 / node.events.max(1) as f64;
+    let one = rated.iter().find(|s| s.b_h == Some(1.0));
     let fast: Vec<String> = rated
         .iter()
         .filter(|s| s.habituated_after.is_some_and(|t| t <= 0.25))
@@ -124,13 +132,16 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
         out,
         "\n**{}** {} With b_H {} the newest event is below {} of a fresh one's salience within two repeats \
          (0.2 s at 10 samples a second), which is the seed's \"completely habituated by the next pass\". \
-         {:.0}% of the events came in fresh (H = 1) because the hand's 15-deg reading moved to a neighbouring node \
-         (the hand waves ±5 deg, a third of the IR module's 15-deg bin, so unless its bias puts it near a bin's \
-         centre some readings fall in the next bin); {} of {} trials had no such reset. Each reset starts the \
-         count again, which is why the curves for small b_H climb back{} and why the seed's clean decay to zero is not what we see at every rate: the seed's hand \
-         was read at one node. The right panel, which sums every live event as the focus does, shows what the \
-         resets add. The seed ran this experiment with one-dimensional events on a band; that changes none of \
-         the H values (the pre-filter compares registration nodes, which lie at el 0 with or without the band), \
+         With the same place taken as the module's resolution, {} events after the first came in fresh and {} of {} \
+         trials had no reset{}. By the spec's same-node rule alone, {:.0}% of the events came in fresh ({} of {} \
+         trials without a reset) because the hand's 15-deg reading moved to a neighbouring node (the hand waves \
+         ±5 deg, a third of the IR module's bin, and the reading error moves it across a bin's edge now and then); \
+         each reset starts the count again, so the curve climbs back: the newest event's median H over the last \
+         5 s is {:.3} there against {} with the resolution rule. The seed's IR sensors each reported one fixed \
+         direction, so its still hand was one place: the resolution rule is the closer model of them, and it is \
+         this project's choice, not the spec's. The right panel, which sums every live event as the focus does, \
+         shows the file's run. The seed ran this experiment with one-dimensional events on a band; that changes \
+         none of the H values (the pre-filter compares places, which lie at el 0 with or without the band), \
          only each event's peak salience: times 1 on the normalised band, times the band's summed peak on the \
          plain one, so the curves keep their shape.\n\n\
          ![habituation](habituation.png)\n\n",
@@ -143,7 +154,7 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
         },
         if fast.is_empty() { "none".to_owned() } else { fast.join(", ") },
         habituation::HABITUATED,
-        100.0 * fresh,
+        resets,
         clean,
         h.trials,
         match rated.first() {
@@ -152,6 +163,11 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
             }
             _ => String::new(),
         },
+        100.0 * node_fresh,
+        node.trials_without_reset,
+        h.trials,
+        node.late_h,
+        one.map_or_else(|| "-".into(), |s| format!("{:.3}", s.late_h)),
     );
 }
 

@@ -89,7 +89,11 @@ pub(super) fn deniz_section(out: &mut String, d: &crate::experiments::deniz::Den
          in {overall} of all of them. The condition (focus on the object before the sound) held in {ob}; of those, \
          the sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after \
          {t:.2} s on average where it did; with the sound read within {nd} deg (two edges) of the face {near}, \
-         further {far}. The focus was on the object at some time before the sound in {ever}: {ever_note}.\n\n\
+         further {far}. The focus was on the object at some time before the sound in {ever}: {ever_note}. \
+         The modules count a reading within their resolution of the one that began its habituation streak as the \
+         same place (`same_place_deg`, beyond the spec's same node); by the same-node rule alone the same \
+         placements met the condition in {node_ob} and the sound moved the focus to the face in {node_overall} \
+         of all of them.\n\n\
          **{verdict}**",
         before = file.before.as_deref().unwrap_or("nothing"),
         file_line = match file.to_person_secs {
@@ -105,6 +109,8 @@ pub(super) fn deniz_section(out: &mut String, d: &crate::experiments::deniz::Den
             "in some placements the focus left the object before the sound; an earlier sound would meet the condition there"
         },
         ob = pct(&d.variants_object_before),
+        node_ob = pct(&d.node_only_object_before),
+        node_overall = pct(&d.node_only_moved_overall),
         mv = pct(&d.variants_moved_by_sound),
         mva = pct(&d.variants_moved_by_sound_any),
         t = d.mean_to_person_secs,
@@ -163,8 +169,8 @@ pub(super) fn deniz_section(out: &mut String, d: &crate::experiments::deniz::Den
         let _ = write!(
             out,
             " Where the focus was still on the person when the sound started ({} placements), {:.0}% of the \
-             person's face events had come in fresh (H = 1: a reading that moved to a neighbouring node resets the \
-             pre-filter's count, spec 5), against {:.0}% where the condition held: an unhabituated face keeps its \
+             person's face events had come in fresh (H = 1: a new streak, because the reading left its place or the \
+             module's turn with the cameras came after a pause longer than the habituation window), against {:.0}% where the condition held: an unhabituated face keeps its \
              area ahead of the newer object.",
             before_person.len(),
             share(&before_person, &|o| o.face_fresh_share),
