@@ -20,6 +20,12 @@
 /// let times: Vec<f64> = bound.iter().map(|&i| ts[i]).collect();
 /// assert_eq!(times, [26.0, 27.0, 27.0]);
 /// ```
+///
+/// The loop runs in linear time after the sort: `D_k[i] < t_b` exactly when
+/// `k <= len[i]`, where `len[i]` counts the later times within `t_b` of `ts[i]` (a difference
+/// of sorted times never shrinks as `k` grows, rounding included). So more than one `D_k` is
+/// below `t_b` exactly while `k` is at most the second-largest `len`, and the loop stops at the
+/// next `k`; the tests check this against the loop as Fig. 9 writes it.
 #[must_use]
 pub fn dissertation(ts: &[f64], t_b: f64) -> Vec<usize> {
     let order = sorted_order(ts);
@@ -28,32 +34,43 @@ pub fn dissertation(ts: &[f64], t_b: f64) -> Vec<usize> {
         return order;
     }
     let sorted: Vec<f64> = order.iter().map(|&i| ts[i]).collect();
-    let diffs = |k: usize| -> Vec<f64> { (0..n - k).map(|i| (sorted[i + k] - sorted[i]).abs()).collect() };
-    let mut previous: Vec<f64> = Vec::new();
-    let mut k = 1;
-    loop {
-        let d = diffs(k);
-        let below: Vec<usize> = (0..d.len()).filter(|&i| d[i] < t_b).collect();
-        match below.len() {
-            0 => {
-                if k == 1 {
-                    return Vec::new();
-                }
-                let i = argmin(&previous);
-                return order[i..=i + k - 1].to_vec();
-            }
-            1 => {
-                let i = below[0];
-                return order[i..=i + k].to_vec();
-            }
-            // More than one below: D_(k+1) is shorter by one, and at k = n - 1 there is a
-            // single difference, so the loop ends.
-            _ => {
-                previous = d;
-                k += 1;
-            }
+    let below = |i: usize, j: usize| (sorted[j] - sorted[i]).abs() < t_b;
+    // len[i]: how many of the times after sorted[i] lie within t_b of it (two pointers: the
+    // reach never moves back as i grows).
+    let mut len = vec![0usize; n];
+    let mut reach = 0;
+    for (i, l) in len.iter_mut().enumerate() {
+        reach = reach.max(i);
+        while reach + 1 < n && below(i, reach + 1) {
+            reach += 1;
+        }
+        *l = reach - i;
+    }
+    // The largest and second-largest len (the second over the other indices).
+    let (mut first, mut second) = (0usize, 0usize);
+    let mut at = 0;
+    for (i, &l) in len.iter().enumerate() {
+        if l > first {
+            second = first;
+            first = l;
+            at = i;
+        } else if l > second {
+            second = l;
         }
     }
+    // The first k with at most one D_k below t_b.
+    let k = second + 1;
+    if first >= k {
+        // Exactly one: the span of the event with the longest reach.
+        return order[at..=at + k].to_vec();
+    }
+    if k == 1 {
+        return Vec::new();
+    }
+    // None: the span of the smallest D_(k-1), the earliest of equals.
+    let previous: Vec<f64> = (0..=n - k).map(|i| (sorted[i + k - 1] - sorted[i]).abs()).collect();
+    let i = argmin(&previous);
+    order[i..=i + k - 1].to_vec()
 }
 
 /// Indices of `ts` sorted by time (stable for equal times).
@@ -122,6 +139,54 @@ pub fn gated(events: &[GateInput], t_b: f64, gate_sigmas: f64) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Fig. 9 as the seed writes it: every k-th difference, k = 1, 2, ...
+    fn dissertation_loop(ts: &[f64], t_b: f64) -> Vec<usize> {
+        let order = sorted_order(ts);
+        let n = order.len();
+        if n <= 1 {
+            return order;
+        }
+        let sorted: Vec<f64> = order.iter().map(|&i| ts[i]).collect();
+        let diffs = |k: usize| -> Vec<f64> { (0..n - k).map(|i| (sorted[i + k] - sorted[i]).abs()).collect() };
+        let mut previous: Vec<f64> = Vec::new();
+        let mut k = 1;
+        loop {
+            let d = diffs(k);
+            let below: Vec<usize> = (0..d.len()).filter(|&i| d[i] < t_b).collect();
+            match below.len() {
+                0 => {
+                    if k == 1 {
+                        return Vec::new();
+                    }
+                    let i = argmin(&previous);
+                    return order[i..=i + k - 1].to_vec();
+                }
+                1 => return order[below[0]..=below[0] + k].to_vec(),
+                _ => {
+                    previous = d;
+                    k += 1;
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// The linear-time binder binds exactly what the loop of Fig. 9 binds: times on a
+        /// coarse grid (many ties and equal differences), a fine one, and thresholds around
+        /// the spacing.
+        #[test]
+        fn the_fast_binder_is_the_seeds_loop(
+            coarse in proptest::collection::vec(0u8..40, 0..60),
+            fine in proptest::collection::vec(-1e3f64..1e3, 0..40),
+            t_b in 0.0f64..20.0,
+            scale in proptest::sample::select(vec![0.25, 0.5, 1.0, 0.1]),
+        ) {
+            let grid: Vec<f64> = coarse.iter().map(|&c| f64::from(c) * scale).collect();
+            proptest::prop_assert_eq!(dissertation(&grid, t_b), dissertation_loop(&grid, t_b));
+            proptest::prop_assert_eq!(dissertation(&fine, t_b * 50.0), dissertation_loop(&fine, t_b * 50.0));
+        }
+    }
 
     fn times(ts: &[f64], idx: &[usize]) -> Vec<f64> {
         idx.iter().map(|&i| ts[i]).collect()
