@@ -15,6 +15,7 @@
 mod keys;
 mod service;
 mod sink;
+mod wire;
 
 pub use keys::Keys;
 pub use service::{Clock, ServeError, ServeOptions, serve};

@@ -1,6 +1,7 @@
 //! The service's loop: one thread owns the run; Zenoh's callbacks forward into a bounded
 //! queue.
 
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -249,7 +250,8 @@ pub fn serve(
     both.sync().map_err(RunError::Observer)?;
     run.output()?;
     ready();
-    let mut service = Service { options, keys, run, reported_drops: 0 };
+    let mut service =
+        Service { options, keys, run, reported_drops: 0, session: session.clone(), inputs: HashMap::new() };
     let outcome = service.run_loop(&rx, &dropped, stop, &mut both);
     drop(presence);
     drop(queryables);
@@ -288,11 +290,19 @@ fn open_journal(
     Ok((Some(ses_db::DbWriter::append(path, info)?.commit_every(Duration::ZERO)), restored))
 }
 
+/// Input keys the service declares to its routing tables, at most: an SPM's key gets a
+/// cached route after its first event (see [`Service::declare_input`]); past this many
+/// distinct keys (a client inventing names) the rest are routed as before, uncached.
+const MAX_DECLARED_INPUT_KEYS: usize = 1024;
+
 struct Service<'a> {
     options: &'a ServeOptions,
     keys: Keys,
     run: Run<Sink>,
     reported_drops: u64,
+    session: zenoh::Session,
+    /// The input keys declared so far (held: a declaration lasts as long as its key).
+    inputs: HashMap<String, zenoh::key_expr::KeyExpr<'static>>,
 }
 
 /// A task change or definition put on `task/<name>`.
@@ -356,6 +366,18 @@ impl Service<'_> {
         Ok(())
     }
 
+    /// Declares an SPM's event key once it has put an event, so that Zenoh keeps its route: a
+    /// put on a key no session declared (what clients usually do) is matched against every
+    /// subscription at each message, a declared one only when subscriptions change.
+    fn declare_input(&mut self, key: &str) {
+        if self.inputs.len() >= MAX_DECLARED_INPUT_KEYS || self.inputs.contains_key(key) {
+            return;
+        }
+        if let Ok(declared) = self.session.declare_keyexpr(key.to_owned()).wait() {
+            self.inputs.insert(key.to_owned(), declared);
+        }
+    }
+
     /// The clock now: the system's, or under `--clock events` the run's.
     fn clock_now(&self) -> f64 {
         match self.options.clock {
@@ -366,7 +388,10 @@ impl Service<'_> {
 
     fn handle(&mut self, input: Input, observer: &mut dyn Observer) -> Result<(), ServeError> {
         match input {
-            Input::Event { key, payload } => self.on_event(&key, &payload, observer),
+            Input::Event { key, payload } => {
+                self.declare_input(&key);
+                self.on_event(&key, &payload, observer)
+            }
             Input::Task { key, payload } => self.on_task(&key, &payload, observer),
             Input::Clock { payload } => {
                 if self.options.clock != Clock::Events {
@@ -428,6 +453,10 @@ impl Service<'_> {
             let reason = format!("payload of {} bytes, over the limit of {}", payload.len(), self.options.max_payload);
             return reject(&mut self.run, "too_large", reason, observer);
         }
+        let now = self.clock_now();
+        if let Some((t, event)) = crate::wire::fast(payload, &spm, now) {
+            return self.post(key, &spm, (t, now), event, observer);
+        }
         let value: serde_json::Value = match serde_json::from_slice(payload) {
             Ok(v) => v,
             Err(e) => return reject(&mut self.run, "bad_payload", format!("not JSON: {e}"), observer),
@@ -441,7 +470,6 @@ impl Service<'_> {
             );
         };
         map.entry("spm").or_insert_with(|| spm.clone().into());
-        let now = self.clock_now();
         let t = match map.get("t") {
             None => now,
             Some(v) => match v.as_f64() {
@@ -461,12 +489,25 @@ impl Service<'_> {
             Ok(e) => e,
             Err(e) => return reject(&mut self.run, "bad_payload", field_error(&e), observer),
         };
+        self.post(key, &spm, (t, now), event, observer)
+    }
+
+    /// Posts a parsed event of `spm` (put on `key`) at `t`, or refuses it if stamped too far
+    /// ahead of the service's clock `now`.
+    fn post(
+        &mut self,
+        key: &str,
+        spm: &str,
+        (t, now): (f64, f64),
+        event: ReplayEvent,
+        observer: &mut dyn Observer,
+    ) -> Result<(), ServeError> {
         if self.options.clock == Clock::System && t > now + self.options.future_skew_secs {
             let reason = format!(
-                "stamped {t} s, more than {} s ahead of the service's clock {now} s",
+                "{key}: stamped {t} s, more than {} s ahead of the service's clock {now} s",
                 self.options.future_skew_secs
             );
-            return reject(&mut self.run, "future", reason, observer);
+            return Ok(self.run.reject(spm, "future", &reason, observer)?);
         }
         self.run.post_at(t, event.to_input(), observer)?;
         Ok(())
