@@ -176,10 +176,9 @@ fn options_section(g: &mut Gen) -> (SesOptions, BindingOptions) {
         ses.inhibition.strength = g.range(0.0, 1.0);
     }
     if g.chance(0.3) {
-        ses.spm.insert(
-            "sound_localization".into(),
-            SpmAttention { a_i: Some(g.range(50.0, 400.0)), ..SpmAttention::default() },
-        );
+        let a_i = Some(g.range(50.0, 400.0));
+        let same_place_deg = g.chance(0.5).then(|| g.range(0.0, 20.0));
+        ses.spm.insert("sound_localization".into(), SpmAttention { a_i, same_place_deg, ..SpmAttention::default() });
     }
     let mut binding = BindingOptions {
         temporal: *g.pick(&[TemporalBinder::Dissertation, TemporalBinder::Gated, TemporalBinder::None]),
