@@ -30,6 +30,11 @@ pub(crate) struct History {
     pub(crate) anchor: Option<(f64, Option<f64>)>,
 }
 
+/// Slack on the same-place test, degrees: an angle computed from unit vectors is off by up to
+/// about 1e-12 deg, so a reading exactly one resolution step from the anchor (what a
+/// quantised module gives) is not left to rounding.
+const SAME_PLACE_SLACK_DEG: f64 = 1e-9;
+
 /// Whether the event's direction lies within `radius_deg` of `anchor` (azimuths only when
 /// either is one-dimensional).
 fn within(anchor: (f64, Option<f64>), event: &Event, radius_deg: f64) -> bool {
@@ -41,7 +46,7 @@ fn within(anchor: (f64, Option<f64>), event: &Event, radius_deg: f64) -> bool {
         }
         _ => wrap_az_deg(event.az_deg - az).abs(),
     };
-    degrees <= radius_deg
+    degrees <= radius_deg + SAME_PLACE_SLACK_DEG
 }
 
 /// The pre-filter: the habituation count `S` for this event, given the SPM's last event in

@@ -315,7 +315,7 @@ impl Database {
         let mut stmt = self
             .conn
             .prepare(
-                "SELECT spm, node, identifier, confidence, t_detect, t_registered, habituation_count FROM ses \
+                "SELECT spm, node, identifier, confidence, t_detect, t_registered, habituation_count, id FROM ses \
                  WHERE id IN (SELECT MAX(id) FROM ses WHERE t_registered <= ?1 GROUP BY spm) ORDER BY spm",
             )
             .at(path)?;
@@ -329,22 +329,24 @@ impl Database {
                     r.get::<_, f64>(4)?,
                     r.get::<_, f64>(5)?,
                     r.get::<_, i64>(6)?,
+                    r.get::<_, i64>(7)?,
                 ))
             })
             .at(path)?;
-        // The reading that began each SPM's current streak: its last event with a count of 0.
+        // The reading that began each SPM's current streak: its last event with a count of 0,
+        // at or before its last event (the id bounds the index's walk).
         let mut anchors = self
             .conn
             .prepare(
-                "SELECT az, el FROM ses WHERE spm = ?1 AND t_registered <= ?2 AND habituation_count = 0 \
+                "SELECT az, el FROM ses WHERE spm = ?1 AND id <= ?2 AND habituation_count = 0 \
                  ORDER BY id DESC LIMIT 1",
             )
             .at(path)?;
         let mut history = Vec::new();
         for row in rows {
-            let (spm, node, identifier, confidence, t_detect, t_posted, count) = row.at(path)?;
+            let (spm, node, identifier, confidence, t_detect, t_posted, count, last) = row.at(path)?;
             let anchor = anchors
-                .query_row(params![spm, t], |r| Ok((r.get::<_, f64>(0)?, r.get::<_, Option<f64>>(1)?)))
+                .query_row(params![spm, last], |r| Ok((r.get::<_, f64>(0)?, r.get::<_, Option<f64>>(1)?)))
                 .optional()
                 .at(path)?;
             let node = u32::try_from(node)

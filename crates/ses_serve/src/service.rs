@@ -366,7 +366,8 @@ impl Service<'_> {
         Ok(())
     }
 
-    /// Declares an SPM's event key once it has put an event, so that Zenoh keeps its route: a
+    /// Declares an SPM's event key once it has posted an event (so that refused payloads on
+    /// invented keys cannot use the slots up), so that Zenoh keeps its route: a
     /// put on a key no session declared (what clients usually do) is matched against every
     /// subscription at each message, a declared one only when subscriptions change.
     fn declare_input(&mut self, key: &str) {
@@ -388,10 +389,7 @@ impl Service<'_> {
 
     fn handle(&mut self, input: Input, observer: &mut dyn Observer) -> Result<(), ServeError> {
         match input {
-            Input::Event { key, payload } => {
-                self.declare_input(&key);
-                self.on_event(&key, &payload, observer)
-            }
+            Input::Event { key, payload } => self.on_event(&key, &payload, observer),
             Input::Task { key, payload } => self.on_task(&key, &payload, observer),
             Input::Clock { payload } => {
                 if self.options.clock != Clock::Events {
@@ -510,6 +508,7 @@ impl Service<'_> {
             return Ok(self.run.reject(spm, "future", &reason, observer)?);
         }
         self.run.post_at(t, event.to_input(), observer)?;
+        self.declare_input(key);
         Ok(())
     }
 

@@ -55,6 +55,11 @@ fn thirty() -> f64 {
 /// The event of a well-formed payload, its `spm` defaulting to `spm` and its `t` to `now`;
 /// `None` when the payload is not (the careful path then says why).
 pub(crate) fn fast(payload: &[u8], spm: &str, now: f64) -> Option<(f64, ReplayEvent)> {
+    // serde reads a struct from a JSON array too (its fields in order): the wire's is an
+    // object, and the careful path says so.
+    if payload.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+        return None;
+    }
     let w: WireEvent = serde_json::from_slice(payload).ok()?;
     let t = w.t.unwrap_or(now);
     if !t.is_finite() {
@@ -110,6 +115,7 @@ mod tests {
             br#"{"sensor": "ir", "az": 1.0, "t": null}"#,
             br#"{"sensor": "ir", "az": 1.0, "spm": null}"#,
             b"[1]",
+            br#"[0.5, "ir_motion", "ir", 10.0, null, null, [], 1.0, 0.0, 30.0, null, null, {}]"#,
             b"nope",
         ] {
             assert!(fast(bad, "ir", 0.0).is_none(), "{}", String::from_utf8_lossy(bad));

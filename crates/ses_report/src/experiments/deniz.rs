@@ -37,7 +37,8 @@ pub struct Outcome {
     /// Azimuth of the first sound event minus that of the person's first face event, degrees.
     pub sound_error_deg: f64,
     /// Share of the object's colour events that came in fresh (H = 1: the pre-filter's count
-    /// reset, mostly because the reading moved to a neighbouring node).
+    /// reset: the reading left its place, or the module's turn with the cameras came after a
+    /// pause longer than the habituation window).
     pub object_fresh_share: f64,
     /// The same for the person's face events.
     pub face_fresh_share: f64,

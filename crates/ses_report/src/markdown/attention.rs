@@ -131,9 +131,9 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
     let _ = write!(
         out,
         "\n**{}** {} With b_H {} the newest event is below {} of a fresh one's salience within two repeats \
-         (0.2 s at 10 samples a second), which is the seed's \"completely habituated by the next pass\". \
+         (0.2 s at 10 samples a second), which is the seed's \"completely habituated by the next pass\"{}. \
          With the same place taken as the module's resolution, {} events after the first came in fresh and {} of {} \
-         trials had no reset{}. By the spec's same-node rule alone, {:.0}% of the events came in fresh ({} of {} \
+         trials had no reset. By the spec's same-node rule alone, {:.0}% of the events came in fresh ({} of {} \
          trials without a reset) because the hand's 15-deg reading moved to a neighbouring node (the hand waves \
          ±5 deg, a third of the IR module's bin, and the reading error moves it across a bin's edge now and then); \
          each reset starts the count again, so the curve climbs back: the newest event's median H over the last \
@@ -154,15 +154,15 @@ pub(super) fn habituation_section(out: &mut String, h: &habituation::Habituation
         },
         if fast.is_empty() { "none".to_owned() } else { fast.join(", ") },
         habituation::HABITUATED,
-        resets,
-        clean,
-        h.trials,
         match rated.first() {
             Some(s) if s.habituated_after.is_none() => {
                 format!(" (at {} the median never falls below the threshold)", s.b_h.unwrap_or(0.0))
             }
             _ => String::new(),
         },
+        resets,
+        clean,
+        h.trials,
         100.0 * node_fresh,
         node.trials_without_reset,
         h.trials,
