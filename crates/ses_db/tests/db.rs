@@ -159,9 +159,21 @@ fn the_tables_hold_what_the_stream_says() {
 /// `foa` salience (linear decay, no inhibition: the demo's options).
 #[test]
 fn salience_recomputed_from_the_activation_table_in_sql_is_the_streams() {
+    let additive = salience_from_sql_is_the_streams(&scenario("scenarios/demo.toml"));
+    // Task relevance multiplying the incidence (the green block's task from 12 s on): the
+    // Activation table holds that form's factors, and the same SQL sum gives the stream's.
+    let mut multiplicative = scenario("scenarios/demo.toml");
+    multiplicative.ses.task_relevance = ses_core::TaskRelevanceForm::Multiplicative;
+    let other = salience_from_sql_is_the_streams(&multiplicative);
+    assert_ne!(additive, other, "the form changes the Attention table once the task is current");
+}
+
+/// Checks every focus line's salience against the SQL sum over the Activation table, and the
+/// Attention table at the last focus; returns the Attention table's last row.
+fn salience_from_sql_is_the_streams(scenario: &Scenario) -> String {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("demo.sqlite");
-    let stream = run_with_db(&scenario("scenarios/demo.toml"), &path);
+    let stream = run_with_db(scenario, &path);
     let db = Database::open_read_only(&path).unwrap();
     let sql = "
         SELECT SUM(a.incidence * (1.0 - (?1 - e.t_detect) / COALESCE(
@@ -197,6 +209,23 @@ fn salience_recomputed_from_the_activation_table_in_sql_is_the_streams() {
         )
         .unwrap();
     assert_eq!(stored, line["salience"].as_f64().unwrap());
+    // The last scan (after the task became current): the SQL sum at its most salient nodes.
+    let (t, last): (f64, String) = db
+        .connection()
+        .query_row("SELECT t, saliences FROM attention_scans ORDER BY t DESC LIMIT 1", [], |r| {
+            Ok((r.get(0)?, r.get(1)?))
+        })
+        .unwrap();
+    assert!(t > 12.0, "the last scan at {t} s");
+    let saliences: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&last).unwrap();
+    let mut top: Vec<(i64, f64)> =
+        saliences.iter().map(|(node, s)| (node.parse().unwrap(), s.as_f64().unwrap())).collect();
+    top.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for &(node, salience) in top.iter().take(3) {
+        let sum: f64 = db.connection().query_row(sql, rusqlite::params![t, node], |r| r.get(0)).unwrap();
+        assert!((sum - salience).abs() <= 1e-9 * salience.abs().max(1.0), "node {node} at {t} s: {sum} vs {salience}");
+    }
+    last
 }
 
 /// Restored from the database at several times and swapped into a run stepped to the same
