@@ -596,3 +596,37 @@ fn an_event_whose_age_limit_was_shortened_is_purged_once() {
         );
     }
 }
+
+proptest::proptest! {
+    /// The same-place radius only adds places that count as the same: posting one stream to
+    /// an SES with the radius and to one without, every event's habituation count is at least
+    /// the count without (each repeat by node is a repeat by radius; the reset rules compare
+    /// the same last event), and a reset with the radius is a reset without it.
+    #[test]
+    fn a_same_place_radius_never_resets_what_the_node_rule_keeps(
+        readings in proptest::collection::vec(
+            (-20.0f64..20.0, proptest::option::of(-10.0f64..10.0), 0.0f64..1.5, proptest::bool::weighted(0.1)),
+            1..60,
+        ),
+        radius in 0.0f64..30.0,
+    ) {
+        let with = |deg: Option<f64>| {
+            let mut options = SesOptions::default();
+            options.spm.insert("ir".into(), SpmAttention { same_place_deg: deg, ..SpmAttention::default() });
+            ses(options)
+        };
+        let (mut node_only, mut near) = (with(None), with(Some(radius)));
+        let mut t = 1.0;
+        for (az, el, dt, named) in readings {
+            t += dt;
+            let mut input = EventInput::new("ir", "ir", az, el);
+            if named {
+                input = input.with_identifier("kim");
+            }
+            let a = node_only.post(input.clone(), t).unwrap();
+            let b = near.post(input, t).unwrap();
+            let (a, b) = (node_only.event(a).unwrap().habituation_count, near.event(b).unwrap().habituation_count);
+            proptest::prop_assert!(b >= a, "at {t} s: {b} with the radius, {a} by node");
+        }
+    }
+}
