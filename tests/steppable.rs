@@ -74,3 +74,18 @@ fn an_agent_posts_events_and_changes_tasks_between_steps() {
     assert!(rejected.iter().any(|l| l["spm"] == "my_spm"));
     assert!(rejected.iter().any(|l| l["spm"] == "task" && l["reason"].as_str().unwrap().contains("no such task")));
 }
+
+/// A task's initial value comes before its changes: a `[[task.change]]` at t = 0 overrides
+/// the value, as the file says (it used to be applied first and overridden).
+#[test]
+fn a_task_change_at_the_start_overrides_the_initial_value() {
+    let text = "[scenario]\nname = \"t0\"\nduration = 1.0\n\n[[task]]\nname = \"look\"\nwords = [\"person\"]\n\
+                value = 2.0\n[[task.change]]\nat = 0.0\nvalue = 5.0\n[[task.change]]\nat = 0.5\nvalue = 1.0\n";
+    let scenario = Scenario::parse(text, Path::new("t0.toml")).unwrap();
+    let mut run = Run::new(&scenario, 1, None, Vec::new(), &mut NoObserver).unwrap();
+    let value = |run: &Run<Vec<u8>>| run.ses().tasks().iter().find(|t| t.name == "look").unwrap().value;
+    run.step_until(0.25, &mut NoObserver).unwrap();
+    assert_eq!(value(&run), 5.0, "the change at t = 0 wins over the initial value");
+    run.step_until(0.75, &mut NoObserver).unwrap();
+    assert_eq!(value(&run), 1.0);
+}

@@ -382,13 +382,15 @@ impl<W: Write> Run<W> {
         for (i, task) in scenario.tasks.iter().enumerate() {
             let words: Vec<&str> = task.words.iter().map(String::as_str).collect();
             ses.define_task(&task.name, &words);
+            // The initial value first, then the changes in the file's order: a change at
+            // t = 0 overrides the initial value, as it says.
             if task.value > 0.0 {
                 let action = Action::Task { task: i, value: task.value };
-                actions.push(Scheduled { t: 0.0, order: (0, i, usize::MAX), action });
+                actions.push(Scheduled { t: 0.0, order: (0, i, 0), action });
             }
             for (j, change) in task.change.iter().enumerate() {
                 let action = Action::Task { task: i, value: change.value };
-                actions.push(Scheduled { t: change.at, order: (0, i, j), action });
+                actions.push(Scheduled { t: change.at, order: (0, i, j + 1), action });
             }
         }
         for (i, event) in scenario.events.iter().enumerate() {
