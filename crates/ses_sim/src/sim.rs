@@ -16,6 +16,7 @@ use crate::world::{PhysicsWorld, WorldError, WorldOptions};
 
 /// Why the simulation could not be set up, or a step could not be made.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SimError {
     /// The robot could not be loaded or a sensor or joint does not exist on it.
     #[error("{field}: {source}")]
