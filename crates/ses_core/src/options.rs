@@ -177,9 +177,11 @@ pub struct SpmAttention {
     pub jitter: Option<f64>,
     /// Degrees within which the pre-filter counts a reading as the same place as the one that
     /// began the SPM's current habituation streak, besides the same node (default: 0, the
-    /// spec's "same node" alone). Set it to the module's resolution: a sensor cannot tell
-    /// places closer than that apart, so its jitter across a node boundary is not a new place.
-    /// One-dimensional events compare azimuths only.
+    /// spec's "same node" alone). Set it to one quantisation step of the module: a sensor
+    /// cannot tell places closer than that apart, so its jitter across a node boundary is not
+    /// a new place. One-dimensional events compare azimuths only, so their step is the
+    /// resolution; a module that quantises azimuth and elevation can move a step in both at
+    /// once (sqrt(2) steps), so about 1.5 times its resolution.
     pub same_place_deg: Option<f64>,
 }
 

@@ -90,8 +90,9 @@ pub(super) fn deniz_section(out: &mut String, d: &crate::experiments::deniz::Den
          the sound moved the focus to the person's face in {mv} (to the person's sound or face: {mva}), after \
          {t:.2} s on average where it did; with the sound read within {nd} deg (two edges) of the face {near}, \
          further {far}. The focus was on the object at some time before the sound in {ever}: {ever_note}. \
-         The modules count a reading within their resolution of the one that began their habituation streak as the \
-         same place (`same_place_deg`, beyond the spec's same node); by the same-node rule alone the same \
+         The modules count a reading within one quantisation step of the one that began their habituation streak \
+         as the same place (`same_place_deg`, beyond the spec's same node: 15 deg for the sound, 0.45 deg for the \
+         cameras, whose 0.3-deg steps in azimuth and elevation at once are 0.42 deg apart); by the same-node rule alone the same \
          placements met the condition in {node_ob} and the sound moved the focus to the face in {node_overall} \
          of all of them.\n\n\
          **{verdict}**",
