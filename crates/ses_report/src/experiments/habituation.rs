@@ -157,15 +157,8 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<HabituationResul
             .collect()
     })?;
     let span = base.scenario.duration - 1.0;
-    let series = rates
-        .iter()
-        .enumerate()
-        .map(|(k, &b_h)| {
-            let of_rate: Vec<&Run> = runs.iter().map(|r| &r[k]).collect();
-            summarise(b_h, &of_rate, span)
-        })
-        .collect();
     let of_variant = |k: usize| -> Vec<&Run> { runs.iter().map(|r| &r[k]).collect() };
+    let series = rates.iter().enumerate().map(|(k, &b_h)| summarise(b_h, &of_variant(k), span)).collect();
     let node_only = summarise(Some(1.0), &of_variant(rates.len()), span);
     Ok(HabituationResult { trials, series, node_only })
 }
