@@ -6,6 +6,7 @@
 //! This module holds what they share and what `lib.rs` calls.
 
 mod azel;
+mod lattice;
 mod mesh;
 mod sphere;
 

@@ -18,6 +18,9 @@ const RANDOM_PER_SMALL_DOME: usize = 110_000;
 const RANDOM_AT_DEFAULT: usize = 120_000;
 /// Random directions at N = 128, where one brute-force scan visits 163,842 nodes.
 const RANDOM_AT_128: usize = 500;
+/// Random directions per dome just large enough that the sphere metric tries the lattice
+/// first (N = 21) and well into it (N = 40).
+const RANDOM_ON_LATTICE_DOMES: usize = 20_000;
 
 /// A raw node id (valid on the largest dome).
 fn id(raw: u32) -> NodeId {
@@ -282,7 +285,7 @@ fn exhaustive_small_domes_match_brute_force() {
 #[test]
 fn five_neighbour_nodes_and_seams_match_brute_force() {
     let mut rng = SmallRng::seed_from_u64(12);
-    for frequency in (1..=8).chain([14, 128]) {
+    for frequency in (1..=8).chain([14, 21, 40, 128]) {
         let dome = dome(frequency);
         for direction in special_directions() {
             check_direction(&dome, &direction);
@@ -358,9 +361,17 @@ fn random_directions_on_a_fine_dome_match_brute_force() {
     check_random(&dome(128), RANDOM_AT_128, 128);
 }
 
+/// Domes from N = 21 on look past their fence tables to the lattice first.
+#[test]
+fn random_directions_on_domes_that_use_the_lattice_match_brute_force() {
+    for frequency in [21, 40] {
+        check_random(&dome(frequency), RANDOM_ON_LATTICE_DOMES, u64::from(frequency));
+    }
+}
+
 #[test]
 fn over_a_million_random_directions_are_checked() {
-    let total = 8 * RANDOM_PER_SMALL_DOME + RANDOM_AT_DEFAULT + RANDOM_AT_128;
+    let total = 8 * RANDOM_PER_SMALL_DOME + RANDOM_AT_DEFAULT + RANDOM_AT_128 + 2 * RANDOM_ON_LATTICE_DOMES;
     assert!(total >= 1_000_000, "{total}");
 }
 

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 /// Number of icosahedron corners.
 const CORNERS: usize = 12;
 /// Number of icosahedron faces.
-const ICOSAHEDRON_FACES: usize = 20;
+pub(super) const ICOSAHEDRON_FACES: usize = 20;
 /// Number of icosahedron edges.
 const ICOSAHEDRON_EDGES: usize = 30;
 
@@ -37,15 +37,20 @@ pub(super) struct Mesh {
     /// Smallest convexity margin over all edges (see [`convexity_margin`]); positive means the
     /// mesh is the convex hull of its nodes.
     pub(super) min_convexity_margin: f64,
+    /// Corners of each icosahedron face, counter-clockwise seen from outside: lattice point
+    /// `(i, j)` of the face is `(N - i - j) a + i b + j c`, normalised.
+    pub(super) face_corners: [[[f64; 3]; 3]; ICOSAHEDRON_FACES],
+    /// Final id of each face's lattice points, face by face, each in [`lattice_index`] order.
+    pub(super) lattice_ids: Vec<u32>,
 }
 
 /// Number of lattice points `(i, j)`, `i + j <= n`, on one face of frequency `n`.
-const fn lattice_points(n: usize) -> usize {
+pub(super) const fn lattice_points(n: usize) -> usize {
     (n + 1) * (n + 2) / 2
 }
 
 /// Row-major index of lattice point `(i, j)`, `i + j <= n`: row `i` holds `n - i + 1` points.
-const fn lattice_index(n: usize, i: usize, j: usize) -> usize {
+pub(super) const fn lattice_index(n: usize, i: usize, j: usize) -> usize {
     i * (2 * n + 3 - i) / 2 + j
 }
 
@@ -300,7 +305,22 @@ impl Mesh {
         for face in &mut faces {
             *face = face.map(|v| new_id[v as usize]);
         }
+        let lattice_ids = lattice.iter().map(|&pre| new_id[pre as usize]).collect();
+        let face_corners =
+            face_corners.map(|corner_ids| corner_ids.map(|k| [corners[k].x, corners[k].y, corners[k].z]));
 
-        Self { frequency, units, az_el_deg, rings, ranks, neighbour_offsets, neighbours, faces, min_convexity_margin }
+        Self {
+            frequency,
+            units,
+            az_el_deg,
+            rings,
+            ranks,
+            neighbour_offsets,
+            neighbours,
+            faces,
+            min_convexity_margin,
+            face_corners,
+            lattice_ids,
+        }
     }
 }

@@ -30,6 +30,7 @@
 //! one fence (two cache lines, neighbour records included) per node it visits. Fences and
 //! climb records are stored in cube-map (Morton) order, so a node's neighbours sit close.
 
+use super::lattice::LatticeLocator;
 use super::mesh::Mesh;
 use super::sphere_score;
 use crate::NodeId;
@@ -57,6 +58,14 @@ const FENCE_RANGE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 /// bound only keeps a slow path slow rather than long.
 const MAX_FENCE_STEPS: usize = 16;
 
+/// Fence tables larger than this are looked past: [`SphereLocator::nearest`] tries the
+/// lattice first. A walk reads a start and a fence or two, about 27 ns on this project's
+/// machine when they are in the cache, against about 43 ns for the lattice's arithmetic; once
+/// the fences no longer stay in the cache (N = 128: 21 MB), a walk waits for memory (about
+/// 180 ns on directions that miss it) while the lattice's tables (under 1 MB at N = 128) still
+/// fit, about 51 ns. Half a typical per-core L2 cache: from N = 21 on.
+const LATTICE_ABOVE_FENCE_BYTES: usize = 512 * 1024;
+
 /// Tables for the sphere metric.
 #[derive(Debug, Clone)]
 pub(super) struct SphereLocator {
@@ -76,6 +85,10 @@ pub(super) struct SphereLocator {
     /// Whether the build proved the climb exact; when not, `nearest` scans (never seen for
     /// frequencies 1..=256, see the `every_frequency_is_convex` test).
     climb_is_exact: bool,
+    /// The first try of [`SphereLocator::nearest`] for large domes (see
+    /// [`LATTICE_ABOVE_FENCE_BYTES`]), when the climb is exact (its proofs rest on the same
+    /// stopping rule).
+    lattice: Option<LatticeLocator>,
 }
 
 /// A node as the climb scores it (its neighbours' records are in its [`Fence`]). Records are
@@ -150,7 +163,11 @@ impl SphereLocator {
             record_of_id: Vec::new(),
             fences: Vec::new(),
             climb_is_exact: mesh.min_convexity_margin > MIN_TRUSTED_CONVEXITY_MARGIN,
+            lattice: None,
         };
+        if locator.climb_is_exact && node_count * std::mem::size_of::<Fence>() > LATTICE_ABOVE_FENCE_BYTES {
+            locator.lattice = Some(LatticeLocator::new(mesh));
+        }
         let order_key = |id: usize| {
             let (face, row, column) = locator.cell_of(&mesh.units[id]);
             ((face as u64) << 40) | morton(row as u32, column as u32)
@@ -202,15 +219,41 @@ impl SphereLocator {
             + self.starts.len() * std::mem::size_of::<u32>()
             + self.record_of_id.len() * std::mem::size_of::<u32>()
             + self.fences.len() * std::mem::size_of::<Fence>()
+            + self.lattice.as_ref().map_or(0, LatticeLocator::table_bytes)
     }
 
     /// The node nearest `direction` (any vector), ties to the lowest id; `query()` gives the
     /// direction normalised (`None` when it is zero or not finite: node 0), and is called only
-    /// when the fences leave the answer to the climb. The walk starts from the node nearest the
-    /// cube-map grid vertex nearest `direction`.
+    /// when the fences leave the answer to the climb.
+    ///
+    /// The lattice lookup answers nearly every finite, non-zero query; the rest walk from the
+    /// node it reached, or from the node nearest the cube-map grid vertex nearest `direction`.
     #[inline]
     pub(super) fn nearest(&self, direction: &[f64; 3], query: impl FnOnce() -> Option<[f64; 3]>) -> NodeId {
-        self.nearest_from_record(self.starts[self.vertex_of(direction)], direction, query)
+        match &self.lattice {
+            Some(lattice) => match lattice.nearest(direction) {
+                Ok(id) => NodeId(id),
+                Err(hint) => self.nearest_after_lattice(hint, direction, query),
+            },
+            None => self.nearest_from_record(self.starts[self.vertex_of(direction)], direction, query),
+        }
+    }
+
+    /// The walk and climb for what the lattice left, from the node it reached if any; kept out
+    /// of line so the lattice's path stays short.
+    #[cold]
+    #[inline(never)]
+    fn nearest_after_lattice(
+        &self,
+        hint: Option<u32>,
+        direction: &[f64; 3],
+        query: impl FnOnce() -> Option<[f64; 3]>,
+    ) -> NodeId {
+        let start = match hint {
+            Some(id) => self.record_of_id[id as usize],
+            None => self.starts[self.vertex_of(direction)],
+        };
+        self.nearest_from_record(start, direction, query)
     }
 
     /// [`SphereLocator::nearest`], starting from node `hint` instead of the table's start: the
