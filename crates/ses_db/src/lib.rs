@@ -4,8 +4,10 @@
 //!
 //! A run writes it as it goes ([`DbWriter`], an [`ses_sim::runner::Observer`]), in
 //! transactions that end at attention scans, in WAL mode, so a run killed at any point leaves a file that
-//! opens and holds every scan committed before the kill. A run commits at a scan at most
-//! every [`DEFAULT_COMMIT_EVERY`] of wall clock (or every scan: [`DbWriter::commit_every`]). Events are never deleted: an expired
+//! opens and holds every scan committed before the kill. A run commits at a scan at least
+//! every [`DEFAULT_COMMIT_EVERY`] of wall clock, sooner when the writer is idle (or every scan:
+//! [`DbWriter::commit_every`]); SQLite's work runs on a thread of the writer's own, beside the
+//! run. Events are never deleted: an expired
 //! one keeps its row with `purged_at` set, so the `ses` table is the whole history of the run.
 //! [`Database::restore`] rebuilds an SES at any time of the run from the tables, and continuing
 //! it gives what the uninterrupted run gave.
@@ -39,6 +41,7 @@ mod error;
 mod journal;
 mod read;
 mod schema;
+mod worker;
 mod writer;
 
 pub use error::DbError;

@@ -1,7 +1,6 @@
 //! Writing a run into the database as it goes: [`DbWriter`] watches the run (it is an
 //! [`Observer`]) and commits one transaction per attention scan.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -14,8 +13,9 @@ use ses_sim::scenario::Scenario;
 use ses_sim::sim::Simulation;
 
 use crate::error::{AtPath, DbError};
-use crate::journal::{self, Msg, Pending};
+use crate::journal::{Msg, Pending};
 use crate::schema::{self, SCHEMA_VERSION};
+use crate::worker::Worker;
 
 /// What the `meta` table records about a run.
 #[derive(Debug, Clone)]
@@ -47,10 +47,23 @@ impl RunInfo {
 }
 
 /// How often a run commits by default: at the first scan 50 ms (wall clock) after the last
-/// commit. Committing every scan cost a run of the demo 160 us a scan in WAL page writes,
-/// more than the scan itself; a run faster than real time loses at most this much work to a
-/// kill.
+/// commit (or 5 ms, when the writer's thread has nothing else to do). Committing every scan
+/// cost a run of the demo 160 us a scan in WAL page writes, more than the scan itself; a run
+/// faster than real time loses at most this much work to a kill.
 pub const DEFAULT_COMMIT_EVERY: Duration = Duration::from_millis(50);
+
+/// A scan commits early, before [`DbWriter::commit_every`], when the writer's thread is idle
+/// and this long has passed since the last commit: the commits then run beside the run, and
+/// its end has little left to write, without a commit (WAL page writes) at every scan.
+const IDLE_COMMIT_AFTER: Duration = Duration::from_millis(5);
+
+/// The SES state last written to `restore_state`.
+#[derive(Default)]
+struct LastState {
+    inhibition: Option<ses_core::InhibitionState>,
+    decay_classes: Option<Vec<ses_core::DecayClass>>,
+    decay_epochs: Option<Vec<(ses_core::NodeId, f64)>>,
+}
 
 /// The `restore_state` kinds.
 const INHIBITION: &str = "inhibition";
@@ -65,20 +78,16 @@ const FIRST_EPOCH_SECS: f64 = 1024.0;
 /// or [`ses_sim::runner::Run`] (beside others, through a small forwarding observer), then
 /// [`DbWriter::finish`]. Transactions end at scans: every scan committed is complete.
 ///
-/// The rows are written on the run's own thread, as the run goes (a writer thread was
-/// measured slower on a 2-core machine: its frees of the rows contended with the run's
-/// allocations, and SQLite's share of a run is small). An error while writing (a full disk,
-/// a file made read-only) stops the run at that hook, or at the next one that can fail, with
-/// an error naming the file; what was committed before stays readable.
+/// The rows are built on the run's thread as the run goes and written by a thread of the
+/// writer's own (see the `worker` module), so SQLite's work runs beside the run. An error
+/// while writing (a full disk, a file made read-only) stops the run at a later hook that can
+/// fail (at the latest at [`DbWriter::sync`] or [`DbWriter::finish`]), with an error naming
+/// the file; what was committed before stays readable.
 pub struct DbWriter {
     path: PathBuf,
     info: RunInfo,
-    conn: Connection,
-    /// Rows gathered to be inserted at once.
-    pending: Pending,
-    /// The first error the writer met (its transaction was rolled back), which every later
-    /// call repeats: nothing more is written.
-    stopped: Option<String>,
+    /// The thread that writes the file.
+    worker: Worker,
     /// An error from a hook that cannot fail, returned by the next one that can.
     deferred: Option<DbError>,
     /// Per live event, its multipliers as last written (bits of incidence, task relevance).
@@ -92,8 +101,9 @@ pub struct DbWriter {
     attention: Vec<f64>,
     /// Per joint, the position last written to `robot_pose`.
     pose: Vec<f64>,
-    /// The `restore_state` values last written, by kind.
-    state: FxHashMap<&'static str, String>,
+    /// The `restore_state` values last written (compared as values, serialised only when
+    /// they change: an event would otherwise cost a JSON text of each).
+    state: LastState,
     /// Commit at the first scan this long after the last commit.
     commit_every: Duration,
     last_commit: Instant,
@@ -109,16 +119,8 @@ fn real(x: f64) -> Value {
     Value::Real(x)
 }
 
-fn opt_real(x: Option<f64>) -> Value {
-    x.map_or(Value::Null, Value::Real)
-}
-
 fn text(s: &str) -> Value {
     Value::Text(s.to_owned())
-}
-
-fn opt_text(s: Option<&str>) -> Value {
-    s.map_or(Value::Null, text)
 }
 
 fn int(i: i64) -> Value {
@@ -157,19 +159,18 @@ impl DbWriter {
     fn start(conn: Connection, path: &Path, info: RunInfo) -> Result<Self, DbError> {
         conn.set_prepared_statement_cache_capacity(64);
         let pending = Pending::new(info.ses.habituation.confidence_band);
+        let worker = Worker::start(conn, path, pending)?;
         Ok(Self {
             path: path.to_owned(),
             info,
-            conn,
-            pending,
-            stopped: None,
+            worker,
             deferred: None,
             factors: FxHashMap::default(),
             changes: FxHashMap::default(),
             kernels: FxHashSet::default(),
             attention: Vec::new(),
             pose: Vec::new(),
-            state: FxHashMap::default(),
+            state: LastState::default(),
             commit_every: DEFAULT_COMMIT_EVERY,
             last_commit: Instant::now(),
         })
@@ -192,11 +193,13 @@ impl DbWriter {
     ///
     /// # Errors
     /// SQLite's, naming the file.
-    pub fn limit_size(self, bytes: u64) -> Result<Self, DbError> {
-        let page: u64 =
-            self.conn.query_row("PRAGMA page_size", [], |r| r.get::<_, i64>(0)).at(&self.path)?.unsigned_abs();
-        let pages = (bytes / page.max(1)).max(1);
-        self.conn.pragma_update(None, "max_page_count", i64::try_from(pages).unwrap_or(i64::MAX)).at(&self.path)?;
+    pub fn limit_size(mut self, bytes: u64) -> Result<Self, DbError> {
+        let path = self.path.clone();
+        self.worker.call(Box::new(move |conn| {
+            let page: u64 = conn.query_row("PRAGMA page_size", [], |r| r.get::<_, i64>(0)).at(&path)?.unsigned_abs();
+            let pages = (bytes / page.max(1)).max(1);
+            conn.pragma_update(None, "max_page_count", i64::try_from(pages).unwrap_or(i64::MAX)).at(&path)
+        }))?;
         Ok(self)
     }
 
@@ -207,7 +210,8 @@ impl DbWriter {
     /// The first error the writer met, naming the file.
     pub fn sync(&mut self) -> Result<(), DbError> {
         self.last_commit = Instant::now();
-        self.send(Msg::Commit)
+        self.send(Msg::Commit)?;
+        self.worker.sync()
     }
 
     /// The file.
@@ -247,34 +251,28 @@ impl DbWriter {
 
     fn end(mut self, meta: Vec<(String, String)>) -> Result<PathBuf, DbError> {
         self.send(Msg::End(meta))?;
+        self.worker.finish()?;
         Ok(self.path)
     }
 
-    /// Applies a message to the file. On the first error the open transaction is rolled
-    /// back (what was committed stays) and the writer stops: every later message gets an
-    /// error naming the file and repeating the first.
+    /// Hands a message to the writer thread. After its first error (the open transaction
+    /// rolled back, what was committed kept) every message gets an error naming the file.
     fn send(&mut self, msg: Msg) -> Result<(), DbError> {
         if let Some(e) = self.deferred.take() {
             return Err(e);
         }
-        if let Some(first) = &self.stopped {
-            return Err(DbError::Data {
-                path: self.path.clone(),
-                what: format!("the database writer stopped on an earlier error: {first}"),
-            });
-        }
-        let applied = journal::apply(&mut self.conn, &self.path, msg, &mut self.pending);
-        if let Err(e) = &applied {
-            self.stopped = Some(e.to_string());
-            if !self.conn.is_autocommit() {
-                self.conn.execute_batch("ROLLBACK").ok();
-            }
-        }
-        applied
+        self.worker.push(msg)
     }
 
+    /// A row (copied into the batch; `params` is freed on this thread).
     fn row(&mut self, sql: &'static str, params: Vec<Value>) -> Result<(), DbError> {
-        self.send(Msg::Row(sql, params))
+        let batch = self.worker.batch();
+        let mark = batch.mark();
+        for value in &params {
+            batch.value(value);
+        }
+        let range = batch.since(mark);
+        self.send(Msg::Row(sql, range))
     }
 
     /// Runs `f`; its error stops the run.
@@ -338,34 +336,35 @@ impl DbWriter {
                 )?;
             }
         }
-        let tags = serde_json::to_string(&e.tags).unwrap_or_default();
-        let row = vec![
-            id_value(id),
-            text(&e.spm),
-            text(&e.sensor),
-            opt_text(e.identifier.as_deref()),
-            Value::Text(tags),
-            real(e.az_deg),
-            opt_real(e.el_deg),
-            opt_real(e.range_m),
-            opt_real(e.verge_deg),
-            int(e.node.get().into()),
-            real(e.t_detect),
-            real(e.t_posted),
-            real(e.t_posted - e.t_detect),
-            real(e.age_limit_secs),
-            real(e.confidence),
-            int(e.habituation_count.into()),
-            real(e.habituation),
-            opt_text(e.source.as_deref()),
-            int(key),
-            real(f.incidence),
-            real(f.task_relevance),
-        ];
+        // Straight into the batch: an event costs no allocation of its own.
+        let batch = self.worker.batch();
+        let mark = batch.mark();
+        batch.int(id.get() as i64);
+        batch.text(&e.spm);
+        batch.text(&e.sensor);
+        batch.opt_text(e.identifier.as_deref());
+        batch.json(&e.tags);
+        batch.real(e.az_deg);
+        batch.opt_real(e.el_deg);
+        batch.opt_real(e.range_m);
+        batch.opt_real(e.verge_deg);
+        batch.int(e.node.get().into());
+        batch.real(e.t_detect);
+        batch.real(e.t_posted);
+        batch.real(e.t_posted - e.t_detect);
+        batch.real(e.age_limit_secs);
+        batch.real(e.confidence);
+        batch.int(e.habituation_count.into());
+        batch.real(e.habituation);
+        batch.opt_text(e.source.as_deref());
+        batch.int(key);
+        batch.real(f.incidence);
+        batch.real(f.task_relevance);
+        let range = batch.since(mark);
         self.factors.insert(id, (f.incidence.to_bits(), f.task_relevance.to_bits()));
         let attributes: Vec<Vec<Value>> =
             e.attributes.iter().map(|(k, v)| vec![id_value(id), text(k), text(v)]).collect();
-        self.send(Msg::Event(row))?;
+        self.send(Msg::Event(range))?;
         for row in attributes {
             self.row("INSERT OR REPLACE INTO attributes (event, key, value) VALUES (?1, ?2, ?3)", row)?;
         }
@@ -406,26 +405,37 @@ impl DbWriter {
 
     /// `restore_state` rows for the parts of the SES's state that changed since last written.
     fn write_state(&mut self, t: f64, ses: &Ses) -> Result<(), DbError> {
-        let mut parts: Vec<(&'static str, String)> = Vec::new();
         if ses.options().inhibition.on {
-            parts.push((INHIBITION, serde_json::to_string(&ses.inhibition_state()).unwrap_or_default()));
+            let now = ses.inhibition_state();
+            if self.state.inhibition.as_ref() != Some(&now) {
+                self.state_row(t, INHIBITION, &now)?;
+                self.state.inhibition = Some(now);
+            }
         }
         if ses.options().decay == ses_core::Decay::Exponential {
-            parts.push((DECAY_CLASSES, serde_json::to_string(&ses.decay_classes()).unwrap_or_default()));
-        } else if ses.now() >= FIRST_EPOCH_SECS {
-            parts.push((DECAY_EPOCHS, serde_json::to_string(&ses.decay_epochs()).unwrap_or_default()));
-        }
-        for (kind, value) in parts {
-            if self.state.get(kind) == Some(&value) {
-                continue;
+            let now = ses.decay_classes();
+            if self.state.decay_classes.as_ref() != Some(&now) {
+                self.state_row(t, DECAY_CLASSES, &now)?;
+                self.state.decay_classes = Some(now);
             }
-            self.state.insert(kind, value.clone());
-            self.row(
-                "INSERT INTO restore_state (t, kind, value) VALUES (?1, ?2, ?3)",
-                vec![real(t), text(kind), Value::Text(value)],
-            )?;
+        } else if ses.now() >= FIRST_EPOCH_SECS {
+            let now = ses.decay_epochs();
+            if self.state.decay_epochs.as_ref() != Some(&now) {
+                self.state_row(t, DECAY_EPOCHS, &now)?;
+                self.state.decay_epochs = Some(now);
+            }
         }
         Ok(())
+    }
+
+    fn state_row(&mut self, t: f64, kind: &'static str, value: &impl serde::Serialize) -> Result<(), DbError> {
+        let batch = self.worker.batch();
+        let mark = batch.mark();
+        batch.real(t);
+        batch.text(kind);
+        batch.json(value);
+        let range = batch.since(mark);
+        self.send(Msg::Row("INSERT INTO restore_state (t, kind, value) VALUES (?1, ?2, ?3)", range))
     }
 
     fn write_scan(&mut self, t: f64, ses: &Ses, scan: &Scan) -> Result<(), DbError> {
@@ -433,27 +443,20 @@ impl DbWriter {
         if self.attention.len() != salience.len() {
             self.attention = vec![0.0; salience.len()];
         }
-        // One JSON object a scan: node id -> salience, of the nodes that changed.
-        let mut json = Vec::from(*b"{");
+        // One JSON object a scan: node id -> salience, of the nodes that changed (written
+        // out by the writer's thread).
+        let batch = self.worker.batch();
+        let mark = batch.mark();
         for (k, (&now, last)) in salience.iter().zip(self.attention.iter_mut()).enumerate() {
             if now.to_bits() != last.to_bits() && now.is_finite() {
-                if json.len() > 1 {
-                    json.push(b',');
-                }
-                // Writing a number into a Vec cannot fail.
-                write!(json, "\"{k}\":").ok();
-                serde_json::to_writer(&mut json, &now).ok();
+                batch.int(k as i64);
+                batch.real(now);
                 *last = now;
             }
         }
-        if json.len() > 1 {
-            json.push(b'}');
-            // Digits, quotes and punctuation only: always UTF-8.
-            let json = String::from_utf8_lossy(&json).into_owned();
-            self.row(
-                "INSERT OR REPLACE INTO attention_scans (t, saliences) VALUES (?1, ?2)",
-                vec![real(t), Value::Text(json)],
-            )?;
+        let pairs = batch.since(mark);
+        if !pairs.is_empty() {
+            self.send(Msg::Attention(t, pairs))?;
         }
         if let Some(binding) = scan.binding.as_ref().filter(|_| ses.bindings_change_events()) {
             for &id in &binding.events {
@@ -463,7 +466,10 @@ impl DbWriter {
         }
         self.write_state(t, ses)?;
         self.row("INSERT OR REPLACE INTO scans (t) VALUES (?1)", vec![real(t)])?;
-        if self.last_commit.elapsed() >= self.commit_every {
+        // A scan is complete: commit when it is time, or whenever the writer's thread has
+        // nothing else to do (its commits then run beside the run rather than after it).
+        let since = self.last_commit.elapsed();
+        if since >= self.commit_every || (since >= IDLE_COMMIT_AFTER && self.worker.is_idle()) {
             self.last_commit = Instant::now();
             self.send(Msg::Commit)?;
         }

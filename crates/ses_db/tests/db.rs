@@ -444,3 +444,66 @@ fn a_run_that_fills_its_disk_stops_with_an_error_naming_the_file_and_keeps_what_
         db.connection().query_row("SELECT count(*) FROM attention_scans WHERE t > ?1", [last], |r| r.get(0)).unwrap();
     assert_eq!(orphans, 0, "nothing of a scan after the last committed one");
 }
+
+/// Every row of the tables a run fills, as text, sorted.
+fn table_rows(path: &Path) -> Vec<String> {
+    let db = Database::open_read_only(path).unwrap();
+    let mut rows = Vec::new();
+    for table in ["ses", "history", "kernels", "attention_scans", "focus", "bindings", "scans", "restore_state"] {
+        let conn = db.connection();
+        let mut statement = conn.prepare(&format!("SELECT * FROM {table}")).unwrap();
+        let columns = statement.column_count();
+        let mut query = statement.query([]).unwrap();
+        while let Some(row) = query.next().unwrap() {
+            let values: Vec<String> = (0..columns).map(|k| format!("{:?}", row.get_ref(k).unwrap())).collect();
+            rows.push(format!("{table}: {}", values.join(", ")));
+        }
+    }
+    rows.sort();
+    rows
+}
+
+/// The writer's thread commits and checkpoints as the machine's timing lets it (earlier when
+/// it is idle): what the file holds must not depend on that.
+#[test]
+fn the_file_holds_the_same_rows_however_the_writers_thread_was_timed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario("scenarios/demo.toml");
+    let (a, b) = (dir.path().join("a.sqlite"), dir.path().join("b.sqlite"));
+    run_with_db(&scenario, &a);
+    // The second run commits at every scan: as different a timing as there is.
+    let seed = scenario.scenario.seed;
+    let mut writer =
+        DbWriter::create(&b, false, RunInfo::of(&scenario, seed)).unwrap().commit_every(std::time::Duration::ZERO);
+    let summary = runner::run(&scenario, seed, None, std::io::sink(), &mut writer).unwrap();
+    writer.finish(&summary).unwrap();
+    let (rows_a, rows_b) = (table_rows(&a), table_rows(&b));
+    assert!(rows_a.len() > 1_000, "{}", rows_a.len());
+    assert_eq!(rows_a, rows_b);
+}
+
+/// A writer dropped in the middle of a run (the run failed elsewhere) leaves a file that opens,
+/// with every scan it synced, and no `-wal` work lost before that.
+#[test]
+fn a_writer_dropped_mid_run_keeps_every_scan_it_synced() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario("scenarios/demo.toml");
+    let path = dir.path().join("dropped.sqlite");
+    let seed = scenario.scenario.seed;
+    let mut writer = DbWriter::create(&path, false, RunInfo::of(&scenario, seed)).unwrap();
+    let mut run = ses_sim::runner::Run::new(&scenario, seed, None, std::io::sink(), &mut writer).unwrap();
+    run.step_until(8.0, &mut writer).unwrap();
+    writer.sync().unwrap();
+    let synced = run.now();
+    run.step_until(12.0, &mut writer).unwrap();
+    drop(run);
+    drop(writer);
+    let db = Database::open_read_only(&path).unwrap();
+    let last: f64 = db.connection().query_row("SELECT max(t) FROM scans", [], |r| r.get(0)).unwrap();
+    assert!(last >= synced - 0.2, "scans up to {synced} s were synced; the file holds them to {last} s");
+    let integrity: String = db.connection().query_row("PRAGMA integrity_check", [], |r| r.get(0)).unwrap();
+    assert_eq!(integrity, "ok");
+    let status: String =
+        db.connection().query_row("SELECT value FROM meta WHERE key = 'status'", [], |r| r.get(0)).unwrap();
+    assert_eq!(status, "running", "a writer that never finished does not say complete");
+}
