@@ -190,14 +190,15 @@ pub(crate) fn apply_batch(
     batch: &mut Batch,
     pending: &mut Pending,
 ) -> Result<(), DbError> {
-    let msgs = std::mem::take(&mut batch.msgs);
+    // Taken out to be read beside the values, and put back so its buffer is kept.
+    let mut msgs = std::mem::take(&mut batch.msgs);
     let mut result = Ok(());
-    for msg in msgs {
-        result = apply(conn, path, msg, batch, pending);
-        if result.is_err() {
-            break;
+    for msg in msgs.drain(..) {
+        if result.is_ok() {
+            result = apply(conn, path, msg, batch, pending);
         }
     }
+    batch.msgs = msgs;
     if result.is_ok() {
         result = flush_events(conn, path, batch, pending);
     }

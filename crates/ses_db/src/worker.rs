@@ -1,6 +1,7 @@
 //! The thread that writes the file: a run's [`crate::DbWriter`] builds the rows on the run's
 //! own thread and hands them over in batches; this thread owns the connection and applies
-//! them ([`journal::apply`]), so SQLite's work runs beside the run rather than inside it.
+//! them ([`journal::apply_batch`]), so SQLite's work runs beside the run rather than inside
+//! it.
 //!
 //! Rows are handed over a batch at a time (at each commit, or every [`BATCH`] messages), not
 //! one by one: a hand-over can wake the thread, which is a system call, and a run makes tens
@@ -15,7 +16,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 use std::thread::JoinHandle;
 
@@ -29,6 +30,11 @@ const BATCH: usize = 1024;
 
 /// Batches the channel holds before a hand-over waits.
 const QUEUED_BATCHES: usize = 16;
+
+/// Applied batches kept for refilling: every batch there can be at once (those queued, one
+/// being applied, one waiting to be queued, one being filled), so none is dropped on the
+/// writer's thread.
+const RECYCLED_BATCHES: usize = QUEUED_BATCHES + 3;
 
 /// The thread checkpoints at the first commit after this many bytes of rows came since the
 /// last checkpoint: each checkpoint syncs the file twice, and the next commit once more, so
@@ -54,8 +60,8 @@ pub(crate) struct Worker {
     thread: Option<JoinHandle<()>>,
     /// Raised by the thread at its first error.
     failed: Arc<AtomicBool>,
-    /// Raised by the thread when it has applied everything handed over.
-    idle: Arc<AtomicBool>,
+    /// Batches handed over and not yet applied: none means the thread is idle.
+    in_flight: Arc<AtomicUsize>,
     /// Messages not yet handed over.
     batch: Batch,
     /// Batches applied and emptied, to be filled again.
@@ -70,7 +76,7 @@ struct Applier {
     conn: Connection,
     pending: Pending,
     failed: Arc<AtomicBool>,
-    idle: Arc<AtomicBool>,
+    in_flight: Arc<AtomicUsize>,
     /// Bytes of rows applied since the last checkpoint (about what the `-wal` grew by).
     uncheckpointed: usize,
     /// Where applied batches go back.
@@ -87,13 +93,10 @@ impl Applier {
             let job = match jobs.try_recv() {
                 Ok(job) => job,
                 Err(TryRecvError::Disconnected) => break,
-                Err(TryRecvError::Empty) => {
-                    self.idle.store(true, Ordering::Release);
-                    match jobs.recv() {
-                        Ok(job) => job,
-                        Err(_) => break,
-                    }
-                }
+                Err(TryRecvError::Empty) => match jobs.recv() {
+                    Ok(job) => job,
+                    Err(_) => break,
+                },
             };
             match job {
                 Job::Apply(mut batch) => {
@@ -105,7 +108,9 @@ impl Applier {
                         }
                     }
                     batch.clear();
-                    // Full (the run has enough) or gone: the batch is simply dropped.
+                    self.in_flight.fetch_sub(1, Ordering::AcqRel);
+                    // The run keeps every batch there can be; one that does not fit (the run
+                    // gone) is simply dropped.
                     self.recycle.try_send(batch).ok();
                 }
                 Job::Call(call, reply) => {
@@ -160,15 +165,15 @@ impl Worker {
     /// The thread could not be started.
     pub(crate) fn start(conn: Connection, path: &Path, pending: Pending) -> Result<Self, DbError> {
         let failed = Arc::new(AtomicBool::new(false));
-        let idle = Arc::new(AtomicBool::new(true));
+        let in_flight = Arc::new(AtomicUsize::new(0));
         let (jobs, receiver) = sync_channel(QUEUED_BATCHES);
-        let (recycle, recycled) = sync_channel(QUEUED_BATCHES + 1);
+        let (recycle, recycled) = sync_channel(RECYCLED_BATCHES);
         let applier = Applier {
             path: path.to_owned(),
             conn,
             pending,
             failed: failed.clone(),
-            idle: idle.clone(),
+            in_flight: in_flight.clone(),
             uncheckpointed: 0,
             recycle,
             error: None,
@@ -183,7 +188,7 @@ impl Worker {
             jobs: Some(jobs),
             thread: Some(thread),
             failed,
-            idle,
+            in_flight,
             batch: Batch::default(),
             recycled,
             stopped: None,
@@ -192,7 +197,7 @@ impl Worker {
 
     /// Whether the thread has applied everything handed over (a good moment for a commit).
     pub(crate) fn is_idle(&self) -> bool {
-        self.idle.load(Ordering::Acquire)
+        self.in_flight.load(Ordering::Acquire) == 0
     }
 
     /// The batch being filled: a row's values go here before its message is pushed.
@@ -235,7 +240,8 @@ impl Worker {
         self.hand_over()?;
         let (reply, answer) = sync_channel(1);
         let sent = self.jobs.as_ref().is_some_and(|jobs| jobs.send(Job::Call(call, reply)).is_ok());
-        let result = if sent { answer.recv().unwrap_or_else(|_| Err(self.gone())) } else { Err(self.gone()) };
+        let answered = if sent { answer.recv().ok() } else { None };
+        let result = answered.unwrap_or_else(|| Err(self.gone()));
         if let Err(e) = &result {
             self.stopped = Some(e.to_string());
         }
@@ -249,8 +255,10 @@ impl Worker {
     pub(crate) fn finish(&mut self) -> Result<(), DbError> {
         let result = self.sync();
         self.jobs = None;
-        if let Some(thread) = self.thread.take() {
-            thread.join().map_err(|_| self.gone())?;
+        if let Some(thread) = self.thread.take()
+            && thread.join().is_err()
+        {
+            return Err(self.gone());
         }
         result
     }
@@ -262,10 +270,13 @@ impl Worker {
         }
         let next = self.recycled.try_recv().unwrap_or_default();
         let batch = std::mem::replace(&mut self.batch, next);
-        self.idle.store(false, Ordering::Release);
+        self.in_flight.fetch_add(1, Ordering::AcqRel);
         match &self.jobs {
             Some(jobs) if jobs.send(Job::Apply(batch)).is_ok() => Ok(()),
-            _ => Err(self.gone()),
+            _ => {
+                self.in_flight.fetch_sub(1, Ordering::AcqRel);
+                Err(self.gone())
+            }
         }
     }
 
@@ -276,14 +287,18 @@ impl Worker {
         }
     }
 
-    fn gone(&self) -> DbError {
-        DbError::Data { path: self.path.clone(), what: "the database writer's thread ended unexpectedly".into() }
+    /// The thread ended without an error of its own (it panicked): every later call says so.
+    fn gone(&mut self) -> DbError {
+        let what = "the database writer's thread ended unexpectedly";
+        self.stopped.get_or_insert_with(|| what.to_owned());
+        DbError::Data { path: self.path.clone(), what: what.into() }
     }
 }
 
 impl Drop for Worker {
-    /// A writer dropped without finishing: what was committed stays, the open transaction is
-    /// rolled back when the thread closes the connection.
+    /// A writer dropped without finishing: the thread applies what was already handed over
+    /// (its commits included), then closes the connection, which rolls back the transaction
+    /// left open; what was not handed over is dropped.
     fn drop(&mut self) {
         self.batch.clear();
         self.jobs = None;

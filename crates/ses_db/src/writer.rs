@@ -57,6 +57,21 @@ pub const DEFAULT_COMMIT_EVERY: Duration = Duration::from_millis(50);
 /// its end has little left to write, without a commit (WAL page writes) at every scan.
 const IDLE_COMMIT_AFTER: Duration = Duration::from_millis(5);
 
+/// Whether two runs of numbers are the same bit for bit (`-0.0` is not `0.0`, a NaN is itself):
+/// a state is written again whenever a restore could read back something different.
+fn same_bits(a: impl Iterator<Item = f64>, b: impl Iterator<Item = f64>) -> bool {
+    a.map(f64::to_bits).eq(b.map(f64::to_bits))
+}
+
+/// [`same_bits`] for inhibition of return's state.
+fn same_inhibition(a: &ses_core::InhibitionState, b: &ses_core::InhibitionState) -> bool {
+    let dwell = |s: &ses_core::InhibitionState| s.dwell.map(|(node, t)| (node, t.to_bits()));
+    a.regions.len() == b.regions.len()
+        && a.regions.iter().zip(&b.regions).all(|(x, y)| x.nodes == y.nodes)
+        && same_bits(a.regions.iter().map(|r| r.until), b.regions.iter().map(|r| r.until))
+        && dwell(a) == dwell(b)
+}
+
 /// The SES state last written to `restore_state`.
 #[derive(Default)]
 struct LastState {
@@ -106,6 +121,8 @@ pub struct DbWriter {
     state: LastState,
     /// Commit at the first scan this long after the last commit.
     commit_every: Duration,
+    /// Also commit sooner when the writer's thread is idle (unless a pace was asked for).
+    commit_when_idle: bool,
     last_commit: Instant,
 }
 
@@ -172,17 +189,20 @@ impl DbWriter {
             pose: Vec::new(),
             state: LastState::default(),
             commit_every: DEFAULT_COMMIT_EVERY,
+            commit_when_idle: true,
             last_commit: Instant::now(),
         })
     }
 
-    /// Commits at the first scan at least `every` (wall clock) after the last commit, instead
-    /// of [`DEFAULT_COMMIT_EVERY`]; `Duration::ZERO` commits at every scan (a service that
-    /// publishes only what is committed). A run killed loses what it did since its last
-    /// commit and keeps every scan before.
+    /// Commits at the first scan at least `every` (wall clock) after the last commit, and only
+    /// then, instead of [`DEFAULT_COMMIT_EVERY`] or sooner when the writer's thread is idle;
+    /// `Duration::ZERO` commits at every scan (a service that publishes only what is
+    /// committed). A run killed loses what it did since its last commit and keeps every scan
+    /// before.
     #[must_use]
     pub fn commit_every(mut self, every: Duration) -> Self {
         self.commit_every = every;
+        self.commit_when_idle = false;
         self
     }
 
@@ -407,20 +427,31 @@ impl DbWriter {
     fn write_state(&mut self, t: f64, ses: &Ses) -> Result<(), DbError> {
         if ses.options().inhibition.on {
             let now = ses.inhibition_state();
-            if self.state.inhibition.as_ref() != Some(&now) {
+            if !self.state.inhibition.as_ref().is_some_and(|last| same_inhibition(last, &now)) {
                 self.state_row(t, INHIBITION, &now)?;
                 self.state.inhibition = Some(now);
             }
         }
         if ses.options().decay == ses_core::Decay::Exponential {
             let now = ses.decay_classes();
-            if self.state.decay_classes.as_ref() != Some(&now) {
+            let same = |last: &Vec<ses_core::DecayClass>| {
+                same_bits(
+                    last.iter().flat_map(|c| [c.age_limit_secs, c.t_ref]),
+                    now.iter().flat_map(|c| [c.age_limit_secs, c.t_ref]),
+                )
+            };
+            if !self.state.decay_classes.as_ref().is_some_and(same) {
                 self.state_row(t, DECAY_CLASSES, &now)?;
                 self.state.decay_classes = Some(now);
             }
         } else if ses.now() >= FIRST_EPOCH_SECS {
             let now = ses.decay_epochs();
-            if self.state.decay_epochs.as_ref() != Some(&now) {
+            let same = |last: &Vec<(ses_core::NodeId, f64)>| {
+                last.len() == now.len()
+                    && last.iter().zip(&now).all(|(a, b)| a.0 == b.0)
+                    && same_bits(last.iter().map(|e| e.1), now.iter().map(|e| e.1))
+            };
+            if !self.state.decay_epochs.as_ref().is_some_and(same) {
                 self.state_row(t, DECAY_EPOCHS, &now)?;
                 self.state.decay_epochs = Some(now);
             }
@@ -469,7 +500,8 @@ impl DbWriter {
         // A scan is complete: commit when it is time, or whenever the writer's thread has
         // nothing else to do (its commits then run beside the run rather than after it).
         let since = self.last_commit.elapsed();
-        if since >= self.commit_every || (since >= IDLE_COMMIT_AFTER && self.worker.is_idle()) {
+        let early = self.commit_when_idle && since >= IDLE_COMMIT_AFTER && self.worker.is_idle();
+        if since >= self.commit_every || early {
             self.last_commit = Instant::now();
             self.send(Msg::Commit)?;
         }

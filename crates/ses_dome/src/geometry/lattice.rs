@@ -203,10 +203,9 @@ impl LatticeLocator {
     }
 
     /// Bytes held by the tables.
+    /// Bytes held on the heap (the struct itself is inside [`super::sphere::SphereLocator`]).
     pub(super) fn table_bytes(&self) -> usize {
-        std::mem::size_of::<Self>()
-            + self.points.len() * std::mem::size_of::<[f64; 2]>()
-            + self.ids.len() * std::mem::size_of::<u32>()
+        self.points.len() * std::mem::size_of::<[f64; 2]>() + self.ids.len() * std::mem::size_of::<u32>()
     }
 
     /// The icosahedron face of raw direction `r` (for a direction on or near an edge, one of the
@@ -306,9 +305,12 @@ impl Scores {
 #[inline]
 fn round_lattice(n: usize, u: f64, v: f64) -> (usize, usize) {
     let nf = n as f64;
+    // Far outside the face (or NaN, which `clamp` keeps and `as` sends to 0) the answer is a
+    // point on its edge whatever the rounding: clamped first, the sums below cannot overflow.
+    let (u, v) = (u.clamp(-1.0, nf + 1.0), v.clamp(-1.0, nf + 1.0));
     let w = nf - u - v;
-    // `as` truncates towards zero and saturates (NaN to 0): after adding a half, that rounds
-    // non-negative values, and sends anything below -0.5 to 0, which the clamp wants anyway.
+    // `as` truncates towards zero: after adding a half, that rounds values from -0.5 up, and
+    // takes -1 to -0.5 to 0 or -1, which the clamp at the end puts on the face.
     let round = |x: f64| (x + 0.5) as i64;
     let (mut ru, mut rv, rw) = (round(u), round(v), round(w));
     let (du, dv, dw) = (ru as f64 - u, rv as f64 - v, rw as f64 - w);
@@ -390,10 +392,16 @@ mod tests {
     fn the_lattice_decides_most_queries_and_only_rightly() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand::rngs::SmallRng::seed_from_u64(21);
-        for frequency in [1, 2, 3, 5, 14, 40, 128] {
+        for frequency in [1, 2, 3, 5, 14, 40, 128, 256] {
             let mesh = Mesh::build(frequency);
             let locator = LatticeLocator::new(&mesh);
-            let samples = if frequency > 40 { 3_000 } else { 20_000 };
+            // At N = 256 (the finest dome, the smallest margins) a brute-force scan is 655,362
+            // nodes.
+            let samples = match frequency {
+                256 => 400,
+                41.. => 3_000,
+                _ => 20_000,
+            };
             let mut undecided = 0;
             for _ in 0..samples {
                 let raw: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
