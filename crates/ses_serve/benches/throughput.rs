@@ -1,8 +1,11 @@
 //! `ses serve --clock events` fed by one Zenoh publisher over loopback, beside Zenoh's own
 //! put-to-subscriber transport in the same run (issue 18): the time to take in 10,000 events
 //! (each registered, its line published), and the put-to-`event`-line latency at a low rate
-//! and at 10,000 events a second (p50, p99, printed). The service runs in this process on a free loopback port, multicast
-//! scouting off in every session.
+//! and at 10,000 events a second (p50, p99, printed). The service runs in this process on a
+//! free loopback port, multicast scouting off in every session; with `SES_BENCH_SERVE_BIN`
+//! set to a built `ses` (`SES_BENCH_SERVE_BIN=target/release/ses cargo bench -p ses_serve`),
+//! it runs as that program in a process of its own instead, as it would on a robot, and is
+//! stopped (SIGTERM) at the end.
 
 #![allow(missing_docs, clippy::unwrap_used)]
 
@@ -35,25 +38,83 @@ fn event(i: u32, t: f64) -> Vec<u8> {
         .into_bytes()
 }
 
+/// The service under test: a thread of this process, or `ses serve` in a process of its own.
+enum Service {
+    Thread(Arc<AtomicBool>, std::thread::JoinHandle<()>),
+    Process(std::process::Child),
+}
+
+impl Service {
+    fn start(port: u16) -> Self {
+        if let Some(bin) = std::env::var_os("SES_BENCH_SERVE_BIN") {
+            return Self::spawn(&bin, port);
+        }
+        let stop = Arc::new(AtomicBool::new(false));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let server = {
+            let stop = Arc::clone(&stop);
+            std::thread::spawn(move || {
+                let options = ServeOptions {
+                    name: "bench".into(),
+                    clock: Clock::Events,
+                    listen: vec![format!("tcp/127.0.0.1:{port}")],
+                    queue: 1 << 20,
+                    ..ServeOptions::default()
+                };
+                let mut ready = || ready_tx.send(()).unwrap();
+                ses_serve::serve(&options, None, &stop, &mut NoObserver, &mut ready).unwrap();
+            })
+        };
+        ready_rx.recv_timeout(Duration::from_secs(30)).unwrap();
+        println!("service: a thread of the bench");
+        Self::Thread(stop, server)
+    }
+
+    fn spawn(bin: &std::ffi::OsStr, port: u16) -> Self {
+        use std::io::BufRead as _;
+        let mut child = std::process::Command::new(bin)
+            .args(["serve", "--name", "bench", "--clock", "events", "--queue", "1048576"])
+            .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stderr = child.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+                tx.send(line).ok();
+            }
+        });
+        let line = rx.recv_timeout(Duration::from_secs(30)).unwrap();
+        assert!(line.contains("ready"), "{line}");
+        println!("service: {} in a process of its own", std::path::Path::new(bin).display());
+        Self::Process(child)
+    }
+
+    fn stop(self) {
+        match self {
+            Self::Thread(stop, server) => {
+                stop.store(true, Ordering::Relaxed);
+                server.join().unwrap();
+            }
+            Self::Process(mut child) => {
+                std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+                let started = Instant::now();
+                while child.try_wait().unwrap().is_none() {
+                    if started.elapsed() > Duration::from_secs(30) {
+                        child.kill().ok();
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+            }
+        }
+    }
+}
+
 fn benches(c: &mut Criterion) {
     let port = free_port();
-    let stop = Arc::new(AtomicBool::new(false));
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-    let server = {
-        let stop = Arc::clone(&stop);
-        std::thread::spawn(move || {
-            let options = ServeOptions {
-                name: "bench".into(),
-                clock: Clock::Events,
-                listen: vec![format!("tcp/127.0.0.1:{port}")],
-                queue: 1 << 20,
-                ..ServeOptions::default()
-            };
-            let mut ready = || ready_tx.send(()).unwrap();
-            ses_serve::serve(&options, None, &stop, &mut NoObserver, &mut ready).unwrap();
-        })
-    };
-    ready_rx.recv_timeout(Duration::from_secs(30)).unwrap();
+    let service = Service::start(port);
     let publisher = client(port);
     let listener = client(port);
     let mut clock = 0.0_f64;
@@ -129,8 +190,7 @@ fn benches(c: &mut Criterion) {
     );
     drop(lines);
     latency_at_rate(&publisher, &listener, &mut clock);
-    stop.store(true, Ordering::Relaxed);
-    server.join().unwrap();
+    service.stop();
 }
 
 /// Latency under load: 20,000 events put at 10,000 a second (each on a fixed schedule), the
