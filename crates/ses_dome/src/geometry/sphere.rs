@@ -59,11 +59,10 @@ const FENCE_RANGE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
 const MAX_FENCE_STEPS: usize = 16;
 
 /// Fence tables larger than this are looked past: [`SphereLocator::nearest`] tries the
-/// lattice first. A walk reads a start and a fence or two, about 27 ns on this project's
-/// machine when they are in the cache, against about 43 ns for the lattice's arithmetic; once
-/// the fences no longer stay in the cache (N = 128: 21 MB), a walk waits for memory (about
-/// 180 ns on directions that miss it) while the lattice's tables (under 1 MB at N = 128) still
-/// fit, about 51 ns. Half a typical per-core L2 cache: from N = 21 on.
+/// lattice first. A walk reads a start and a fence or two, faster than the lattice's
+/// arithmetic while they stay in the cache, and slower once it waits for memory, which the
+/// lattice's small tables do not (the figures: `docs/PERFORMANCE.md`). Half a typical
+/// per-core L2 cache: from N = 21 on.
 const LATTICE_ABOVE_FENCE_BYTES: usize = 512 * 1024;
 
 /// Tables for the sphere metric.
