@@ -36,9 +36,9 @@ const QUEUED_BATCHES: usize = 16;
 /// writer's thread.
 const RECYCLED_BATCHES: usize = QUEUED_BATCHES + 3;
 
-/// The thread checkpoints at the first commit after this many bytes of rows came since the
-/// last checkpoint: each checkpoint syncs the file twice, and the next commit once more, so
-/// not at every commit.
+/// The thread checkpoints after this many bytes of rows came since the last checkpoint (at
+/// the next idle moment or batch after a commit): each checkpoint syncs the file twice, and
+/// the next commit once more, so not at every commit.
 const CHECKPOINT_AFTER_BYTES: usize = 1 << 20;
 
 /// A function run on the writer's thread with its connection (a pragma, say).
@@ -93,18 +93,25 @@ impl Applier {
             let job = match jobs.try_recv() {
                 Ok(job) => job,
                 Err(TryRecvError::Disconnected) => break,
-                Err(TryRecvError::Empty) => match jobs.recv() {
-                    Ok(job) => job,
-                    Err(_) => break,
-                },
+                Err(TryRecvError::Empty) => {
+                    // Idle: a checkpoint that is due now delays nobody.
+                    self.checkpoint_now_and_then();
+                    match jobs.recv() {
+                        Ok(job) => job,
+                        Err(_) => break,
+                    }
+                }
             };
             match job {
                 Job::Apply(mut batch) => {
+                    // Due since the last batch and not done while idle: before this one, so
+                    // that a call queued behind that batch (a service's sync) was answered first.
+                    self.checkpoint_now_and_then();
                     if self.stopped.is_none() {
                         self.uncheckpointed += batch.bytes();
-                        match journal::apply_batch(&mut self.conn, &self.path, &mut batch, &mut self.pending) {
-                            Ok(()) => self.checkpoint_now_and_then(),
-                            Err(e) => self.stop(e),
+                        if let Err(e) = journal::apply_batch(&mut self.conn, &self.path, &mut batch, &mut self.pending)
+                        {
+                            self.stop(e);
                         }
                     }
                     batch.clear();
@@ -125,10 +132,12 @@ impl Applier {
         }
     }
 
-    /// Once [`CHECKPOINT_AFTER_BYTES`] were applied since the last time, and at a commit,
-    /// copies the committed pages from the `-wal` into the file (SQLite's passive checkpoint:
-    /// never waits for a reader): the run's end then has little left to copy and to sync, and
-    /// the `-wal` stays small. An error here is not the run's: the end's own checkpoint tries
+    /// Once [`CHECKPOINT_AFTER_BYTES`] were applied since the last time, and outside a
+    /// transaction, copies the committed pages from the `-wal` into the file (SQLite's passive
+    /// checkpoint: never waits for a reader): the run's end then has little left to copy and
+    /// to sync, and the `-wal` stays small. Called when the thread is idle or about to apply
+    /// the next batch, never between a batch and the call behind it, which would wait for the
+    /// checkpoint's fsyncs. An error here is not the run's: the end's own checkpoint tries
     /// again and reports.
     fn checkpoint_now_and_then(&mut self) {
         if self.uncheckpointed >= CHECKPOINT_AFTER_BYTES && self.conn.is_autocommit() {

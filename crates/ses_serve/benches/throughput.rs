@@ -5,7 +5,8 @@
 //! free loopback port, multicast scouting off in every session; with `SES_BENCH_SERVE_BIN`
 //! set to a built `ses` (`SES_BENCH_SERVE_BIN=target/release/ses cargo bench -p ses_serve`),
 //! it runs as that program in a process of its own instead, as it would on a robot, and is
-//! stopped (SIGTERM) at the end.
+//! stopped (SIGTERM) at the end; `SES_BENCH_SERVE_ARGS` adds arguments to it, split at spaces
+//! (`--db /tmp/bench.sqlite`, a file that does not exist yet: the service with its journal).
 
 #![allow(missing_docs, clippy::unwrap_used)]
 
@@ -72,9 +73,11 @@ impl Service {
 
     fn spawn(bin: &std::ffi::OsStr, port: u16) -> Self {
         use std::io::BufRead as _;
+        let extra = std::env::var("SES_BENCH_SERVE_ARGS").unwrap_or_default();
         let mut child = std::process::Command::new(bin)
             .args(["serve", "--name", "bench", "--clock", "events", "--queue", "1048576"])
             .args(["--listen", &format!("tcp/127.0.0.1:{port}")])
+            .args(extra.split_whitespace())
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
@@ -88,7 +91,7 @@ impl Service {
         });
         let line = rx.recv_timeout(Duration::from_secs(30)).unwrap();
         assert!(line.contains("ready"), "{line}");
-        println!("service: {} in a process of its own", std::path::Path::new(bin).display());
+        println!("service: {} in a process of its own {extra}", std::path::Path::new(bin).display());
         Self::Process(child)
     }
 
