@@ -113,6 +113,8 @@ pub struct TemporalResult {
     /// Table 6 again on the same placements with the head already on each person (no
     /// acquisition time): what the hand-over changes.
     pub on_target: Vec<Row>,
+    /// Every trial of that table.
+    pub on_target_trials: Vec<Trial>,
     /// Table 6 again with one-dimensional events on the normalised band (the seed ran it on
     /// a band), with the file's acquisition time.
     pub normalised_band: Vec<Row>,
@@ -248,6 +250,7 @@ pub fn run(options: &ReportOptions, dome: &Arc<Dome>) -> Result<TemporalResult, 
         trials,
         acquire_secs,
         on_target: rows(&on_target_trials),
+        on_target_trials,
         normalised_band: rows(&band_trials),
     })
 }
