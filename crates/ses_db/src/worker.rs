@@ -158,12 +158,7 @@ impl Applier {
 
     /// The first error the first time, then one repeating it.
     fn take_error(&mut self) -> Option<DbError> {
-        self.error.take().or_else(|| {
-            self.stopped.as_ref().map(|first| DbError::Data {
-                path: self.path.clone(),
-                what: format!("the database writer stopped on an earlier error: {first}"),
-            })
-        })
+        self.error.take().or_else(|| self.stopped.as_ref().map(|first| repeated(&self.path, first)))
     }
 }
 
@@ -220,7 +215,7 @@ impl Worker {
     /// The thread's first error (then every later call repeats it).
     pub(crate) fn push(&mut self, msg: Msg) -> Result<(), DbError> {
         if let Some(first) = &self.stopped {
-            return Err(self.repeat(first));
+            return Err(repeated(&self.path, first));
         }
         if self.failed.load(Ordering::Acquire) {
             return self.sync();
@@ -244,7 +239,7 @@ impl Worker {
     /// The thread's first error, or the call's.
     pub(crate) fn call(&mut self, call: Call) -> Result<(), DbError> {
         if let Some(first) = &self.stopped {
-            return Err(self.repeat(first));
+            return Err(repeated(&self.path, first));
         }
         self.hand_over()?;
         let (reply, answer) = sync_channel(1);
@@ -289,19 +284,17 @@ impl Worker {
         }
     }
 
-    fn repeat(&self, first: &str) -> DbError {
-        DbError::Data {
-            path: self.path.clone(),
-            what: format!("the database writer stopped on an earlier error: {first}"),
-        }
-    }
-
     /// The thread ended without an error of its own (it panicked): every later call says so.
     fn gone(&mut self) -> DbError {
         let what = "the database writer's thread ended unexpectedly";
         self.stopped.get_or_insert_with(|| what.to_owned());
         DbError::Data { path: self.path.clone(), what: what.into() }
     }
+}
+
+/// The error every call after the first error gets, on either side of the thread.
+fn repeated(path: &Path, first: &str) -> DbError {
+    DbError::Data { path: path.to_owned(), what: format!("the database writer stopped on an earlier error: {first}") }
 }
 
 impl Drop for Worker {
